@@ -1,0 +1,28 @@
+"""delta_control: Computed-torque PD, SMC and fractional-order SMC laws, Caputo operators, and the ROS 2 nodes delta_controller and delta_trajectory.
+
+Installable both by colcon (ament_python) and by pip into the project's .venv.
+"""
+from setuptools import find_packages, setup
+
+PACKAGE = 'delta_control'
+
+setup(
+    name=PACKAGE,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    package_data={PACKAGE: ['data/*']},
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
+        ('share/' + PACKAGE, ['package.xml']),
+    ],
+    install_requires=['setuptools'],
+    zip_safe=False,
+    description='Computed-torque PD, SMC and fractional-order SMC laws, Caputo operators, and the ROS 2 nodes delta_controller and delta_trajectory.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'delta_controller = delta_control.controller_node:main',
+            'delta_trajectory = delta_control.trajectory_node:main',
+        ],
+    },
+)

@@ -1,0 +1,271 @@
+r"""Kinematics of the 3-DOF Delta robot: ``ikine``, ``fkine``, ``jacob``, ``jacob_dot``.
+
+Conventions (see ``data/delta_robot.yaml``): base frame at the base centre,
+z up; chain i has the radial unit vector :math:`u_i = (\cos\phi_i, \sin\phi_i, 0)`;
+:math:`\theta_i > 0` lowers upper arm i below the horizontal. With
+:math:`c = R - r` (the platform joints folded onto the platform centre), the
+elbow seen from the platform centre is
+
+.. math::  C_i(\theta_i) = (c + a\cos\theta_i)\,u_i - a\sin\theta_i\,\hat z
+
+and the lower arm closes the loop:
+:math:`f_i(p, \theta_i) = \lVert p - C_i(\theta_i)\rVert^2 - b^2 = 0`.
+
+Inverse kinematics (replaces the paper's garbled Eq. 3-4). In chain i's frame,
+:math:`x_i = p\cdot u_i`, :math:`y_i = p\cdot(\hat z\times u_i)`, and
+:math:`A_i = x_i - c`; the constraint becomes
+:math:`E\cos\theta + F\sin\theta = K` with :math:`E = -2aA_i`,
+:math:`F = 2az`, :math:`K = b^2 - a^2 - A_i^2 - y_i^2 - z^2`, solved in closed form by
+
+.. math::  \theta_i = \operatorname{atan2}(F, E) + \arccos\!\big(K/\sqrt{E^2+F^2}\big)
+
+which is the elbow-out branch (the other sign folds the arm up and inward).
+``|K| -> sqrt(E^2+F^2)`` is the workspace boundary, where the upper arm and the
+lower arm's projection line up (a serial singularity).
+
+Forward kinematics: intersection of the three spheres of radius b around
+:math:`C_i`, lower branch (platform below the elbows).
+
+Jacobian: differentiating :math:`f_i` gives :math:`A\dot p = B\dot\theta` with
+rows :math:`A_i = d_i^T`, :math:`d_i = p - C_i`, and
+:math:`B = \operatorname{diag}(d_i^T C_i'(\theta_i))`, so
+:math:`J = A^{-1}B` and :math:`\dot p = J\dot\theta`. :math:`\det A = 0` is a
+parallel (platform) singularity, :math:`B_{ii} = 0` a serial one. Differentiating
+again: :math:`\dot J = A^{-1}(\dot B - \dot A J)`.
+
+Every function takes one sample (shape (3,)) or a batch (shape (N, 3)) and
+returns the matching shape. Points outside the workspace, singular poses, NaN
+and wrong shapes raise; nothing returns NaN silently.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .robot import DeltaRobot
+
+# A pose is called singular when a chain's |K|/rho exceeds this (arm and rod
+# within ~0.6 deg of collinear) or when |det A| / (b^3) falls below it.
+SINGULAR_TOL = 1e-4
+
+
+class WorkspaceError(ValueError):
+    """A point or pose outside the workspace (or singular), naming it.
+
+    ``point`` is the platform position (m) or joint vector (rad) that failed,
+    ``chain`` the 1-based chain index (None when no single chain is at fault).
+    """
+
+    def __init__(self, message: str, point=None, chain: int | None = None):
+        super().__init__(message)
+        self.point = None if point is None else np.array(point, dtype=float)
+        self.chain = chain
+
+
+class SingularityError(WorkspaceError):
+    """The pose is at (or too near) a serial or parallel singularity."""
+
+
+def as_batch(x, name: str = 'x', width: int = 3) -> tuple[np.ndarray, bool]:
+    """Return ``(array of shape (N, width), was_single)``; raise on bad shape or NaN."""
+    arr = np.asarray(x, dtype=float)
+    single = arr.ndim == 1
+    if single:
+        arr = arr[None, :]
+    if arr.ndim != 2 or arr.shape[1] != width:
+        raise ValueError(f'{name} must have shape ({width},) or (N, {width}), got {np.shape(x)}')
+    if not np.all(np.isfinite(arr)):
+        bad = int(np.argwhere(~np.isfinite(arr))[0, 0])
+        raise ValueError(f'{name} holds NaN or inf (sample {bad}: {arr[bad]})')
+    return arr, single
+
+
+def _unbatch(arr: np.ndarray, single: bool) -> np.ndarray:
+    return arr[0] if single else arr
+
+
+def chain_frames(robot: DeltaRobot) -> tuple[np.ndarray, np.ndarray]:
+    """Radial unit vectors u_i and motor axes v_i = z x u_i, each shape (3, 3), row i."""
+    phi = np.asarray(robot.chain_angles)
+    u = np.stack([np.cos(phi), np.sin(phi), np.zeros(3)], axis=1)
+    v = np.stack([-np.sin(phi), np.cos(phi), np.zeros(3)], axis=1)
+    return u, v
+
+
+def elbow_centres(robot: DeltaRobot, q: np.ndarray) -> np.ndarray:
+    """C_i(theta_i) for a batch q (N, 3): shape (N, 3 chains, 3 coords), m."""
+    u, _ = chain_frames(robot)
+    a, c = robot.upper_arm_length, robot.c
+    radial = c + a * np.cos(q)                          # (N, 3)
+    out = radial[:, :, None] * u[None, :, :]
+    out[:, :, 2] -= a * np.sin(q)
+    return out
+
+
+def elbow_positions(robot: DeltaRobot, q) -> np.ndarray:
+    """World positions of the three elbows, shape (3, 3) or (N, 3, 3), m."""
+    qb, single = as_batch(q, 'q')
+    u, _ = chain_frames(robot)
+    centres = elbow_centres(robot, qb) + robot.platform_radius * u[None]
+    return centres[0] if single else centres
+
+
+def _dC(robot: DeltaRobot, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """dC_i/dtheta_i and d2C_i/dtheta_i^2, each (N, 3, 3)."""
+    u, _ = chain_frames(robot)
+    a = robot.upper_arm_length
+    s, co = np.sin(q), np.cos(q)
+    d1 = -a * s[:, :, None] * u[None]
+    d1[:, :, 2] -= a * co
+    d2 = -a * co[:, :, None] * u[None]
+    d2[:, :, 2] += a * s
+    return d1, d2
+
+
+def ikine(robot: DeltaRobot, p) -> np.ndarray:
+    """Joint angles theta (rad) that put the platform centre at p (m), elbow-out branch.
+
+    p: shape (3,) or (N, 3). Returns the same shape. Raises
+    :class:`WorkspaceError` (naming the point and the chain) when p is out of
+    reach of a chain or too close to its boundary, and when the solution leaves
+    the joint limits.
+    """
+    pb, single = as_batch(p, 'p')
+    u, v = chain_frames(robot)
+    a, b, c = robot.upper_arm_length, robot.lower_arm_length, robot.c
+    x_i = pb @ u.T                   # (N, 3): p . u_i
+    y_i = pb @ v.T
+    z = pb[:, 2:3]
+    A = x_i - c
+    E = -2.0 * a * A
+    F = 2.0 * a * np.broadcast_to(z, A.shape)
+    K = b * b - a * a - A * A - y_i * y_i - z * z
+    rho = np.hypot(E, F)
+    ratio = np.divide(K, rho, out=np.full_like(K, np.inf), where=rho > 0)
+    bad = ~(np.abs(ratio) <= 1.0 - SINGULAR_TOL)
+    if np.any(bad):
+        n, chain = map(int, np.argwhere(bad)[0])
+        raise WorkspaceError(
+            f'point p = {pb[n].tolist()} m is out of reach of chain {chain + 1} '
+            f'(|K|/rho = {abs(ratio[n, chain]):.6f}, must stay below {1 - SINGULAR_TOL})',
+            point=pb[n], chain=chain + 1)
+    theta = np.arctan2(F, E) + np.arccos(ratio)
+    theta = (theta + np.pi) % (2.0 * np.pi) - np.pi
+    out = (theta < robot.joint_lower) | (theta > robot.joint_upper)
+    if np.any(out):
+        n, chain = map(int, np.argwhere(out)[0])
+        raise WorkspaceError(
+            f'point p = {pb[n].tolist()} m needs theta_{chain + 1} = {theta[n, chain]:.4f} rad, '
+            f'outside the joint limits [{robot.joint_lower}, {robot.joint_upper}]',
+            point=pb[n], chain=chain + 1)
+    return _unbatch(theta, single)
+
+
+def fkine(robot: DeltaRobot, q) -> np.ndarray:
+    """Platform centre position p (m) for joint angles theta (rad), lower branch.
+
+    Intersection of the three spheres of radius b around the folded elbows
+    C_i. q: shape (3,) or (N, 3). Raises :class:`WorkspaceError` when the
+    spheres do not meet (the arms cannot close) or the centres are collinear.
+    """
+    qb, single = as_batch(q, 'q')
+    b = robot.lower_arm_length
+    C = elbow_centres(robot, qb)
+    c1, c2, c3 = C[:, 0], C[:, 1], C[:, 2]
+    d12 = c2 - c1
+    d = np.linalg.norm(d12, axis=1)
+    ex = d12 / d[:, None]
+    d13 = c3 - c1
+    i = np.einsum('nk,nk->n', ex, d13)
+    ey_raw = d13 - i[:, None] * ex
+    j = np.linalg.norm(ey_raw, axis=1)
+    if np.any(j < 1e-9):
+        n = int(np.argmin(j))
+        raise SingularityError(f'joint angles {qb[n].tolist()} rad put the three elbows on a line',
+                               point=qb[n])
+    ey = ey_raw / j[:, None]
+    ez = np.cross(ex, ey)
+    xs = 0.5 * d                                     # equal radii
+    ys = (i * i + j * j - 2.0 * i * xs) / (2.0 * j)
+    h2 = b * b - xs * xs - ys * ys
+    if np.any(h2 <= 0.0):
+        n = int(np.argmin(h2))
+        raise WorkspaceError(f'joint angles {qb[n].tolist()} rad cannot close the loops '
+                             f'(the lower arms are too short for these elbows)', point=qb[n])
+    h = np.sqrt(h2)
+    # lower branch: choose the sign of ez that moves the platform down
+    sign = np.where(ez[:, 2] > 0.0, -1.0, 1.0)
+    p = c1 + xs[:, None] * ex + ys[:, None] * ey + (sign * h)[:, None] * ez
+    return _unbatch(p, single)
+
+
+def _A_B(robot: DeltaRobot, qb: np.ndarray, pb: np.ndarray):
+    C = elbow_centres(robot, qb)
+    d = pb[:, None, :] - C                           # (N, 3, 3): rows d_i
+    dC1, dC2 = _dC(robot, qb)
+    Bdiag = np.einsum('nik,nik->ni', d, dC1)         # (N, 3)
+    return d, Bdiag, dC1, dC2
+
+
+def _check_singular(robot: DeltaRobot, qb: np.ndarray, d: np.ndarray, Bdiag: np.ndarray) -> None:
+    a, b = robot.upper_arm_length, robot.lower_arm_length
+    serial = np.abs(Bdiag) / (a * b)
+    if np.any(serial < SINGULAR_TOL):
+        n, chain = map(int, np.argwhere(serial < SINGULAR_TOL)[0])
+        raise SingularityError(f'joint angles {qb[n].tolist()} rad: chain {chain + 1} is at a serial '
+                               f'singularity (upper arm and lower arm aligned)', point=qb[n], chain=chain + 1)
+    det = np.linalg.det(d) / b ** 3
+    if np.any(np.abs(det) < SINGULAR_TOL):
+        n = int(np.argmin(np.abs(det)))
+        raise SingularityError(f'joint angles {qb[n].tolist()} rad: parallel singularity '
+                               f'(lower arms coplanar, det = {det[n]:.2e})', point=qb[n])
+
+
+def jacob(robot: DeltaRobot, q, p=None) -> np.ndarray:
+    """Jacobian J (m/rad) with p_dot = J theta_dot; shape (3, 3) or (N, 3, 3).
+
+    p may be given (the fkine of q) to save the forward kinematics.
+    Raises :class:`SingularityError` at serial or parallel singularities.
+    """
+    qb, single = as_batch(q, 'q')
+    pb = fkine(robot, qb) if p is None else as_batch(p, 'p')[0]
+    d, Bdiag, _, _ = _A_B(robot, qb, pb)
+    _check_singular(robot, qb, d, Bdiag)
+    J = np.linalg.solve(d, Bdiag[:, :, None] * np.eye(3)[None])
+    return _unbatch(J, single)
+
+
+def jacob_dot(robot: DeltaRobot, q, qd, p=None) -> np.ndarray:
+    """Time derivative of the Jacobian, dJ/dt (m/(rad s)); shape (3, 3) or (N, 3, 3).
+
+    dJ/dt = A^-1 (dB/dt - dA/dt J), linear in qd (rad/s). The J-dot-theta-dot
+    term of p_ddot = J theta_ddot + Jdot theta_dot is ``jacob_dot(q, qd) @ qd``.
+    """
+    qb, single = as_batch(q, 'q')
+    qdb, _ = as_batch(qd, 'qd')
+    if qdb.shape != qb.shape:
+        raise ValueError(f'q and qd must have the same shape, got {qb.shape} and {qdb.shape}')
+    pb = fkine(robot, qb) if p is None else as_batch(p, 'p')[0]
+    d, Bdiag, dC1, dC2 = _A_B(robot, qb, pb)
+    _check_singular(robot, qb, d, Bdiag)
+    eye = np.eye(3)[None]
+    J = np.linalg.solve(d, Bdiag[:, :, None] * eye)
+    pd = np.einsum('nij,nj->ni', J, qdb)
+    dd = pd[:, None, :] - dC1 * qdb[:, :, None]                        # d_i dot
+    Bdot = np.einsum('nik,nik->ni', dd, dC1) + np.einsum('nik,nik->ni', d, dC2) * qdb
+    rhs = Bdot[:, :, None] * eye - np.einsum('nik,nkj->nij', dd, J)
+    Jd = np.linalg.solve(d, rhs)
+    return _unbatch(Jd, single)
+
+
+def jacob_dot_qd(robot: DeltaRobot, q, qd, p=None) -> np.ndarray:
+    """The term dJ/dt theta_dot (m/s^2) of the platform acceleration; (3,) or (N, 3)."""
+    qb, single = as_batch(q, 'q')
+    qdb, _ = as_batch(qd, 'qd')
+    Jd = jacob_dot(robot, qb, qdb, p)
+    return _unbatch(np.einsum('nij,nj->ni', Jd, qdb), single)
+
+
+def condition_number(robot: DeltaRobot, q) -> np.ndarray:
+    """2-norm condition number of J at q; scalar or shape (N,)."""
+    J = jacob(robot, q)
+    return np.linalg.cond(J)
