@@ -1,0 +1,32 @@
+"""Names of the ROS graph: topics, nodes, parameters. Defined here once.
+
+Plain strings, no ROS import, so that the pure modules, the nodes, the
+recorder, bringup and the tests all agree on them.
+"""
+
+# Topics (absolute; remap in a namespace with the usual ROS arguments)
+JOINT_STATES = '/joint_states'                      # sensor_msgs/JointState, plant -> controller
+EFFORT_COMMANDS = '/effort_controller/commands'     # std_msgs/Float64MultiArray, controller -> plant
+REFERENCE = '/delta/reference'                      # delta_msgs/TrackingReference
+CONTROLLER_STATE = '/delta/controller_state'        # delta_msgs/ControllerState
+GROUND_TRUTH = '/delta/ground_truth'                # delta_msgs/PlantGroundTruth
+CLOCK = '/clock'                                    # rosgraph_msgs/Clock
+
+# Node names
+PLANT_NODE = 'delta_plant'
+CONTROLLER_NODE = 'delta_controller'
+TRAJECTORY_NODE = 'delta_trajectory'
+RECORDER_NODE = 'delta_recorder'
+
+# Message type names as rosbag2 / ROS 2 spell them
+TOPIC_TYPES = {
+    JOINT_STATES: 'sensor_msgs/msg/JointState',
+    EFFORT_COMMANDS: 'std_msgs/msg/Float64MultiArray',
+    REFERENCE: 'delta_msgs/msg/TrackingReference',
+    CONTROLLER_STATE: 'delta_msgs/msg/ControllerState',
+    GROUND_TRUTH: 'delta_msgs/msg/PlantGroundTruth',
+    CLOCK: 'rosgraph_msgs/msg/Clock',
+}
+
+CONTROLLER_TYPES = ('pd', 'smc', 'fosmc')
+SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
