@@ -36,8 +36,8 @@ import math
 
 import numpy as np
 
-from .kinematics import (_A_B, _check_singular, _unbatch, as_batch, chain_frames,
-                         elbow_centres, fkine, jacob, jacob_dot)
+from .kinematics import (SINGULAR_TOL, SingularityError, WorkspaceError, _unbatch, as_batch,
+                         chain_frames, differential_kinematics, jacob)
 from .robot import DeltaRobot
 
 
@@ -123,8 +123,7 @@ class DeltaDynamics:
         """C(theta, theta_dot) = m_t J^T dJ/dt, kg m^2/s: (3, 3) or (N, 3, 3)."""
         qb, single = as_batch(q, 'q')
         qdb, _ = as_batch(qd, 'qd')
-        J = jacob(self.robot, qb)
-        Jd = jacob_dot(self.robot, qb, qdb)
+        _, J, Jd, _, _ = differential_kinematics(self.robot, qb, qdb)
         return _unbatch(self.params.platform_mass * np.einsum('nki,nkj->nij', J, Jd), single)
 
     def gravload(self, q) -> np.ndarray:
@@ -152,8 +151,7 @@ class DeltaDynamics:
         qddb, _ = as_batch(qdd, 'qdd')
         P = self.params
         mt = P.platform_mass + payload
-        J = jacob(self.robot, qb)
-        Jd = jacob_dot(self.robot, qb, qdb)
+        _, J, Jd, _, _ = differential_kinematics(self.robot, qb, qdb)
         pdd = np.einsum('nij,nj->ni', J, qddb) + np.einsum('nij,nj->ni', Jd, qdb)
         force = mt * pdd
         force[:, 2] += mt * P.gravity
@@ -187,11 +185,7 @@ class DeltaDynamics:
         qb, single = as_batch(q, 'q')
         qdb, _ = as_batch(qd, 'qd')
         qddb, _ = as_batch(qdd, 'qdd')
-        p = fkine(self.robot, qb)
-        d, Bdiag, _, _ = _A_B(self.robot, qb, p)
-        _check_singular(self.robot, qb, d, Bdiag)
-        J = np.linalg.solve(d, Bdiag[:, :, None] * np.eye(3)[None])
-        Jd = jacob_dot(self.robot, qb, qdb, p)
+        _, J, Jd, d, _ = differential_kinematics(self.robot, qb, qdb)
         mt = self.params.platform_mass + payload
         w = mt * (np.einsum('nij,nj->ni', J, qddb) + np.einsum('nij,nj->ni', Jd, qdb))
         w[:, 2] += mt * self.params.gravity
@@ -210,8 +204,7 @@ class DeltaDynamics:
         qdb, _ = as_batch(qd, 'qd')
         qddb, _ = as_batch(qdd, 'qdd')
         lam = self.lagrange_multipliers(qb, qdb, qddb, payload, f_ext)
-        p = fkine(self.robot, qb)
-        _, Bdiag, _, _ = _A_B(self.robot, qb, p)
+        _, _, _, _, Bdiag = differential_kinematics(self.robot, qb)
         P = self.params
         tau = (P.arm_inertia * qddb - P.gravity_moment * np.cos(qb) + self.friction(qdb)
                - 2.0 * lam * Bdiag)
@@ -252,70 +245,115 @@ def _inv3(m):
 
 
 def _terms(model: DeltaDynamics, q, qd) -> ModelTerms:
-    from .kinematics import SINGULAR_TOL, SingularityError, WorkspaceError
+    # Written out by hand in plain floats: for one sample this is ~5x faster
+    # than numpy on 3x3 arrays (see scripts/bench.py). Same construction as
+    # kinematics.fkine / jacob / jacob_dot, tested against them.
     robot = model.robot
     P = model.params
     a, b, c = robot.upper_arm_length, robot.lower_arm_length, robot.c
     sin, cos, sqrt = math.sin, math.cos, math.sqrt
     q0, q1, q2 = float(q[0]), float(q[1]), float(q[2])
     w0, w1, w2 = float(qd[0]), float(qd[1]), float(qd[2])
-    if not all(map(math.isfinite, (q0, q1, q2, w0, w1, w2))):
+    if not math.isfinite(q0 + q1 + q2 + w0 + w1 + w2):
         raise ValueError(f'q and qd must be finite, got q={list(q)}, qd={list(qd)}')
-    s = (sin(q0), sin(q1), sin(q2))
-    co = (cos(q0), cos(q1), cos(q2))
-    u = model._u
-    Cc = [((c + a * co[k]) * u[k][0], (c + a * co[k]) * u[k][1], -a * s[k]) for k in range(3)]
-    # trilateration (same construction as kinematics.fkine)
-    c1, c2, c3 = Cc
-    ex = (c2[0] - c1[0], c2[1] - c1[1], c2[2] - c1[2])
-    dd = sqrt(ex[0] ** 2 + ex[1] ** 2 + ex[2] ** 2)
-    ex = (ex[0] / dd, ex[1] / dd, ex[2] / dd)
-    t = (c3[0] - c1[0], c3[1] - c1[1], c3[2] - c1[2])
-    ii = ex[0] * t[0] + ex[1] * t[1] + ex[2] * t[2]
-    ey = (t[0] - ii * ex[0], t[1] - ii * ex[1], t[2] - ii * ex[2])
-    jj = sqrt(ey[0] ** 2 + ey[1] ** 2 + ey[2] ** 2)
+    (u0x, u0y, _), (u1x, u1y, _), (u2x, u2y, _) = model._u
+    s0, s1, s2 = sin(q0), sin(q1), sin(q2)
+    k0, k1, k2 = cos(q0), cos(q1), cos(q2)
+    r0, r1, r2 = c + a * k0, c + a * k1, c + a * k2
+    # folded elbows C_i
+    c0x, c0y, c0z = r0 * u0x, r0 * u0y, -a * s0
+    c1x, c1y, c1z = r1 * u1x, r1 * u1y, -a * s1
+    c2x, c2y, c2z = r2 * u2x, r2 * u2y, -a * s2
+    # trilateration
+    ex, ey_, ez_ = c1x - c0x, c1y - c0y, c1z - c0z
+    dd = sqrt(ex * ex + ey_ * ey_ + ez_ * ez_)
+    ex, ey_, ez_ = ex / dd, ey_ / dd, ez_ / dd
+    tx, ty, tz = c2x - c0x, c2y - c0y, c2z - c0z
+    ii = ex * tx + ey_ * ty + ez_ * tz
+    fx, fy, fz = tx - ii * ex, ty - ii * ey_, tz - ii * ez_
+    jj = sqrt(fx * fx + fy * fy + fz * fz)
     if jj < 1e-9:
         raise SingularityError(f'joint angles {[q0, q1, q2]} rad put the three elbows on a line',
                                point=(q0, q1, q2))
-    ey = (ey[0] / jj, ey[1] / jj, ey[2] / jj)
-    ez = (ex[1] * ey[2] - ex[2] * ey[1], ex[2] * ey[0] - ex[0] * ey[2], ex[0] * ey[1] - ex[1] * ey[0])
+    fx, fy, fz = fx / jj, fy / jj, fz / jj
+    gx, gy, gz = ey_ * fz - ez_ * fy, ez_ * fx - ex * fz, ex * fy - ey_ * fx
     xs = 0.5 * dd
     ys = (ii * ii + jj * jj - 2.0 * ii * xs) / (2.0 * jj)
     h2 = b * b - xs * xs - ys * ys
     if h2 <= 0.0:
         raise WorkspaceError(f'joint angles {[q0, q1, q2]} rad cannot close the loops', point=(q0, q1, q2))
-    h = sqrt(h2) * (-1.0 if ez[2] > 0.0 else 1.0)
-    p = tuple(c1[k] + xs * ex[k] + ys * ey[k] + h * ez[k] for k in range(3))
-    # Jacobian J = A^-1 diag(B)
-    d = [(p[0] - Cc[k][0], p[1] - Cc[k][1], p[2] - Cc[k][2]) for k in range(3)]
-    dC1 = [(-a * s[k] * u[k][0], -a * s[k] * u[k][1], -a * co[k]) for k in range(3)]
-    dC2 = [(-a * co[k] * u[k][0], -a * co[k] * u[k][1], a * s[k]) for k in range(3)]
-    B = [d[k][0] * dC1[k][0] + d[k][1] * dC1[k][1] + d[k][2] * dC1[k][2] for k in range(3)]
-    Ai, det = _inv3(d)
-    for k in range(3):
-        if abs(B[k]) / (a * b) < SINGULAR_TOL:
-            raise SingularityError(f'joint angles {[q0, q1, q2]} rad: chain {k + 1} is at a serial singularity',
-                                   point=(q0, q1, q2), chain=k + 1)
-    if abs(det) / b ** 3 < SINGULAR_TOL:
+    h = -sqrt(h2) if gz > 0.0 else sqrt(h2)
+    px = c0x + xs * ex + ys * fx + h * gx
+    py = c0y + xs * ey_ + ys * fy + h * gy
+    pz = c0z + xs * ez_ + ys * fz + h * gz
+    # rows d_i = p - C_i; C_i' and C_i''
+    d0x, d0y, d0z = px - c0x, py - c0y, pz - c0z
+    d1x, d1y, d1z = px - c1x, py - c1y, pz - c1z
+    d2x, d2y, d2z = px - c2x, py - c2y, pz - c2z
+    e0x, e0y, e0z = -a * s0 * u0x, -a * s0 * u0y, -a * k0
+    e1x, e1y, e1z = -a * s1 * u1x, -a * s1 * u1y, -a * k1
+    e2x, e2y, e2z = -a * s2 * u2x, -a * s2 * u2y, -a * k2
+    B0 = d0x * e0x + d0y * e0y + d0z * e0z
+    B1 = d1x * e1x + d1y * e1y + d1z * e1z
+    B2 = d2x * e2x + d2y * e2y + d2z * e2z
+    # A^-1 by cofactors (A rows d_i)
+    A00, A01, A02 = d1y * d2z - d1z * d2y, d0z * d2y - d0y * d2z, d0y * d1z - d0z * d1y
+    A10, A11, A12 = d1z * d2x - d1x * d2z, d0x * d2z - d0z * d2x, d0z * d1x - d0x * d1z
+    A20, A21, A22 = d1x * d2y - d1y * d2x, d0y * d2x - d0x * d2y, d0x * d1y - d0y * d1x
+    det = d0x * A00 + d0y * A10 + d0z * A20
+    ab = a * b
+    if abs(B0) < SINGULAR_TOL * ab or abs(B1) < SINGULAR_TOL * ab or abs(B2) < SINGULAR_TOL * ab:
+        chain = 1 + [abs(B0), abs(B1), abs(B2)].index(min(abs(B0), abs(B1), abs(B2)))
+        raise SingularityError(f'joint angles {[q0, q1, q2]} rad: chain {chain} is at a serial singularity',
+                               point=(q0, q1, q2), chain=chain)
+    if abs(det) < SINGULAR_TOL * b ** 3:
         raise SingularityError(f'joint angles {[q0, q1, q2]} rad: parallel singularity', point=(q0, q1, q2))
-    J = tuple(tuple(Ai[r][k] * B[k] for k in range(3)) for r in range(3))
-    w = (w0, w1, w2)
-    pd = tuple(J[r][0] * w0 + J[r][1] * w1 + J[r][2] * w2 for r in range(3))
-    ddot = [(pd[0] - dC1[k][0] * w[k], pd[1] - dC1[k][1] * w[k], pd[2] - dC1[k][2] * w[k]) for k in range(3)]
-    Bd = [ddot[k][0] * dC1[k][0] + ddot[k][1] * dC1[k][1] + ddot[k][2] * dC1[k][2]
-          + (d[k][0] * dC2[k][0] + d[k][1] * dC2[k][1] + d[k][2] * dC2[k][2]) * w[k] for k in range(3)]
-    # rhs = diag(Bd) - Adot J, with Adot rows ddot_k
-    rhs = [[(Bd[k] if k == j else 0.0) - (ddot[k][0] * J[0][j] + ddot[k][1] * J[1][j] + ddot[k][2] * J[2][j])
-            for j in range(3)] for k in range(3)]
-    Jd = tuple(tuple(Ai[r][0] * rhs[0][j] + Ai[r][1] * rhs[1][j] + Ai[r][2] * rhs[2][j] for j in range(3))
-               for r in range(3))
+    inv = 1.0 / det
+    A00, A01, A02, A10, A11, A12, A20, A21, A22 = (A00 * inv, A01 * inv, A02 * inv, A10 * inv, A11 * inv,
+                                                   A12 * inv, A20 * inv, A21 * inv, A22 * inv)
+    J00, J01, J02 = A00 * B0, A01 * B1, A02 * B2
+    J10, J11, J12 = A10 * B0, A11 * B1, A12 * B2
+    J20, J21, J22 = A20 * B0, A21 * B1, A22 * B2
+    vx = J00 * w0 + J01 * w1 + J02 * w2
+    vy = J10 * w0 + J11 * w1 + J12 * w2
+    vz = J20 * w0 + J21 * w1 + J22 * w2
+    # d_i dot = p dot - C_i' w_i ; B_i dot = d_i dot . C_i' + d_i . C_i'' w_i
+    g0x, g0y, g0z = vx - e0x * w0, vy - e0y * w0, vz - e0z * w0
+    g1x, g1y, g1z = vx - e1x * w1, vy - e1y * w1, vz - e1z * w1
+    g2x, g2y, g2z = vx - e2x * w2, vy - e2y * w2, vz - e2z * w2
+    Bd0 = g0x * e0x + g0y * e0y + g0z * e0z + (-d0x * k0 * u0x - d0y * k0 * u0y + d0z * s0) * a * w0
+    Bd1 = g1x * e1x + g1y * e1y + g1z * e1z + (-d1x * k1 * u1x - d1y * k1 * u1y + d1z * s1) * a * w1
+    Bd2 = g2x * e2x + g2y * e2y + g2z * e2z + (-d2x * k2 * u2x - d2y * k2 * u2y + d2z * s2) * a * w2
+    # rhs = diag(Bd) - Adot J (Adot rows g_i); Jdot = A^-1 rhs
+    R00 = Bd0 - (g0x * J00 + g0y * J10 + g0z * J20)
+    R01 = -(g0x * J01 + g0y * J11 + g0z * J21)
+    R02 = -(g0x * J02 + g0y * J12 + g0z * J22)
+    R10 = -(g1x * J00 + g1y * J10 + g1z * J20)
+    R11 = Bd1 - (g1x * J01 + g1y * J11 + g1z * J21)
+    R12 = -(g1x * J02 + g1y * J12 + g1z * J22)
+    R20 = -(g2x * J00 + g2y * J10 + g2z * J20)
+    R21 = -(g2x * J01 + g2y * J11 + g2z * J21)
+    R22 = Bd2 - (g2x * J02 + g2y * J12 + g2z * J22)
+    D00, D01, D02 = A00 * R00 + A01 * R10 + A02 * R20, A00 * R01 + A01 * R11 + A02 * R21, A00 * R02 + A01 * R12 + A02 * R22
+    D10, D11, D12 = A10 * R00 + A11 * R10 + A12 * R20, A10 * R01 + A11 * R11 + A12 * R21, A10 * R02 + A11 * R12 + A12 * R22
+    D20, D21, D22 = A20 * R00 + A21 * R10 + A22 * R20, A20 * R01 + A21 * R11 + A22 * R21, A20 * R02 + A21 * R12 + A22 * R22
     mt, Ia = P.platform_mass, P.arm_inertia
-    M = tuple(tuple(mt * (J[0][i] * J[0][j] + J[1][i] * J[1][j] + J[2][i] * J[2][j]) + (Ia if i == j else 0.0)
-                    for j in range(3)) for i in range(3))
-    C = tuple(tuple(mt * (J[0][i] * Jd[0][j] + J[1][i] * Jd[1][j] + J[2][i] * Jd[2][j]) for j in range(3))
-              for i in range(3))
-    gm, g = P.gravity_moment, P.gravity
-    G = tuple(-gm * co[i] + mt * g * J[2][i] for i in range(3))
+    M01 = mt * (J00 * J01 + J10 * J11 + J20 * J21)
+    M02 = mt * (J00 * J02 + J10 * J12 + J20 * J22)
+    M12 = mt * (J01 * J02 + J11 * J12 + J21 * J22)
+    M = ((Ia + mt * (J00 * J00 + J10 * J10 + J20 * J20), M01, M02),
+         (M01, Ia + mt * (J01 * J01 + J11 * J11 + J21 * J21), M12),
+         (M02, M12, Ia + mt * (J02 * J02 + J12 * J12 + J22 * J22)))
+    C = ((mt * (J00 * D00 + J10 * D10 + J20 * D20), mt * (J00 * D01 + J10 * D11 + J20 * D21),
+          mt * (J00 * D02 + J10 * D12 + J20 * D22)),
+         (mt * (J01 * D00 + J11 * D10 + J21 * D20), mt * (J01 * D01 + J11 * D11 + J21 * D21),
+          mt * (J01 * D02 + J11 * D12 + J21 * D22)),
+         (mt * (J02 * D00 + J12 * D10 + J22 * D20), mt * (J02 * D01 + J12 * D11 + J22 * D21),
+          mt * (J02 * D02 + J12 * D12 + J22 * D22)))
+    gm, mg = P.gravity_moment, P.platform_mass * P.gravity
+    G = (-gm * k0 + mg * J20, -gm * k1 + mg * J21, -gm * k2 + mg * J22)
     fv, fc = P.viscous, P.coulomb
-    F = tuple(fv * wi + (fc * math.copysign(1.0, wi) if wi != 0.0 else 0.0) for wi in w)
-    return ModelTerms(p, pd, J, Jd, M, C, G, F)
+    F = (fv * w0 + (math.copysign(fc, w0) if w0 else 0.0), fv * w1 + (math.copysign(fc, w1) if w1 else 0.0),
+         fv * w2 + (math.copysign(fc, w2) if w2 else 0.0))
+    return ModelTerms((px, py, pz), (vx, vy, vz), ((J00, J01, J02), (J10, J11, J12), (J20, J21, J22)),
+                      ((D00, D01, D02), (D10, D11, D12), (D20, D21, D22)), M, C, G, F)

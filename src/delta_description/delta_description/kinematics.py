@@ -220,6 +220,37 @@ def _check_singular(robot: DeltaRobot, qb: np.ndarray, d: np.ndarray, Bdiag: np.
                                f'(lower arms coplanar, det = {det[n]:.2e})', point=qb[n])
 
 
+def _inv_rows(d: np.ndarray) -> np.ndarray:
+    """Inverse of a batch of 3x3 matrices (N, 3, 3) by cofactors: faster than solve for 3x3."""
+    r0, r1, r2 = d[:, 0], d[:, 1], d[:, 2]
+    cof = np.stack([np.cross(r1, r2), np.cross(r2, r0), np.cross(r0, r1)], axis=2)  # columns
+    det = np.einsum('nk,nk->n', r0, cof[:, :, 0])
+    return cof / det[:, None, None]
+
+
+def differential_kinematics(robot: DeltaRobot, qb: np.ndarray, qdb: np.ndarray | None = None,
+                            pb: np.ndarray | None = None):
+    """p, J and (when qd is given) dJ/dt for a batch, sharing the work; checks singularity.
+
+    Returns ``(p, J, Jdot_or_None, d, Bdiag)`` with shapes (N,3), (N,3,3), (N,3,3).
+    """
+    if pb is None:
+        pb = fkine(robot, qb)
+    d, Bdiag, dC1, dC2 = _A_B(robot, qb, pb)
+    _check_singular(robot, qb, d, Bdiag)
+    Ainv = _inv_rows(d)
+    J = Ainv * Bdiag[:, None, :]
+    if qdb is None:
+        return pb, J, None, d, Bdiag
+    pd = np.einsum('nij,nj->ni', J, qdb)
+    dd = pd[:, None, :] - dC1 * qdb[:, :, None]                        # d_i dot
+    Bdot = np.einsum('nik,nik->ni', dd, dC1) + np.einsum('nik,nik->ni', d, dC2) * qdb
+    rhs = -np.einsum('nik,nkj->nij', dd, J)
+    rhs[:, [0, 1, 2], [0, 1, 2]] += Bdot
+    Jd = np.einsum('nik,nkj->nij', Ainv, rhs)
+    return pb, J, Jd, d, Bdiag
+
+
 def jacob(robot: DeltaRobot, q, p=None) -> np.ndarray:
     """Jacobian J (m/rad) with p_dot = J theta_dot; shape (3, 3) or (N, 3, 3).
 
@@ -227,10 +258,8 @@ def jacob(robot: DeltaRobot, q, p=None) -> np.ndarray:
     Raises :class:`SingularityError` at serial or parallel singularities.
     """
     qb, single = as_batch(q, 'q')
-    pb = fkine(robot, qb) if p is None else as_batch(p, 'p')[0]
-    d, Bdiag, _, _ = _A_B(robot, qb, pb)
-    _check_singular(robot, qb, d, Bdiag)
-    J = np.linalg.solve(d, Bdiag[:, :, None] * np.eye(3)[None])
+    pb = None if p is None else as_batch(p, 'p')[0]
+    J = differential_kinematics(robot, qb, None, pb)[1]
     return _unbatch(J, single)
 
 
@@ -244,16 +273,8 @@ def jacob_dot(robot: DeltaRobot, q, qd, p=None) -> np.ndarray:
     qdb, _ = as_batch(qd, 'qd')
     if qdb.shape != qb.shape:
         raise ValueError(f'q and qd must have the same shape, got {qb.shape} and {qdb.shape}')
-    pb = fkine(robot, qb) if p is None else as_batch(p, 'p')[0]
-    d, Bdiag, dC1, dC2 = _A_B(robot, qb, pb)
-    _check_singular(robot, qb, d, Bdiag)
-    eye = np.eye(3)[None]
-    J = np.linalg.solve(d, Bdiag[:, :, None] * eye)
-    pd = np.einsum('nij,nj->ni', J, qdb)
-    dd = pd[:, None, :] - dC1 * qdb[:, :, None]                        # d_i dot
-    Bdot = np.einsum('nik,nik->ni', dd, dC1) + np.einsum('nik,nik->ni', d, dC2) * qdb
-    rhs = Bdot[:, :, None] * eye - np.einsum('nik,nkj->nij', dd, J)
-    Jd = np.linalg.solve(d, rhs)
+    pb = None if p is None else as_batch(p, 'p')[0]
+    Jd = differential_kinematics(robot, qb, qdb, pb)[2]
     return _unbatch(Jd, single)
 
 

@@ -38,7 +38,7 @@ from __future__ import annotations
 import numpy as np
 
 from .dynamics import DeltaDynamics, LumpedParameters
-from .kinematics import as_batch, fkine, jacob, jacob_dot
+from .kinematics import as_batch, differential_kinematics
 from .robot import DeltaRobot
 
 PAPER_PARAMETER_NAMES = tuple(f'X{k}' for k in range(1, 15))
@@ -110,9 +110,7 @@ def physical_regressor(robot: DeltaRobot, q, qd, qdd) -> np.ndarray:
     qb, single = as_batch(q, 'q')
     qdb, _ = as_batch(qd, 'qd')
     qddb, _ = as_batch(qdd, 'qdd')
-    p = fkine(robot, qb)
-    J = jacob(robot, qb, p)
-    Jd = jacob_dot(robot, qb, qdb, p)
+    _, J, Jd, _, _ = differential_kinematics(robot, qb, qdb)
     acc = np.einsum('nij,nj->ni', J, qddb) + np.einsum('nij,nj->ni', Jd, qdb)
     acc[:, 2] += robot.gravity
     Y = np.empty((qb.shape[0], 3, 5))

@@ -1,0 +1,168 @@
+"""Start ROS 2 nodes as child processes on a private domain, and always stop them.
+
+No rclpy import here (graph discovery lives in :mod:`.graph`). Used by
+``scripts/bringup.py`` and by the test fixtures.
+
+Isolation: every :class:`ProcessGroup` runs its children with its own
+``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless told
+otherwise. Domain ids are reserved with a lock file per id so that parallel
+runs on one machine never share a domain. Children get their own session, so
+that a stop reaches everything they spawned (the ROS wheels re-exec Python once
+at start-up); only processes this group started are ever signalled.
+"""
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import fcntl
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from typing import Iterator, Sequence
+
+LOCK_DIR = pathlib.Path(tempfile.gettempdir()) / 'delta_ros_domains'
+DOMAIN_RANGE = range(1, 102)  # 0 is everybody's default; 101 is the last valid id
+
+
+@contextlib.contextmanager
+def reserve_domain_id(preferred: int | None = None) -> Iterator[int]:
+    """Hold an exclusive lock on a ROS_DOMAIN_ID for the duration of the block."""
+    LOCK_DIR.mkdir(exist_ok=True)
+    candidates = list(DOMAIN_RANGE)
+    if preferred is not None:
+        if preferred not in range(0, 102):
+            raise ValueError(f'ROS_DOMAIN_ID must be in 0..101, got {preferred}')
+        candidates = [preferred]
+    else:
+        start = os.getpid() % len(candidates)
+        candidates = candidates[start:] + candidates[:start]
+    for domain in candidates:
+        fh = open(LOCK_DIR / f'{domain}.lock', 'w')
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            fh.close()
+            continue
+        try:
+            yield domain
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+            fh.close()
+        return
+    raise RuntimeError(f'no free ROS_DOMAIN_ID among {candidates[0]}..{candidates[-1]} '
+                       f'(locks in {LOCK_DIR})')
+
+
+def ros_environment(domain_id: int, localhost_only: bool = True) -> dict[str, str]:
+    """Environment for a child node: this process's plus the isolation variables."""
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    if localhost_only:
+        env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('PYTHONUNBUFFERED', '1')
+    return env
+
+
+@dataclasses.dataclass
+class ChildProcess:
+    """One started node: its name, process and log file."""
+
+    name: str
+    popen: subprocess.Popen
+    log_path: pathlib.Path
+
+    @property
+    def pid(self) -> int:
+        return self.popen.pid
+
+    def alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def log_tail(self, lines: int = 20) -> str:
+        try:
+            text = self.log_path.read_text(errors='replace')
+        except OSError:
+            return ''
+        return '\n'.join(text.splitlines()[-lines:])
+
+
+class ProcessGroup:
+    """Children started with one environment; :meth:`stop_all` ends every one of them."""
+
+    def __init__(self, domain_id: int, log_dir: str | os.PathLike, localhost_only: bool = True):
+        self.domain_id = domain_id
+        self.env = ros_environment(domain_id, localhost_only)
+        self.log_dir = pathlib.Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.children: list[ChildProcess] = []
+
+    def start(self, name: str, argv: Sequence[str], extra_env: dict[str, str] | None = None) -> ChildProcess:
+        """Start ``argv`` (a list; the first item may be ``sys.executable``) as node ``name``."""
+        env = dict(self.env)
+        if extra_env:
+            env.update(extra_env)
+        log_path = self.log_dir / f'{name}.log'
+        log = open(log_path, 'wb')
+        try:
+            popen = subprocess.Popen(list(argv), stdout=log, stderr=subprocess.STDOUT, env=env,
+                                     stdin=subprocess.DEVNULL, start_new_session=True)
+        finally:
+            log.close()
+        child = ChildProcess(name, popen, log_path)
+        self.children.append(child)
+        return child
+
+    def start_module(self, name: str, module: str, args: Sequence[str] = ()) -> ChildProcess:
+        """Start ``python -m module args`` with this interpreter."""
+        return self.start(name, [sys.executable, '-m', module, *args])
+
+    def failed(self) -> list[ChildProcess]:
+        """Children that exited with a non-zero status (or by a signal)."""
+        return [c for c in self.children if c.popen.poll() not in (None, 0)]
+
+    def exited(self) -> list[ChildProcess]:
+        return [c for c in self.children if c.popen.poll() is not None]
+
+    def stop_all(self, timeout: float = 5.0) -> dict[str, int | None]:
+        """SIGINT every live child (their session), then SIGKILL what is left after ``timeout`` s.
+
+        Returns name -> exit status. Only the sessions of children this group
+        started are signalled.
+        """
+        for child in self.children:
+            if child.alive():
+                _signal_session(child.popen, signal.SIGINT)
+        deadline = time.monotonic() + timeout
+        for child in self.children:
+            remaining = max(0.0, deadline - time.monotonic())
+            try:
+                child.popen.wait(remaining)
+            except subprocess.TimeoutExpired:
+                _signal_session(child.popen, signal.SIGKILL)
+                child.popen.wait()
+        # grandchildren left in a child's session (none expected): end them too
+        for child in self.children:
+            _signal_session(child.popen, signal.SIGKILL)
+        return {c.name: c.popen.returncode for c in self.children}
+
+
+def _signal_session(popen: subprocess.Popen, sig: int) -> None:
+    # start_new_session=True made the child the leader of a process group with pgid == pid
+    try:
+        os.killpg(popen.pid, sig)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
+def pid_alive(pid: int) -> bool:
+    """True if a process with this pid exists and is not a zombie."""
+    try:
+        with open(f'/proc/{pid}/stat') as fh:
+            state = fh.read().rsplit(')', 1)[1].split()[0]
+        return state != 'Z'
+    except (FileNotFoundError, IndexError):
+        return False

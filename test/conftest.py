@@ -1,0 +1,64 @@
+"""Shared fixtures.
+
+``ros_graph``: a private ROS domain (reserved by lock, localhost-only
+discovery), a ProcessGroup that starts nodes as separate processes, and an
+rclpy node in this process for talking to them. Teardown stops every child it
+started, also when the test failed, and fails the test if any is left alive.
+"""
+import os
+import pathlib
+import sys
+
+import pytest
+
+os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+TEST_NODES = pathlib.Path(__file__).resolve().parent / 'nodes'
+
+
+class RosGraph:
+    """What a ROS test gets: the domain, the process group and a local node."""
+
+    def __init__(self, domain_id, group, context, node):
+        self.domain_id = domain_id
+        self.group = group
+        self.context = context
+        self.node = node
+
+    def start_script(self, name, script, *args):
+        return self.group.start(name, [sys.executable, str(script), *map(str, args)])
+
+    def start_module(self, name, module, *args):
+        return self.group.start_module(name, module, list(map(str, args)))
+
+    def wait_for_nodes(self, *names, timeout=30.0):
+        from delta_bringup.graph import wait_for_nodes
+
+        def abort():
+            dead = self.group.exited()
+            if dead:
+                return '; '.join(f'{c.name} exited with {c.popen.returncode}:\n{c.log_tail()}' for c in dead)
+            return None
+        wait_for_nodes(self.node, names, timeout=timeout, abort=abort)
+
+
+@pytest.fixture
+def ros_graph(tmp_path):
+    import rclpy
+
+    from delta_bringup.processes import ProcessGroup, pid_alive, reserve_domain_id
+
+    with reserve_domain_id() as domain:
+        group = ProcessGroup(domain, tmp_path / 'logs')
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain)
+        node = rclpy.create_node('delta_test_client', context=context)
+        try:
+            yield RosGraph(domain, group, context, node)
+        finally:
+            node.destroy_node()
+            rclpy.shutdown(context=context)
+            group.stop_all()
+            left = [c.name for c in group.children if pid_alive(c.pid)]
+            assert not left, f'processes left behind: {left}'

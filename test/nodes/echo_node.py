@@ -1,0 +1,39 @@
+"""Test helper node: echoes delta_msgs messages from one topic to another.
+
+/echo_in/<kind> -> /echo_out/<kind> for kind in reference, controller_state,
+ground_truth. Used to prove the custom messages cross process boundaries.
+"""
+import rclpy
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
+
+KINDS = {'reference': TrackingReference, 'controller_state': ControllerState,
+         'ground_truth': PlantGroundTruth}
+
+
+class Echo(Node):
+    def __init__(self):
+        super().__init__('delta_test_echo')
+        self._pubs = {}
+        for kind, msg_type in KINDS.items():
+            pub = self.create_publisher(msg_type, f'/echo_out/{kind}', 10)
+            self._pubs[kind] = pub
+            self.create_subscription(msg_type, f'/echo_in/{kind}', pub.publish, 10)
+
+
+def main():
+    rclpy.init()
+    node = Echo()
+    try:
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,172 @@
+"""Foundation: custom messages across processes and through bags; the harness cleans up."""
+import pathlib
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
+
+from conftest import REPO, TEST_NODES
+
+pytestmark = pytest.mark.ros
+
+
+def filled_messages():
+    ref = TrackingReference()
+    ref.header.stamp.sec, ref.header.stamp.nanosec = 5, 250_000_000
+    ref.header.frame_id = 'delta_base'
+    ref.trajectory_name = 'spiral1'
+    ref.joint_position = [0.25, 0.26, 0.27]
+    ref.joint_velocity = [0.1, -0.2, 0.3]
+    ref.joint_acceleration = [1.0, 2.0, -3.0]
+    ref.ee_position = [0.0, 0.001, -0.285]
+    ref.ee_velocity = [0.0, 0.075, 0.0]
+    ref.ee_acceleration = [-0.07, 0.0, 0.0]
+    st = ControllerState()
+    st.header.stamp.sec = 7
+    st.controller_type = 'fosmc'
+    st.error = [1e-3, -2e-3, 3e-3]
+    st.sliding_surface = [0.5, 0.6, 0.7]
+    st.fractional_term = [0.01, 0.02, 0.03]
+    st.effort = [-0.3, 15.0, -15.0]
+    st.saturated = [False, True, True]
+    st.dropped_state = 4
+    gt = PlantGroundTruth()
+    gt.header.stamp.nanosec = 1_000_000
+    gt.joint_position = [0.25, 0.25, 0.25]
+    gt.disturbance_torque = [6.8, 6.8, 6.8]
+    gt.payload_mass = 0.5
+    gt.loop_closure_error = 1.3e-7
+    return {'reference': ref, 'controller_state': st, 'ground_truth': gt}
+
+
+def assert_same(a, b):
+    for field in a.get_fields_and_field_types():
+        va, vb = getattr(a, field), getattr(b, field)
+        if hasattr(va, 'get_fields_and_field_types'):
+            assert_same(va, vb)
+        elif isinstance(va, np.ndarray) or isinstance(va, list):
+            assert list(va) == list(vb), field
+        else:
+            assert va == vb, field
+
+
+def test_custom_messages_cross_processes(ros_graph):
+    ros_graph.start_script('echo', TEST_NODES / 'echo_node.py')
+    ros_graph.wait_for_nodes('delta_test_echo')
+    node = ros_graph.node
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    sent = filled_messages()
+    received = {}
+    types = {k: type(v) for k, v in sent.items()}
+    pubs = {k: node.create_publisher(types[k], f'/echo_in/{k}', qos) for k in sent}
+    for k in sent:
+        node.create_subscription(types[k], f'/echo_out/{k}', lambda m, k=k: received.setdefault(k, m), qos)
+    from delta_bringup.graph import wait_for_topic
+    for k in sent:
+        wait_for_topic(node, f'/echo_in/{k}', publishers=1, subscribers=1)
+        wait_for_topic(node, f'/echo_out/{k}', publishers=1, subscribers=1)
+    executor = SingleThreadedExecutor(context=ros_graph.context)
+    executor.add_node(node)
+    for k, msg in sent.items():
+        pubs[k].publish(msg)
+    deadline = time.monotonic() + 15.0
+    while len(received) < len(sent) and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.1)
+    executor.remove_node(node)
+    assert set(received) == set(sent)
+    for k in sent:
+        assert_same(sent[k], received[k])
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_custom_messages_through_a_bag_without_ros(tmp_path, storage):
+    from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+
+    from delta_ident.typestore import typestore
+    store = typestore()
+    Ref = store.types['delta_msgs/msg/TrackingReference']
+    Header = store.types['std_msgs/msg/Header']
+    Time = store.types['builtin_interfaces/msg/Time']
+    msg = Ref(header=Header(stamp=Time(sec=3, nanosec=5), frame_id='delta_base'), trajectory_name='spiral2',
+              joint_position=np.array([0.1, 0.2, 0.3]), joint_velocity=np.zeros(3),
+              joint_acceleration=np.ones(3), ee_position=np.array([0.0, 0.0, -0.29]),
+              ee_velocity=np.zeros(3), ee_acceleration=np.zeros(3))
+    path = tmp_path / 'bag'
+    plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
+    with Writer(path, version=9, storage_plugin=plugin) as writer:
+        conn = writer.add_connection('/delta/reference', Ref.__msgtype__, typestore=store)
+        writer.write(conn, 42, store.serialize_cdr(msg, Ref.__msgtype__))
+    with Reader(path) as reader:
+        (conn,) = reader.connections
+        assert conn.msgtype == 'delta_msgs/msg/TrackingReference'
+        # the definition travels with the bag
+        assert 'trajectory_name' in conn.msgdef.data
+        ((_, stamp, raw),) = list(reader.messages())
+        back = store.deserialize_cdr(raw, conn.msgtype)
+    assert stamp == 42 and back.trajectory_name == 'spiral2' and back.header.stamp.nanosec == 5
+    assert np.array_equal(back.joint_position, [0.1, 0.2, 0.3])
+    # and the bytes are what rclpy itself would put on the wire
+    from rclpy.serialization import deserialize_message
+    ros_msg = deserialize_message(raw, TrackingReference)
+    assert list(ros_msg.joint_position) == [0.1, 0.2, 0.3] and ros_msg.header.frame_id == 'delta_base'
+
+
+INNER_FAILING_TEST = '''
+import pathlib, sys
+sys.path.insert(0, {test_dir!r})
+from conftest import *  # noqa: F401,F403  (the ros_graph fixture)
+
+def test_starts_a_node_then_fails(ros_graph):
+    child = ros_graph.start_script('echo', {echo!r})
+    ros_graph.wait_for_nodes('delta_test_echo')
+    pathlib.Path({pidfile!r}).write_text(str(child.pid))
+    raise AssertionError('deliberate failure')
+'''
+
+
+def test_harness_leaves_nothing_behind_when_a_test_fails(tmp_path):
+    from delta_bringup.processes import pid_alive
+    pidfile = tmp_path / 'pid'
+    inner = tmp_path / 'test_inner.py'
+    inner.write_text(INNER_FAILING_TEST.format(test_dir=str(TEST_NODES.parent), echo=str(TEST_NODES / 'echo_node.py'),
+                                               pidfile=str(pidfile)))
+    result = subprocess.run([sys.executable, '-m', 'pytest', '-q', '-p', 'no:cacheprovider', str(inner)],
+                            cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert result.returncode == 1, result.stdout + result.stderr    # the inner test failed ...
+    assert 'deliberate failure' in result.stdout
+    pid = int(pidfile.read_text())                                   # ... after its node was up
+    assert not pid_alive(pid), 'the node of a failed test was left running'
+
+
+def test_harness_stops_nodes_on_success(ros_graph):
+    child = ros_graph.start_script('echo', TEST_NODES / 'echo_node.py')
+    ros_graph.wait_for_nodes('delta_test_echo')
+    assert child.alive()
+    status = ros_graph.group.stop_all()
+    assert status['echo'] == 0 or status['echo'] == -2     # clean exit on SIGINT
+    from delta_bringup.processes import pid_alive
+    assert not pid_alive(child.pid)
+
+
+def test_domain_ids_are_exclusive():
+    from delta_bringup.processes import reserve_domain_id
+    with reserve_domain_id() as a, reserve_domain_id() as b:
+        assert a != b and 1 <= a <= 101 and 1 <= b <= 101
+
+
+def test_package_manifests_are_valid_for_catkin_pkg():
+    from catkin_pkg.package import parse_package
+    names = []
+    for xml in sorted((REPO / 'src').glob('*/package.xml')):
+        pkg = parse_package(xml)
+        pkg.validate()
+        assert pkg.package_format == 3
+        names.append(pkg.name)
+    assert {'delta_description', 'delta_sim', 'delta_control', 'delta_ident', 'delta_msgs'} <= set(names)
