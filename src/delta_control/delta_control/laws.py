@@ -1,0 +1,238 @@
+r"""Computed-torque control laws: PD, SMC and fractional-order SMC (FOSMC).
+
+Notation (all joint vectors shape (3,), SI): :math:`e = \theta - \theta_d` (rad),
+:math:`\dot e = \dot\theta - \dot\theta_d` (rad/s); M, C, G from the law's model
+at the measured :math:`\theta, \dot\theta`; :math:`\tau` in N m, saturated at
+the effort limit (flagged per joint).
+
+**PD** (computed torque, the paper's baseline):
+
+.. math:: \tau = M(\ddot\theta_d - K_d\dot e - K_p e) + C\dot\theta + G
+
+**FOSMC** (paper Eq. 20-23, signs derived for :math:`e = \theta - \theta_d`):
+surface :math:`s = \dot e + D^\alpha e + K_p e` (rad/s), reference velocity
+:math:`\dot\theta_r = \dot\theta_d - D^\alpha e - K_p e`, so that
+:math:`s = \dot\theta - \dot\theta_r`, and
+
+.. math:: \tau = M(\ddot\theta_d - D^{\alpha+1}e - K_p\dot e)
+               + C(\dot\theta_d - D^\alpha e - K_p e) + G - K_s s - \eta\,\mathrm{sw}(s)
+
+With the plant :math:`M\ddot\theta + C\dot\theta + G + \tau_d = \tau` and
+:math:`V = \tfrac12 s^TMs`, the skew symmetry of :math:`\dot M - 2C` gives
+:math:`\dot V = s^T(M\dot s + Cs) = s^T(-K_s s - \eta\,\mathrm{sw}(s) - \tau_d)
+\le -s^TK_ss` whenever :math:`\eta_i \ge |\tau_{d,i}|` and sw = sign. The
+paper's Eq. 22-23 carry + on every feedback term, which is this law for
+:math:`e = \theta_d - \theta`, and the wrong sign (positive feedback) for the
+:math:`e = \theta - \theta_d` it states. See docs/control.md.
+
+**SMC**: the same law with :math:`D^\alpha e \equiv 0` and :math:`K_p = \lambda`.
+
+``sw`` is ``sign`` (the paper), ``sat`` (boundary layer of width phi rad/s)
+or ``tanh`` (tanh(s/phi)).
+
+Laws hold only constants; the changing state (the fractional operator's
+memory) is a :class:`TrackingMemory` that the caller owns and that every law
+updates every tick, so that a switch between laws carries it over.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from .fractional import make_operator
+from .models import JointSpaceModel
+
+SWITCHING = ('sign', 'sat', 'tanh')
+
+
+class GainError(ValueError):
+    """A gain is negative, non-finite, or an option is unknown; the message says which."""
+
+
+def _vec(value, name: str, positive: bool = False) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
+    if not np.all(np.isfinite(arr)):
+        raise GainError(f'{name} must be finite, got {value!r}')
+    if np.any(arr < 0) or (positive and np.any(arr == 0)):
+        raise GainError(f'{name} must be {"> 0" if positive else ">= 0"}, got {value!r}')
+    return arr
+
+
+def switch(s: np.ndarray, kind: str, boundary: float) -> np.ndarray:
+    """sign(s), sat(s/phi) or tanh(s/phi)."""
+    if kind == 'sign':
+        return np.sign(s)
+    if kind == 'sat':
+        return np.clip(s / boundary, -1.0, 1.0)
+    if kind == 'tanh':
+        return np.tanh(s / boundary)
+    raise GainError(f'unknown switching function {kind!r}; valid: {", ".join(SWITCHING)}')
+
+
+@dataclasses.dataclass(frozen=True)
+class LawOutput:
+    tau: np.ndarray            # commanded torque after saturation, N m
+    tau_raw: np.ndarray        # what the law asked for, N m
+    saturated: np.ndarray      # bool per joint
+    e: np.ndarray              # rad
+    edot: np.ndarray           # rad/s
+    s: np.ndarray              # sliding surface, rad/s
+    frac: np.ndarray           # D^alpha e, rad/s^alpha (zeros for pd/smc)
+
+
+class TrackingMemory:
+    """The state a law carries between ticks: the fractional operator of e.
+
+    ``alpha`` and ``operator`` ('oustaloup' O(1), or 'gl' full memory) fix the
+    operator; :meth:`update` must be called once per tick with the current
+    error (every law does). :meth:`reset` forgets everything (start of a run).
+    """
+
+    def __init__(self, period: float, alpha: float = 0.5, operator: str = 'oustaloup'):
+        self.period = float(period)
+        self.operator_kind = operator
+        self.alpha = float(alpha)
+        self.op = make_operator(operator, self.alpha, self.period, 3)
+        self.frac = np.zeros(3)
+        self.dfrac = np.zeros(3)
+        self.ticks = 0
+
+    def reset(self) -> None:
+        self.op.reset()
+        self.frac = np.zeros(3)
+        self.dfrac = np.zeros(3)
+        self.ticks = 0
+
+    def set_alpha(self, alpha: float) -> None:
+        """Change the order; the full-memory GL operator replays its history, Oustaloup restarts at e(now)."""
+        if alpha == self.alpha:
+            return
+        if hasattr(self.op, 'with_alpha'):
+            self.op = self.op.with_alpha(alpha)
+        else:
+            self.op = make_operator(self.operator_kind, alpha, self.period, 3)
+        self.alpha = float(alpha)
+
+    def update(self, e: np.ndarray) -> None:
+        self.frac, self.dfrac = self.op.update(e)
+        self.ticks += 1
+
+
+class ComputedTorqueLaw:
+    """Shared shape of the three laws: errors, memory update, torque, saturation."""
+
+    name = 'base'
+
+    def __init__(self, model: JointSpaceModel, effort_limit: float):
+        if not (math.isfinite(effort_limit) and effort_limit > 0):
+            raise GainError(f'effort_limit must be > 0 N m, got {effort_limit}')
+        self.model = model
+        self.effort_limit = float(effort_limit)
+
+    def step(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
+        """One control tick. Inputs are (3,) arrays; the memory is updated in place."""
+        q, qd = np.asarray(q, float), np.asarray(qd, float)
+        e = q - np.asarray(q_d, float)
+        edot = qd - np.asarray(qd_d, float)
+        memory.update(e)
+        M, C, G = self.model.mcg(q, qd)
+        tau_raw, s, frac = self._torque(memory, M, C, G, q, qd, e, edot,
+                                        np.asarray(qd_d, float), np.asarray(qdd_d, float))
+        tau = np.clip(tau_raw, -self.effort_limit, self.effort_limit)
+        return LawOutput(tau, tau_raw, np.abs(tau_raw) > self.effort_limit, e, edot, s, frac)
+
+    def _torque(self, memory, M, C, G, q, qd, e, edot, qd_d, qdd_d):
+        raise NotImplementedError
+
+
+class PDLaw(ComputedTorqueLaw):
+    r"""Computed-torque PD: tau = M(qdd_d - Kd edot - Kp e) + C qd + G.
+
+    kp (1/s^2), kd (1/s): (3,) or scalars >= 0. Reported surface: s = edot + (Kp/Kd) e.
+    """
+
+    name = 'pd'
+
+    def __init__(self, model, effort_limit, kp=81.6718, kd=27.2603):
+        super().__init__(model, effort_limit)
+        self.kp = _vec(kp, 'kp')
+        self.kd = _vec(kd, 'kd', positive=True)
+
+    def _torque(self, memory, M, C, G, q, qd, e, edot, qd_d, qdd_d):
+        tau = M @ (qdd_d - self.kd * edot - self.kp * e) + C @ qd + G
+        return tau, edot + (self.kp / self.kd) * e, np.zeros(3)
+
+
+class SMCLaw(ComputedTorqueLaw):
+    r"""Computed-torque SMC: s = edot + lambda e,
+    tau = M(qdd_d - lambda edot) + C(qd_d - lambda e) + G - Ks s - eta sw(s).
+
+    lam (1/s), ks (N m s/rad), eta (N m), boundary phi (rad/s).
+    """
+
+    name = 'smc'
+
+    def __init__(self, model, effort_limit, lam=10.3064, ks=1.0, eta=0.2, switching='sat', boundary=0.02):
+        super().__init__(model, effort_limit)
+        self.lam = _vec(lam, 'lambda', positive=True)
+        self.ks = _vec(ks, 'ks')
+        self.eta = _vec(eta, 'eta')
+        if switching not in SWITCHING:
+            raise GainError(f'unknown switching function {switching!r}; valid: {", ".join(SWITCHING)}')
+        if not boundary > 0:
+            raise GainError(f'boundary must be > 0 rad/s, got {boundary}')
+        self.switching, self.boundary = switching, float(boundary)
+
+    def _surface(self, memory, e, edot):
+        return np.zeros(3), np.zeros(3), self.lam
+
+    def _torque(self, memory, M, C, G, q, qd, e, edot, qd_d, qdd_d):
+        frac, dfrac, kp = self._surface(memory, e, edot)
+        s = edot + frac + kp * e
+        qd_r = qd_d - frac - kp * e
+        qdd_r = qdd_d - dfrac - kp * edot
+        tau = M @ qdd_r + C @ qd_r + G - self.ks * s - self.eta * switch(s, self.switching, self.boundary)
+        return tau, s, frac
+
+
+class FOSMCLaw(SMCLaw):
+    r"""Fractional-order SMC: s = edot + D^alpha e + Kp e (Eq. 20), law in the module docstring.
+
+    kp (1/s), alpha in (0, 1), ks (N m s/rad), eta (N m), boundary phi (rad/s).
+    The memory's order must equal alpha (the controller node keeps them equal).
+    """
+
+    name = 'fosmc'
+
+    def __init__(self, model, effort_limit, kp=68.2263, alpha=0.2327, ks=1.0, eta=0.2,
+                 switching='sat', boundary=0.02):
+        super().__init__(model, effort_limit, lam=kp, ks=ks, eta=eta, switching=switching, boundary=boundary)
+        if not (0.0 < float(alpha) < 1.0):
+            raise GainError(f'alpha must be in (0, 1), got {alpha}')
+        self.alpha = float(alpha)
+
+    @property
+    def kp(self):
+        return self.lam
+
+    def _surface(self, memory, e, edot):
+        if memory.alpha != self.alpha:
+            raise GainError(f'memory has alpha = {memory.alpha}, law has {self.alpha}: call memory.set_alpha')
+        return memory.frac, memory.dfrac, self.lam
+
+
+LAWS = {'pd': PDLaw, 'smc': SMCLaw, 'fosmc': FOSMCLaw}
+
+
+def make_law(kind: str, model: JointSpaceModel, effort_limit: float, **gains) -> ComputedTorqueLaw:
+    """Build a law by name; unknown names and unknown gain names are refused."""
+    if kind not in LAWS:
+        raise GainError(f'unknown controller type {kind!r}; valid: {", ".join(LAWS)}')
+    import inspect
+    allowed = set(inspect.signature(LAWS[kind].__init__).parameters) - {'self', 'model', 'effort_limit'}
+    unknown = set(gains) - allowed
+    if unknown:
+        raise GainError(f'{kind}: unknown gain(s) {sorted(unknown)}; valid: {sorted(allowed)}')
+    return LAWS[kind](model, effort_limit, **gains)
