@@ -1,0 +1,33 @@
+"""delta_control: one FOSMC tick (model + fractional operator + law); operator cost per step."""
+import pathlib
+import sys
+
+import numpy as np
+
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from _timing import median_seconds  # noqa: E402
+
+from delta_control.fractional import make_operator  # noqa: E402
+from delta_control.laws import FOSMCLaw, TrackingMemory  # noqa: E402
+from delta_control.models import make_model  # noqa: E402
+from delta_description import ikine, load_robot  # noqa: E402
+
+
+def run():
+    robot = load_robot()
+    law = FOSMCLaw(make_model(robot), robot.effort_limit)
+    memory = TrackingMemory(1e-3, alpha=law.alpha)
+    q = ikine(robot, [0.01, 0.02, -0.29])
+    qd, qr, qdr, qddr = np.array([0.1, -0.2, 0.3]), q + 1e-3, np.zeros(3), np.zeros(3)
+    tick = median_seconds(lambda: law.step(memory, q, qd, qr, qdr, qddr))
+    rows = [dict(name='FOSMC tick (model + Oustaloup + law)', value=tick * 1e6, unit='us',
+                 target='<= 50 us', ok=tick <= 50e-6)]
+    for kind, label in [('oustaloup', 'Oustaloup N=9, 3 joints'), ('gl_short', 'GL short memory 1000'),
+                        ('gl', 'GL full memory, after 10,000 steps')]:
+        op = make_operator(kind, 0.2327, 1e-3, 3)
+        warm = 10_000 if kind == 'gl' else 1000
+        for k in range(warm):
+            op.update(np.full(3, 1e-3 * k))
+        cost = median_seconds(lambda: op.update(np.ones(3)), repeat=5, number=200)
+        rows.append(dict(name=f'fractional step: {label}', value=cost * 1e6, unit='us', target='', ok=None))
+    return rows
