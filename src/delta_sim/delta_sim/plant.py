@@ -1,0 +1,296 @@
+"""The Delta robot as a closed-chain rigid-body simulation in pybullet (no ROS).
+
+This is "the real robot" of the project: built from the robot file, but an
+independent rigid-body model, so the controllers' lumped model meets real
+model error (rods with their own inertia, a platform held by parallelograms).
+
+Construction (pybullet DIRECT mode, no collision shapes):
+
+* one multibody: the fixed base and the three actuated upper arms (the
+  robot file's URDF with ``lower_arms=False``), motor inertia in the arm;
+* six rod bodies (two per lower arm, mass m_b/2 each, solid cylinders) and the
+  platform body, each a separate single-body multibody;
+* twelve point-to-point constraints (ball joints): each rod's top end to its
+  arm at elbow +- w/2 along the motor axis, its bottom end to the platform at
+  r u_i +- w/2 v_i. The three parallelograms keep the platform's orientation.
+
+Facts this relies on (checked by the tests): pivots are given in the bodies'
+centre-of-mass frames; default velocity motors are disabled; link damping is
+zeroed; inertias are taken from the file; torques last one ``stepSimulation``;
+the MLCP Dantzig solver closes the loops far better than the default SI one
+(constraints are between different multibodies, which MLCP honours).
+
+Torque path per step: command -> saturation at the effort limit -> plus the
+injected disturbance d(t) -> minus joint friction (viscous + Coulomb, from
+the robot file) -> pybullet.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+import tempfile
+from typing import Callable
+
+import numpy as np
+import pybullet
+
+from delta_description import DeltaRobot, fkine, ikine, jacob
+from delta_description.kinematics import chain_frames, elbow_positions
+from delta_description.urdf import urdf
+
+SOLVERS = {'dantzig': pybullet.CONSTRAINT_SOLVER_LCP_DANTZIG,
+           'pgs': pybullet.CONSTRAINT_SOLVER_LCP_PGS,
+           'si': pybullet.CONSTRAINT_SOLVER_LCP_SI}
+ROD_RADIUS = 0.004  # m, for the rods' inertia only
+
+
+class PlantDiverged(RuntimeError):
+    """The simulation produced a non-finite state or its loops opened beyond the threshold."""
+
+
+@dataclasses.dataclass(frozen=True)
+class PlantConfig:
+    """Plant settings (SI). Scenario extras are off by default.
+
+    period: control period (s); substeps: physics steps per period;
+    solver: 'dantzig' (default), 'pgs' or 'si'; payload: extra platform mass (kg);
+    disturbance: d(t) -> (3,) N m added at the joints (None: off);
+    friction: apply the robot file's joint friction; limit_effort: saturate
+    commands at the robot file's effort limit; max_loop_error: divergence
+    threshold on the loop-closure error (m).
+    """
+
+    period: float = 1e-3
+    substeps: int = 1
+    solver: str = 'dantzig'
+    payload: float = 0.0
+    disturbance: Callable[[float], np.ndarray] | None = None
+    friction: bool = True
+    limit_effort: bool = True
+    max_loop_error: float = 1e-3
+    solver_iterations: int = 50
+
+    def __post_init__(self):
+        if not (self.period > 0 and math.isfinite(self.period)):
+            raise ValueError(f'period must be > 0 s, got {self.period}')
+        if self.substeps < 1:
+            raise ValueError(f'substeps must be >= 1, got {self.substeps}')
+        if self.solver not in SOLVERS:
+            raise ValueError(f'unknown solver {self.solver!r}; valid: {", ".join(SOLVERS)}')
+        if not (self.payload >= 0 and math.isfinite(self.payload)):
+            raise ValueError(f'payload must be a mass >= 0 kg, got {self.payload}')
+        if not self.max_loop_error > 0:
+            raise ValueError('max_loop_error must be > 0 m')
+
+
+def paper_disturbance(t: float, start: float = 5.0, stop: float = 6.0) -> np.ndarray:
+    """Eq. 36: d(t) = 1.5e5 exp(-2t) sin(500t) N m on all three joints for start <= t <= stop."""
+    if start <= t <= stop:
+        return np.full(3, 1.5e5 * math.exp(-2.0 * t) * math.sin(500.0 * t))
+    return np.zeros(3)
+
+
+class DeltaPlant:
+    """A pybullet Delta robot under joint-torque control, one period per :meth:`step`.
+
+    ``q``, ``qd`` (rad, rad/s) are the true actuated joint states after the
+    last step; ``t`` the sim time (s). Create, :meth:`reset`, then step.
+    """
+
+    def __init__(self, robot: DeltaRobot, config: PlantConfig | None = None):
+        self.robot = robot
+        self.config = config or PlantConfig()
+        self.period = self.config.period
+        self._client = pybullet.connect(pybullet.DIRECT)
+        self._build()
+        self.t = 0.0
+        self.q = np.zeros(3)
+        self.qd = np.zeros(3)
+        self.applied = np.zeros(3)        # motor torque after saturation, N m
+        self.disturbance = np.zeros(3)    # injected this step, N m
+        self.steps = 0
+        self.reset()
+
+    # -- construction ----------------------------------------------------------
+    def _build(self) -> None:
+        c, robot, cfg = self._client, self.robot, self.config
+        pybullet.resetSimulation(physicsClientId=c)
+        pybullet.setGravity(0, 0, -robot.gravity, physicsClientId=c)
+        pybullet.setPhysicsEngineParameter(
+            fixedTimeStep=cfg.period / cfg.substeps, numSubSteps=0,
+            constraintSolverType=SOLVERS[cfg.solver], numSolverIterations=cfg.solver_iterations,
+            physicsClientId=c)
+        with tempfile.NamedTemporaryFile('w', suffix='.urdf', delete=False) as fh:
+            fh.write(urdf(robot, lower_arms=False))
+            path = fh.name
+        try:
+            self.arms = pybullet.loadURDF(path, useFixedBase=True, flags=pybullet.URDF_USE_INERTIA_FROM_FILE,
+                                          physicsClientId=c)
+        finally:
+            os.unlink(path)
+        names = [pybullet.getJointInfo(self.arms, k, physicsClientId=c)[1].decode()
+                 for k in range(pybullet.getNumJoints(self.arms, physicsClientId=c))]
+        self.joints = [names.index(n) for n in robot.joint_names]
+        # torque control: the default velocity motors hold every joint unless disabled
+        pybullet.setJointMotorControlArray(self.arms, self.joints, pybullet.VELOCITY_CONTROL,
+                                           forces=[0.0] * 3, physicsClientId=c)
+        for link in [-1] + self.joints:
+            pybullet.changeDynamics(self.arms, link, linearDamping=0.0, angularDamping=0.0,
+                                    jointDamping=0.0, physicsClientId=c)
+        # rods and platform
+        mb, b = robot.lower_arm_mass / 2.0, robot.lower_arm_length
+        axial = 0.5 * mb * ROD_RADIUS ** 2
+        transverse = mb * (3 * ROD_RADIUS ** 2 + b * b) / 12.0
+        self.rods = []
+        for _ in range(6):
+            body = pybullet.createMultiBody(baseMass=mb, baseCollisionShapeIndex=-1, baseVisualShapeIndex=-1,
+                                            baseInertialFramePosition=[0, 0, 0], physicsClientId=c)
+            pybullet.changeDynamics(body, -1, localInertiaDiagonal=[axial, transverse, transverse],
+                                    linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+            self.rods.append(body)
+        self.platform = pybullet.createMultiBody(baseMass=robot.platform_mass + cfg.payload,
+                                                 baseCollisionShapeIndex=-1, baseVisualShapeIndex=-1,
+                                                 physicsClientId=c)
+        ix, iy, iz = robot.platform_inertia_com
+        pybullet.changeDynamics(self.platform, -1, localInertiaDiagonal=[ix, iy, iz],
+                                linearDamping=0.0, angularDamping=0.0, physicsClientId=c)
+        # constraints, pivots in COM frames: the arm link's COM is com_distance along its x axis
+        u, v = chain_frames(robot)
+        a, w, r = robot.upper_arm_length, robot.parallelogram_width, robot.platform_radius
+        self._pivots = []   # (body, link, local pivot, body2, link2, local pivot2)
+        for i in range(3):
+            for side, sgn in enumerate((1.0, -1.0)):
+                rod = self.rods[2 * i + side]
+                top = [a - robot.upper_arm_com, sgn * w / 2, 0.0]         # arm frame: y is the motor axis
+                bottom_on_platform = list(r * u[i] + sgn * w / 2 * v[i])
+                self._pivots.append((self.arms, self.joints[i], top, rod, -1, [-b / 2, 0.0, 0.0]))
+                self._pivots.append((self.platform, -1, bottom_on_platform, rod, -1, [b / 2, 0.0, 0.0]))
+        self.constraints = []
+        for body, link, piv, body2, link2, piv2 in self._pivots:
+            cid = pybullet.createConstraint(body, link, body2, link2, pybullet.JOINT_POINT2POINT, [0, 0, 0],
+                                            piv, piv2, physicsClientId=c)
+            pybullet.changeConstraint(cid, maxForce=1e9, physicsClientId=c)
+            self.constraints.append(cid)
+
+    # -- state -----------------------------------------------------------------
+    def reset(self, q=None, qd=None) -> None:
+        """Put the whole mechanism in a closed-loop-consistent state (default: home, at rest)."""
+        robot, c = self.robot, self._client
+        q = ikine(robot, [0.0, 0.0, -0.285]) if q is None else np.asarray(q, dtype=float)
+        qd = np.zeros(3) if qd is None else np.asarray(qd, dtype=float)
+        p = fkine(robot, q)
+        pd = jacob(robot, q, p) @ qd
+        u, v = chain_frames(robot)
+        a, w, r, b = robot.upper_arm_length, robot.parallelogram_width, robot.platform_radius, robot.lower_arm_length
+        for k, j in enumerate(self.joints):
+            pybullet.resetJointState(self.arms, j, q[k], qd[k], physicsClientId=c)
+        pybullet.resetBasePositionAndOrientation(self.platform, p.tolist(), [0, 0, 0, 1], physicsClientId=c)
+        pybullet.resetBaseVelocity(self.platform, pd.tolist(), [0, 0, 0], physicsClientId=c)
+        elbows = elbow_positions(robot, q)
+        for i in range(3):
+            # elbow velocity: d/dt of B_i + a (cos q u_i - sin q z)
+            e_vel = a * qd[i] * (-math.sin(q[i]) * u[i] - math.cos(q[i]) * np.array([0, 0, 1.0]))
+            for side, sgn in enumerate((1.0, -1.0)):
+                top = elbows[i] + sgn * w / 2 * v[i]
+                bottom = p + r * u[i] + sgn * w / 2 * v[i]
+                axis = (bottom - top) / np.linalg.norm(bottom - top)
+                rel = pd - e_vel
+                omega = np.cross(axis, rel) / b
+                pybullet.resetBasePositionAndOrientation(self.rods[2 * i + side], ((top + bottom) / 2).tolist(),
+                                                         _quat_x_to(axis), physicsClientId=c)
+                pybullet.resetBaseVelocity(self.rods[2 * i + side], ((e_vel + pd) / 2).tolist(), omega.tolist(),
+                                           physicsClientId=c)
+        self.t, self.steps = 0.0, 0
+        self.q, self.qd = q.copy(), qd.copy()
+        self.applied = np.zeros(3)
+        self.disturbance = np.zeros(3)
+
+    def step(self, tau) -> tuple[np.ndarray, np.ndarray]:
+        """Apply torque tau (N m, (3,)) for one period; return the true (q, qd) after it.
+
+        Raises :class:`PlantDiverged` (and stays diverged) on a non-finite
+        state or a loop-closure error above ``max_loop_error``; ValueError on a
+        torque that is not 3 finite numbers.
+        """
+        tau = np.asarray(tau, dtype=float)
+        if tau.shape != (3,) or not np.all(np.isfinite(tau)):
+            raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}')
+        cfg, robot, c = self.config, self.robot, self._client
+        applied = np.clip(tau, -robot.effort_limit, robot.effort_limit) if cfg.limit_effort else tau
+        dist = cfg.disturbance(self.t) if cfg.disturbance is not None else np.zeros(3)
+        h = cfg.period / cfg.substeps
+        qd = self.qd
+        for _ in range(cfg.substeps):
+            total = applied + dist
+            if cfg.friction:
+                total = total - robot.viscous_friction * qd - robot.coulomb_friction * np.sign(qd)
+            pybullet.setJointMotorControlArray(self.arms, self.joints, pybullet.TORQUE_CONTROL,
+                                               forces=total.tolist(), physicsClientId=c)
+            pybullet.stepSimulation(physicsClientId=c)
+            states = pybullet.getJointStates(self.arms, self.joints, physicsClientId=c)
+            qd = np.array([s[1] for s in states])
+        self.q = np.array([s[0] for s in states])
+        self.qd = qd
+        self.t = (self.steps + 1) * cfg.period
+        self.steps += 1
+        self.applied, self.disturbance = applied, np.asarray(dist, dtype=float)
+        del h
+        if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.qd))):
+            raise PlantDiverged(f't = {self.t:.3f} s: the simulation produced a non-finite joint state')
+        return self.q.copy(), self.qd.copy()
+
+    def check_loops(self) -> float:
+        """The loop-closure error (m); raise PlantDiverged above the threshold."""
+        err = self.loop_closure_error()
+        if not err <= self.config.max_loop_error:
+            raise PlantDiverged(f't = {self.t:.3f} s: loop-closure error {err:.3e} m exceeds '
+                                f'{self.config.max_loop_error:.1e} m (the mechanism came apart)')
+        return err
+
+    def loop_closure_error(self) -> float:
+        """Largest distance between the two halves of any constraint, m."""
+        c = self._client
+        worst = 0.0
+        for body, link, piv, body2, link2, piv2 in self._pivots:
+            a = _world_point(body, link, piv, c)
+            b = _world_point(body2, link2, piv2, c)
+            worst = max(worst, math.dist(a, b))
+        return worst
+
+    def platform_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Platform position (m), linear velocity (m/s) and orientation quaternion (x, y, z, w)."""
+        pos, orn = pybullet.getBasePositionAndOrientation(self.platform, physicsClientId=self._client)
+        vel, _ = pybullet.getBaseVelocity(self.platform, physicsClientId=self._client)
+        return np.array(pos), np.array(vel), np.array(orn)
+
+    def close(self) -> None:
+        if self._client is not None and pybullet.isConnected(self._client):
+            pybullet.disconnect(self._client)
+        self._client = None
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+
+def _world_point(body, link, local, client):
+    if link == -1:
+        pos, orn = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
+    else:
+        st = pybullet.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=client)
+        pos, orn = st[0], st[1]
+    return pybullet.multiplyTransforms(pos, orn, local, [0, 0, 0, 1])[0]
+
+
+def _quat_x_to(axis: np.ndarray) -> list[float]:
+    """Quaternion (x, y, z, w) rotating the unit x axis onto ``axis``."""
+    x = np.array([1.0, 0.0, 0.0])
+    cross = np.cross(x, axis)
+    dot = float(x @ axis)
+    if dot < -1 + 1e-12:
+        return [0.0, 0.0, 1.0, 0.0]
+    q = np.array([cross[0], cross[1], cross[2], 1.0 + dot])
+    return (q / np.linalg.norm(q)).tolist()
