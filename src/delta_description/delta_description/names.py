@@ -30,3 +30,20 @@ TOPIC_TYPES = {
 
 CONTROLLER_TYPES = ('pd', 'smc', 'fosmc')
 SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
+
+# History depth of every topic of the stack (reliable, keep-last). Deep, so that a
+# slower observer (bringup, the recorder) loses nothing while the lockstep loop runs
+# at full speed: the writers keep this many samples for it.
+QOS_DEPTH = 10000
+
+
+def stack_qos(latched: bool = True):
+    """The QoS of the stack's topics: reliable, keep-last QOS_DEPTH and, for publishers
+    (``latched``), transient-local, so that an observer that joins late (bringup, the
+    recorder, ``ros2 topic echo --qos-durability transient_local``) still receives the
+    run from its first sample. Subscribers that must not see old samples (the
+    controller's state input) pass ``latched=False``. (Imports rclpy when called.)
+    """
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=QOS_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)

@@ -1,0 +1,230 @@
+"""Bring the stack up as processes, run one experiment, print the Eq. 32-35 metrics.
+
+``scripts/bringup.py`` is the command-line entry; this module holds the logic.
+The children are plain processes (no ``launch`` here): plant, controller and
+trajectory (and the recorder on request), on a private ROS_DOMAIN_ID with
+localhost-only discovery unless ``--network`` is given. Bringup waits for the
+graph by discovery, follows the run through the ground-truth, reference and
+controller-state topics, stops every child at the end (or on Ctrl-C), and
+exits non-zero naming any node that failed, with the tail of its log.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import pathlib
+import signal
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from delta_control.metrics import format_table, tracking_metrics
+from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, GROUND_TRUTH,
+                                     PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
+                                     stack_qos)
+from delta_description.trajectories import resolve_name
+
+from .processes import ProcessGroup, reserve_domain_id
+
+TRAJECTORY_CHOICES = ('1', '2', '3')
+EXIT_NODE_FAILED = 3
+EXIT_INTERRUPTED = 130
+
+
+
+def parse_args(argv=None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog='bringup.py', description=__doc__.split('\n\n')[0],
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ap.add_argument('--controller', default='fosmc', choices=CONTROLLER_TYPES)
+    ap.add_argument('--trajectory', default='1', choices=TRAJECTORY_CHOICES, help="the paper's spiral 1, 2 or 3")
+    ap.add_argument('--scenario', default='nominal', choices=SCENARIOS)
+    ap.add_argument('--duration', type=float, default=10.0, help='s of sim time')
+    ap.add_argument('--realtime', action='store_true', help='wall-clock paced plant (default: lockstep)')
+    ap.add_argument('--record', metavar='DIR', help='record a bag into DIR (delta_recorder)')
+    ap.add_argument('--metrics-json', metavar='FILE', help='write the metrics as JSON')
+    ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a free private one)')
+    ap.add_argument('--network', action='store_true', help='allow discovery beyond localhost')
+    ap.add_argument('--seed', type=int, default=0, help='seed of the noise scenario')
+    ap.add_argument('--gains-file', default='', help='YAML gains for the controller')
+    ap.add_argument('--log-dir', help='where the nodes write their logs (default: a temporary folder)')
+    ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
+    ap.add_argument('--stall-timeout', type=float, default=20.0,
+                    help='give up when no sample arrived for this many s of wall time')
+    args = ap.parse_args(argv)
+    if not args.duration > 0:
+        ap.error('--duration must be > 0 s')
+    if args.domain_id is not None and not 0 <= args.domain_id <= 101:
+        ap.error('--domain-id must be in 0..101')
+    return args
+
+
+class Collector:
+    """Follows the run: ground truth, reference and controller state, by stamp (ns)."""
+
+    def __init__(self, node, period: float, duration: float):
+        from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
+        self.period_ns = int(round(period * 1e9))
+        self.n = int(round(duration / period))       # samples 0..n-1
+        self.truth, self.ref, self.ctrl = {}, {}, {}
+        qos = stack_qos()     # transient local: the run from its first sample, however late we joined
+        node.create_subscription(PlantGroundTruth, GROUND_TRUTH, lambda m: self._put(self.truth, m), qos)
+        node.create_subscription(TrackingReference, REFERENCE, lambda m: self._put(self.ref, m), qos)
+        node.create_subscription(ControllerState, CONTROLLER_STATE, lambda m: self._put(self.ctrl, m), qos)
+
+    def _put(self, store, msg) -> None:
+        k, rem = divmod(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, self.period_ns)
+        if rem == 0 and 0 <= k < self.n:
+            store[k] = msg
+
+    def done(self) -> bool:
+        return len(self.ctrl) == self.n and len(self.truth) == self.n and len(self.ref) == self.n
+
+    def missing(self) -> str:
+        parts = []
+        for name, store in (('ground truth', self.truth), ('reference', self.ref), ('controller state', self.ctrl)):
+            lost = [k for k in range(self.n) if k not in store]
+            if lost:
+                parts.append(f'{name}: {len(lost)} sample(s) missing, first at t = {lost[0] * self.period_ns * 1e-9:.3f} s')
+        return '; '.join(parts)
+
+    def progress(self) -> float:
+        return len(self.ctrl) / self.n
+
+    def metrics(self):
+        ks = [k for k in range(self.n) if k in self.truth and k in self.ref and k in self.ctrl]
+        if not ks:
+            raise RuntimeError('no complete samples were received')
+        g = lambda store, field: np.array([list(getattr(store[k], field)) for k in ks])
+        return tracking_metrics(g(self.truth, 'joint_position'), g(self.truth, 'joint_velocity'),
+                                g(self.ref, 'joint_position'), g(self.ref, 'joint_velocity'),
+                                g(self.truth, 'ee_position'), g(self.truth, 'ee_velocity'),
+                                g(self.ref, 'ee_position'), g(self.ref, 'ee_velocity'),
+                                g(self.ctrl, 'effort')), len(ks)
+
+
+def node_commands(args, period: float) -> dict[str, list[str]]:
+    """The children: name -> argv (ROS parameters via --ros-args -p)."""
+    py = sys.executable
+    mode = 'realtime' if args.realtime else 'lockstep'
+    traj = resolve_name(args.trajectory)
+    cmds = {
+        PLANT_NODE: [py, '-m', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}',
+                     '-p', f'period:={period}', '-p', f'scenario:={args.scenario}', '-p', f'seed:={args.seed}',
+                     '-p', f'start_trajectory:={traj}'],
+        CONTROLLER_NODE: [py, '-m', 'delta_control.controller_node', '--ros-args', '-p', f'mode:={mode}',
+                          '-p', f'period:={period}', '-p', f'controller_type:={args.controller}']
+                         + (['-p', f'gains_file:={args.gains_file}'] if args.gains_file else []),
+        TRAJECTORY_NODE: [py, '-m', 'delta_control.trajectory_node', '--ros-args', '-p', f'trajectory:={traj}',
+                          '-p', f'duration:={args.duration}', '-p', f'period:={period}'],
+    }
+    if args.record:
+        cmds[RECORDER_NODE] = [py, '-m', 'delta_ident.recorder_node', '--ros-args', '-p', f'output:={args.record}']
+    return cmds
+
+
+def run(args) -> int:
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from .graph import GraphTimeout, wait_for_nodes
+
+    period = 1e-3
+    log_dir = pathlib.Path(args.log_dir or tempfile.mkdtemp(prefix='delta_bringup_'))
+    stop = {'signal': None}
+
+    def on_signal(signum, _frame):
+        stop['signal'] = signum
+    old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+
+    with reserve_domain_id(args.domain_id) as domain:
+        group = ProcessGroup(domain, log_dir, localhost_only=not args.network)
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+        node = rclpy.create_node('delta_bringup', context=context)
+        status = 0
+        metrics = None
+        try:
+            collector = Collector(node, period, args.duration)
+            cmds = node_commands(args, period)
+            for name, argv in cmds.items():
+                group.start(name, argv)
+            print(f'bringup: {", ".join(cmds)} on ROS_DOMAIN_ID={domain} '
+                  f'({"network" if args.network else "localhost only"}), logs in {log_dir}', file=sys.stderr)
+
+            def failure():
+                dead = group.exited()
+                return dead[0] if dead else None
+
+            def abort_reason():
+                dead = failure()
+                if stop['signal']:
+                    return 'interrupted'
+                return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
+
+            wait_for_nodes(node, cmds, timeout=60.0, abort=abort_reason)
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+            deadline = time.monotonic() + args.timeout
+            last_report = last_progress = time.monotonic()
+            seen = 0
+            stalled = False
+            while not collector.done():
+                executor.spin_once(timeout_sec=0.05)
+                dead = failure()
+                if len(collector.ctrl) != seen:
+                    seen, last_progress = len(collector.ctrl), time.monotonic()
+                stalled = time.monotonic() - last_progress > args.stall_timeout
+                if dead is not None or stop['signal'] or time.monotonic() > deadline or stalled:
+                    break
+                if time.monotonic() - last_report > 5.0:
+                    last_report = time.monotonic()
+                    print(f'bringup: {100 * collector.progress():.0f} % of {args.duration} s', file=sys.stderr)
+            executor.remove_node(node)
+            dead = failure()
+            if dead is not None:
+                status = EXIT_NODE_FAILED
+                print(f'bringup: node {dead.name} failed (exit status {dead.popen.returncode}); '
+                      f'last lines of {dead.log_path}:\n{dead.log_tail()}', file=sys.stderr)
+            elif stop['signal']:
+                status = EXIT_INTERRUPTED
+                print('bringup: interrupted', file=sys.stderr)
+            elif not collector.done():
+                status = 4
+                why = f'no progress for {args.stall_timeout} s' if stalled else f'timed out after {args.timeout} s'
+                print(f'bringup: {why} at {100 * collector.progress():.0f} % ({collector.missing()}); '
+                      f'node logs in {log_dir}', file=sys.stderr)
+            else:
+                metrics, n = collector.metrics()
+        except GraphTimeout as exc:
+            dead = group.exited()
+            status = EXIT_NODE_FAILED if dead else 4
+            print(f'bringup: the graph did not come up: {exc}', file=sys.stderr)
+            for child in dead:
+                print(f'--- {child.name} (exit {child.popen.returncode}), {child.log_path}:\n{child.log_tail()}',
+                      file=sys.stderr)
+        finally:
+            node.destroy_node()
+            rclpy.shutdown(context=context)
+            exits = group.stop_all(timeout=5.0)
+            for s, h in old_handlers.items():
+                signal.signal(s, h)
+        if metrics is not None:
+            title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, '
+                     f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
+            print(format_table(metrics, title))
+            if args.metrics_json:
+                payload = {'controller': args.controller, 'trajectory': resolve_name(args.trajectory),
+                           'scenario': args.scenario, 'duration': args.duration,
+                           'mode': 'realtime' if args.realtime else 'lockstep', **metrics.as_dict()}
+                pathlib.Path(args.metrics_json).write_text(json.dumps(payload, indent=2, sort_keys=True))
+        bad = {n: c for n, c in exits.items() if c not in (0, None, -signal.SIGINT)}
+        if status == 0 and bad:
+            print(f'bringup: node(s) exited uncleanly: {bad}', file=sys.stderr)
+            status = EXIT_NODE_FAILED
+        return status
+
+
+def main(argv=None) -> int:
+    return run(parse_args(argv))

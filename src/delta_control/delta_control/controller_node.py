@@ -1,0 +1,307 @@
+"""ROS 2 node ``delta_controller``: PD / SMC / FOSMC computed-torque control.
+
+Subscribes to ``/joint_states`` (sensor_msgs/JointState) and ``/delta/reference``
+(delta_msgs/TrackingReference); publishes ``/effort_controller/commands``
+(std_msgs/Float64MultiArray, N m) and ``/delta/controller_state``
+(delta_msgs/ControllerState).
+
+Parameters (``ros2 param set /delta_controller controller_type smc``):
+``controller_type`` in {pd, smc, fosmc}, switchable while running (bumpless:
+the fractional memory is shared by all laws); gains ``pd.kp``, ``pd.kd``,
+``smc.lambda``, ``smc.ks``, ``smc.eta``, ``smc.switching``, ``smc.boundary``,
+``fosmc.kp``, ``fosmc.alpha``, ``fosmc.ks``, ``fosmc.eta``,
+``fosmc.switching``, ``fosmc.boundary``; ``stale_periods``. Read-only:
+``mode`` (lockstep | realtime), ``period``, ``model`` (nominal | identified |
+paper), ``model_file``, ``gains_file``, ``fractional_operator``. A refused
+value leaves the old one in force and says why.
+
+Tick: take the state, match the reference by stamp (lockstep: exactly that
+stamp, waiting for it if it has not arrived; realtime: the newest one not
+after the state), compute, saturate, publish. It never raises and never
+publishes NaN: NaN/inf or wrong-length samples are dropped and counted;
+a stale reference (older than ``stale_periods`` periods) or stale state
+(realtime) gives zero effort and a warning. In lockstep it answers exactly
+one command per state stamp (duplicates and out-of-order states are dropped).
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+import yaml
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from delta_description import load_robot
+from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS,
+                                     JOINT_STATES, REFERENCE, stack_qos)
+from delta_msgs.msg import ControllerState, TrackingReference
+
+from .core import BadSample, ControllerCore, check_vector, zero_output
+from .laws import GainError
+from .models import make_model
+
+# ROS parameter name -> (law, keyword of the law's constructor)
+GAIN_PARAMETERS = {
+    'pd.kp': ('pd', 'kp'), 'pd.kd': ('pd', 'kd'),
+    'smc.lambda': ('smc', 'lam'), 'smc.ks': ('smc', 'ks'), 'smc.eta': ('smc', 'eta'),
+    'smc.switching': ('smc', 'switching'), 'smc.boundary': ('smc', 'boundary'),
+    'fosmc.kp': ('fosmc', 'kp'), 'fosmc.alpha': ('fosmc', 'alpha'), 'fosmc.ks': ('fosmc', 'ks'),
+    'fosmc.eta': ('fosmc', 'eta'), 'fosmc.switching': ('fosmc', 'switching'),
+    'fosmc.boundary': ('fosmc', 'boundary'),
+}
+GAIN_UNITS = {'kp': '1/s^2 (pd) or 1/s', 'kd': '1/s', 'lam': '1/s', 'ks': 'N m s/rad', 'eta': 'N m',
+              'switching': 'sign | sat | tanh', 'boundary': 'rad/s', 'alpha': 'fractional order in (0, 1)'}
+
+
+def stamp_ns(stamp) -> int:
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def load_gains_file(path: str) -> dict:
+    """{law: {gain: value}} from a YAML gains file (as written by scripts/tune_gains.py)."""
+    with open(path) as fh:
+        data = yaml.safe_load(fh)
+    gains = data.get('gains', data) if isinstance(data, dict) else None
+    if not isinstance(gains, dict):
+        raise ValueError(f'gains file {path} must map controller types to gains')
+    return gains
+
+
+class ControllerNode(Node):
+    def __init__(self):
+        super().__init__(CONTROLLER_NODE)
+        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
+        self.declare_parameter('mode', 'lockstep', ro('lockstep (answer each state by stamp) or realtime'))
+        self.declare_parameter('period', 1e-3, ro('control period, s'))
+        self.declare_parameter('model', 'nominal', ro('controller model: nominal, identified or paper'))
+        self.declare_parameter('model_file', '', ro('parameter file of the identified / paper model'))
+        self.declare_parameter('gains_file', '', ro('YAML gains file (e.g. from scripts/tune_gains.py)'))
+        self.declare_parameter('fractional_operator', 'oustaloup', ro('oustaloup (O(1)) or gl (full memory)'))
+        self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
+        mode = self.get_parameter('mode').value
+        if mode not in ('lockstep', 'realtime'):
+            raise ValueError(f'mode must be lockstep or realtime, got {mode!r}')
+        self.mode = mode
+        self.period = float(self.get_parameter('period').value)
+        self.robot = load_robot(self.get_parameter('robot_file').value or None)
+        model = make_model(self.robot, self.get_parameter('model').value,
+                           self.get_parameter('model_file').value or None)
+        gains_file = self.get_parameter('gains_file').value
+        file_gains = load_gains_file(gains_file) if gains_file else None
+        self.core = ControllerCore(self.robot, self.period, 'fosmc', gains=file_gains, model=model,
+                                   operator=self.get_parameter('fractional_operator').value)
+
+        self.declare_parameter('controller_type', 'fosmc', ParameterDescriptor(
+            description=f'active law: {", ".join(CONTROLLER_TYPES)} (switchable while running)'))
+        for name, (law, key) in GAIN_PARAMETERS.items():
+            self.declare_parameter(name, self.core.gains[law][key], ParameterDescriptor(
+                description=f'{law} gain {key}: {GAIN_UNITS[key]}'))
+        self.declare_parameter('stale_periods', 3, ParameterDescriptor(
+            description='zero effort when the reference (or, realtime, the state) is older than this many periods'))
+        # values given on the command line (or a params file) go through the same validation
+        initial = [self.get_parameter(n) for n in ['controller_type', *GAIN_PARAMETERS]]
+        result = self._on_set_parameters(initial)
+        if not result.successful:
+            raise ValueError(f'invalid parameters: {result.reason}')
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.stale_periods = int(self.get_parameter('stale_periods').value)
+
+        self.references: dict[int, TrackingReference] = {}
+        self.pending_state = None             # lockstep: the state waiting for its reference
+        self.last_answered = -1               # stamp (ns) of the last state answered
+        self.last_state_wall = None
+        self.dropped_state = 0
+        self.dropped_reference = 0
+        self.switches = 0
+
+        self.pub_cmd = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        self.pub_state = self.create_publisher(ControllerState, CONTROLLER_STATE, stack_qos())
+        self.create_subscription(JointState, JOINT_STATES, self._on_state, stack_qos(latched=False))
+        # the reference stream is taken from its start, also when this node started late
+        self.create_subscription(TrackingReference, REFERENCE, self._on_reference, stack_qos())
+        if self.mode == 'realtime':
+            self.create_timer(self.period, self._watch_state)
+        self.get_logger().info(f'{mode} controller up: {self.core.controller_type}, model {model.name}')
+
+    # -- parameters --------------------------------------------------------------
+    def _on_set_parameters(self, params) -> SetParametersResult:
+        """Validate all changes together; apply only if every one is valid."""
+        staged_type = None
+        staged = {}
+        for p in params:
+            if p.name == 'controller_type':
+                if p.value not in CONTROLLER_TYPES:
+                    return SetParametersResult(successful=False, reason=(
+                        f'unknown controller_type {p.value!r}; valid: {", ".join(CONTROLLER_TYPES)}'))
+                staged_type = p.value
+            elif p.name in GAIN_PARAMETERS:
+                law, key = GAIN_PARAMETERS[p.name]
+                value = p.value
+                if key != 'switching' and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                    return SetParametersResult(successful=False, reason=f'{p.name} must be a number, got {value!r}')
+                staged.setdefault(law, {})[key] = value
+            elif p.name == 'stale_periods':
+                if not (isinstance(p.value, int) and p.value >= 1):
+                    return SetParametersResult(successful=False, reason='stale_periods must be an integer >= 1')
+        try:   # validate every change before applying any
+            for law, changes in staged.items():
+                self.core.validated_law(law, **changes)
+        except GainError as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        for law, changes in staged.items():
+            self.core.set_gains(law, **changes)
+        if staged_type is not None and staged_type != self.core.controller_type:
+            self.core.set_controller_type(staged_type)
+            self.switches += 1
+            self.get_logger().info(f'controller_type -> {staged_type} (bumpless: memory kept)')
+        for p in params:
+            if p.name == 'stale_periods':
+                self.stale_periods = p.value
+        return SetParametersResult(successful=True)
+
+    # -- inputs ------------------------------------------------------------------------
+    def _state_vectors(self, msg: JointState):
+        names = list(msg.name)
+        perm = None
+        if names:
+            if names != self._names:
+                if sorted(names) != sorted(self.robot.joint_names):
+                    raise BadSample(f'joint names {names} do not match the robot {list(self.robot.joint_names)}')
+                self._names = names
+                self._perm = [names.index(n) for n in self.robot.joint_names]
+            perm = self._perm
+        pos, vel = np.asarray(msg.position, float), np.asarray(msg.velocity, float)
+        if pos.shape != (3,) or vel.shape != (3,):
+            raise BadSample(f'joint state: expected 3 positions and 3 velocities, got {pos.size} and {vel.size}')
+        if perm is not None:
+            pos, vel = pos[perm], vel[perm]
+        return check_vector(pos, 'joint position'), check_vector(vel, 'joint velocity')
+
+    _names: list | None = None
+    _perm: list | None = None
+
+    def _on_state(self, msg: JointState) -> None:
+        t = stamp_ns(msg.header.stamp)
+        try:
+            q, qd = self._state_vectors(msg)
+        except BadSample as exc:
+            self._drop_state(str(exc))
+            return
+        if t <= self.last_answered:
+            self._drop_state(f'state stamp {t} ns not newer than the last answered {self.last_answered} ns')
+            return
+        self.last_state_wall = time.monotonic()
+        self.pending_state = (t, q, qd)
+        self._serve()
+
+    def _on_reference(self, msg: TrackingReference) -> None:
+        try:
+            for field in ('joint_position', 'joint_velocity', 'joint_acceleration'):
+                check_vector(getattr(msg, field), f'reference {field}')
+        except BadSample as exc:
+            self.dropped_reference += 1
+            self.get_logger().warn(f'dropped reference #{self.dropped_reference}: {exc}', throttle_duration_sec=1.0)
+            return
+        t = stamp_ns(msg.header.stamp)
+        if t <= self.last_answered:
+            return                           # too late to be used: harmless
+        self.references[t] = msg
+        self._serve()
+
+    def _drop_state(self, why: str) -> None:
+        self.dropped_state += 1
+        self.get_logger().warn(f'dropped state #{self.dropped_state}: {why}', throttle_duration_sec=1.0)
+
+    # -- the tick -------------------------------------------------------------------------
+    def _pick_reference(self, t: int):
+        """(reference or None, stale?) for a state at t ns."""
+        if self.mode == 'lockstep':
+            ref = self.references.get(t)
+            if ref is not None:
+                return ref, False
+            newer = any(s > t for s in self.references)
+            return None, newer              # a later one exists: this one is lost, act as stale
+        older = [s for s in self.references if s <= t]
+        if not older:
+            return None, bool(self.references)
+        s = max(older)
+        return self.references[s], (t - s) > self.stale_periods * self.period * 1e9
+
+    def _serve(self) -> None:
+        if self.pending_state is None:
+            return
+        t, q, qd = self.pending_state
+        ref, stale = self._pick_reference(t)
+        if ref is None and not stale:
+            if self.mode == 'lockstep':
+                return                       # wait for the reference of this stamp
+            stale = True
+        self.pending_state = None
+        self.last_answered = t
+        for s in [s for s in self.references if s < t]:
+            del self.references[s]
+        if stale:
+            self.get_logger().warn(f'no current reference for t = {t * 1e-9:.3f} s: zero effort',
+                                   throttle_duration_sec=1.0)
+            self._publish(t, zero_output(), None)
+            return
+        try:
+            out = self.core.compute(q, qd, ref.joint_position, ref.joint_velocity, ref.joint_acceleration)
+        except BadSample as exc:
+            self._drop_state(str(exc))
+            out = zero_output()
+        self._publish(t, out, ref)
+
+    def _publish(self, t: int, out, ref) -> None:
+        cmd = Float64MultiArray()
+        cmd.data = [float(v) for v in out.tau]
+        self.pub_cmd.publish(cmd)
+        st = ControllerState()
+        st.header.stamp.sec, st.header.stamp.nanosec = divmod(t, 1_000_000_000)
+        st.header.frame_id = self.robot.base_frame
+        st.controller_type = self.core.controller_type
+        st.error, st.error_rate = out.e.tolist(), out.edot.tolist()
+        st.sliding_surface, st.fractional_term = out.s.tolist(), out.frac.tolist()
+        st.effort, st.saturated = out.tau.tolist(), [bool(v) for v in out.saturated]
+        if ref is not None:
+            st.reference_stamp = ref.header.stamp
+        st.dropped_state, st.dropped_reference = self.dropped_state, self.dropped_reference
+        self.pub_state.publish(st)
+
+    def _watch_state(self) -> None:
+        if self.last_state_wall is None:
+            return
+        if time.monotonic() - self.last_state_wall > self.stale_periods * self.period:
+            self.get_logger().warn('joint states stopped: zero effort', throttle_duration_sec=1.0)
+            cmd = Float64MultiArray()
+            cmd.data = [0.0, 0.0, 0.0]
+            self.pub_cmd.publish(cmd)
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as exc:  # noqa: BLE001 - a clear message, exit non-zero
+        print(f'{CONTROLLER_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        status = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

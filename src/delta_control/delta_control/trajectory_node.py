@@ -1,0 +1,101 @@
+"""ROS 2 node ``delta_trajectory``: streams a reference on ``/delta/reference``.
+
+Each delta_msgs/TrackingReference is stamped with the (sim) time it is for.
+The node follows ``/clock`` and publishes ahead of it (``lookahead`` s), so
+that it is never on the critical path of the lockstep loop: the controller
+matches reference and state by stamp. Samples lie on the control grid
+t_k = k * period, up to ``duration``. Parameters are read-only; an unknown
+trajectory is refused listing the valid ones.
+"""
+from __future__ import annotations
+
+import sys
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from delta_description import load_robot
+from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE, stack_qos
+from delta_description.trajectories import DEFAULT_DURATION, resolve_name, sample, trajectory_names
+from delta_msgs.msg import TrackingReference
+
+from .controller_node import stamp_ns
+
+BATCH = 200   # samples computed per batch (the kinematics is vectorized)
+
+
+class TrajectoryNode(Node):
+    def __init__(self):
+        super().__init__(TRAJECTORY_NODE)
+        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
+        self.declare_parameter('trajectory', 'spiral1', ro(f'one of {", ".join(trajectory_names())} (or 1, 2, 3)'))
+        self.declare_parameter('duration', DEFAULT_DURATION, ro('s'))
+        self.declare_parameter('period', 1e-3, ro('sample spacing, s (the control period)'))
+        self.declare_parameter('lookahead', 0.1, ro('how far ahead of /clock to publish, s'))
+        self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
+        self.name_ = resolve_name(self.get_parameter('trajectory').value)
+        self.duration = float(self.get_parameter('duration').value)
+        self.period = float(self.get_parameter('period').value)
+        self.lookahead = float(self.get_parameter('lookahead').value)
+        if not (self.duration > 0 and self.period > 0 and self.lookahead >= self.period):
+            raise ValueError('need duration > 0, period > 0 and lookahead >= period')
+        self.robot = load_robot(self.get_parameter('robot_file').value or None)
+        self.period_ns = int(round(self.period * 1e9))
+        self.last_index = int(round(self.duration / self.period))
+        self.next_index = 0
+        self.pub = self.create_publisher(TrackingReference, REFERENCE, stack_qos())
+        self.create_subscription(Clock, CLOCK, self._on_clock, stack_qos(latched=False))
+        # the first window does not wait for /clock: the plant's first clock
+        # message may go out before this node has discovered it
+        self.create_timer(0.05, self._first_window)
+        self.get_logger().info(f'streaming {self.name_} for {self.duration} s, {self.lookahead} s ahead of /clock')
+
+    def _first_window(self) -> None:
+        if self.next_index == 0 and self.count_subscribers(REFERENCE) > 0:
+            self._publish_until(0)
+
+    def _on_clock(self, msg: Clock) -> None:
+        self._publish_until(stamp_ns(msg.clock))
+
+    def _publish_until(self, now: int) -> None:
+        horizon = min(self.last_index, (now + int(self.lookahead * 1e9)) // self.period_ns)
+        while self.next_index <= horizon:
+            stop = min(horizon, self.next_index + BATCH - 1)
+            ks = range(self.next_index, stop + 1)
+            ref = sample(self.robot, self.name_, [k * self.period for k in ks])
+            for j, k in enumerate(ks):
+                m = TrackingReference()
+                m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * self.period_ns, 1_000_000_000)
+                m.header.frame_id = self.robot.base_frame
+                m.trajectory_name = self.name_
+                m.joint_position, m.joint_velocity = ref.q[j].tolist(), ref.qd[j].tolist()
+                m.joint_acceleration = ref.qdd[j].tolist()
+                m.ee_position, m.ee_velocity, m.ee_acceleration = ref.p[j].tolist(), ref.pd[j].tolist(), ref.pdd[j].tolist()
+                self.pub.publish(m)
+            self.next_index = stop + 1
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = TrajectoryNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except Exception as exc:  # noqa: BLE001
+        print(f'{TRAJECTORY_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        status = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,234 @@
+"""ROS 2 node ``delta_plant``: the pybullet Delta robot behind standard topics.
+
+Publishes ``/joint_states`` (sensor_msgs/JointState: names from the robot file;
+position and velocity as the controller's sensors see them; effort = the
+torque actually applied in the step that led to this state), ``/clock``
+(rosgraph_msgs/Clock, sim time) and ``/delta/ground_truth``
+(delta_msgs/PlantGroundTruth). Subscribes to ``/effort_controller/commands``
+(std_msgs/Float64MultiArray, 3 torques in N m: the ros2_control
+forward-command convention).
+
+Modes (parameter ``mode``, read-only):
+
+* ``lockstep``: the plant publishes state k, then advances one period when a
+  command arrives (the answer to state k) and publishes state k+1.
+  Deterministic and as fast as the graph allows. A state that is not answered
+  within ``resend_timeout`` s of wall time is published again (the
+  controller drops duplicates by stamp).
+* ``realtime``: a wall-clock timer at the period applies the newest valid
+  command; if none arrived for ``watchdog_periods`` periods the torque is
+  zero and a (throttled) warning says so.
+
+A command with NaN/inf or the wrong length is dropped and counted (throttled
+warning); the last valid command (or zero) applies. A diverging simulation
+stops the node with an error and exit status 3.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray
+
+from delta_description import load_robot
+from delta_description.names import (CLOCK, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE,
+                                     SCENARIOS, stack_qos)
+from delta_description.trajectories import resolve_name, sample
+from delta_msgs.msg import PlantGroundTruth
+
+from .plant import DeltaPlant, PlantDiverged
+from .scenarios import Sensor, scenario as make_scenario
+
+EXIT_DIVERGED = 3
+LOOP_CHECK_EVERY = 10   # steps between loop-closure checks (each costs ~50 us)
+
+
+def stamp_of(t_ns: int):
+    from builtin_interfaces.msg import Time
+    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
+
+
+class PlantNode(Node):
+    def __init__(self):
+        super().__init__(PLANT_NODE)
+        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
+        self.declare_parameter('mode', 'lockstep', ro('lockstep (sim time, one step per command) or realtime'))
+        self.declare_parameter('period', 1e-3, ro('control period, s'))
+        self.declare_parameter('scenario', 'nominal', ro(f'one of {", ".join(SCENARIOS)}'))
+        self.declare_parameter('seed', 0, ro('seed of the sensor noise'))
+        self.declare_parameter('start_trajectory', 'spiral1',
+                               ro('the robot starts at rest at this trajectory\'s first pose'))
+        self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
+        self.declare_parameter('watchdog_periods', 3, ParameterDescriptor(
+            description='realtime: zero torque after this many periods without a valid command'))
+        self.declare_parameter('resend_timeout', 1.0, ParameterDescriptor(
+            description='lockstep: republish an unanswered state after this many seconds (wall)'))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
+        mode = self.get_parameter('mode').value
+        if mode not in ('lockstep', 'realtime'):
+            raise ValueError(f'mode must be lockstep or realtime, got {mode!r}')
+        self.mode = mode
+        self.period = float(self.get_parameter('period').value)
+        scen = self.get_parameter('scenario').value
+        robot_file = self.get_parameter('robot_file').value or None
+        self.robot = load_robot(robot_file)
+        plant_cfg, sensor_cfg = make_scenario(scen, self.period, int(self.get_parameter('seed').value))
+        self.plant = DeltaPlant(self.robot, plant_cfg)
+        self.sensor = Sensor(sensor_cfg, self.period)
+        start = resolve_name(self.get_parameter('start_trajectory').value)
+        self.plant.reset(sample(self.robot, start, [0.0]).q[0])
+        self.period_ns = int(round(self.period * 1e9))
+
+        self.command = np.zeros(3)          # last valid command
+        self.command_stamp = None           # wall time it arrived (monotonic)
+        self.dropped = 0
+        self.received = 0
+        self.loop_error = self.plant.loop_closure_error()
+        self.waiting_since = None           # lockstep: wall time the outstanding state was published
+        self.failed = None                  # set when the simulation diverged
+
+        self.pub_state = self.create_publisher(JointState, JOINT_STATES, stack_qos())
+        self.pub_clock = self.create_publisher(Clock, CLOCK, stack_qos(latched=False))
+        self.pub_truth = self.create_publisher(PlantGroundTruth, GROUND_TRUTH, stack_qos())
+        self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos(latched=False))
+        if self.mode == 'lockstep':
+            self.started = False
+            self.create_timer(0.05, self._lockstep_housekeeping)
+        else:
+            self.create_timer(self.period, self._realtime_tick)
+            self._publish_state()
+        self.get_logger().info(f'{mode} plant up: scenario {scen}, period {self.period} s, '
+                               f'start pose of {start}')
+
+    # -- parameters ------------------------------------------------------------
+    def _on_set_parameters(self, params):
+        for p in params:
+            if p.name == 'watchdog_periods' and not (isinstance(p.value, int) and p.value >= 1):
+                return SetParametersResult(successful=False, reason='watchdog_periods must be an integer >= 1')
+            if p.name == 'resend_timeout' and not (isinstance(p.value, float) and p.value > 0):
+                return SetParametersResult(successful=False, reason='resend_timeout must be a float > 0 s')
+        return SetParametersResult(successful=True)
+
+    # -- commands --------------------------------------------------------------
+    def _valid(self, msg: Float64MultiArray):
+        data = np.asarray(msg.data, dtype=float)
+        if data.shape != (3,) or not np.all(np.isfinite(data)):
+            self.dropped += 1
+            self.get_logger().warn(
+                f'dropped command #{self.dropped}: expected 3 finite torques, got {data.size} value(s) '
+                f'{data.tolist()[:6]}', throttle_duration_sec=1.0)
+            return None
+        return data
+
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        data = self._valid(msg)
+        if data is not None:
+            self.command = data
+            self.command_stamp = time.monotonic()
+            self.received += 1
+        if self.mode == 'lockstep' and self.waiting_since is not None:
+            # the answer to the outstanding state (a bad one still advances, with the last valid torque)
+            self.waiting_since = None
+            self._advance(self.command)
+
+    # -- stepping --------------------------------------------------------------
+    def _advance(self, tau) -> None:
+        try:
+            self.plant.step(tau)
+            if self.plant.steps % LOOP_CHECK_EVERY == 0:
+                self.loop_error = self.plant.check_loops()
+        except PlantDiverged as exc:
+            self._fail(str(exc))
+            return
+        self._publish_state()
+
+    def _publish_state(self) -> None:
+        plant = self.plant
+        t_ns = plant.steps * self.period_ns
+        stamp = stamp_of(t_ns)
+        qm, qdm = self.sensor.measure(plant.q, plant.qd)
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = list(self.robot.joint_names)
+        js.position, js.velocity, js.effort = qm.tolist(), qdm.tolist(), plant.applied.tolist()
+        p, pd, _ = plant.platform_state()
+        gt = PlantGroundTruth()
+        gt.header.stamp = stamp
+        gt.header.frame_id = self.robot.base_frame
+        gt.joint_position, gt.joint_velocity = plant.q.tolist(), plant.qd.tolist()
+        gt.ee_position, gt.ee_velocity = p.tolist(), pd.tolist()
+        gt.disturbance_torque, gt.applied_effort = plant.disturbance.tolist(), plant.applied.tolist()
+        gt.payload_mass = float(plant.config.payload)
+        gt.loop_closure_error = float(self.loop_error)
+        self.pub_clock.publish(Clock(clock=stamp))
+        self.pub_truth.publish(gt)
+        self.pub_state.publish(js)
+        self._last_state = js
+        self.waiting_since = time.monotonic()
+
+    def _lockstep_housekeeping(self) -> None:
+        if self.failed:
+            return
+        if not self.started:
+            # start when someone listens to the state and someone commands
+            if self.count_subscribers(JOINT_STATES) and self.count_publishers(EFFORT_COMMANDS):
+                self.started = True
+                self._publish_state()
+            return
+        timeout = self.get_parameter('resend_timeout').value
+        if self.waiting_since is not None and time.monotonic() - self.waiting_since > timeout:
+            self.get_logger().warn(f'state at t = {self.plant.t:.3f} s unanswered for {timeout} s: '
+                                   'publishing it again', throttle_duration_sec=5.0)
+            self.pub_clock.publish(Clock(clock=self._last_state.header.stamp))
+            self.pub_state.publish(self._last_state)
+            self.waiting_since = time.monotonic()
+
+    def _realtime_tick(self) -> None:
+        if self.failed:
+            return
+        limit = self.get_parameter('watchdog_periods').value * self.period
+        fresh = self.command_stamp is not None and time.monotonic() - self.command_stamp <= limit
+        if not fresh:
+            if self.command_stamp is not None:
+                self.get_logger().warn(f'no valid command for more than {limit * 1e3:.0f} ms: zero torque',
+                                       throttle_duration_sec=1.0)
+        self._advance(self.command if fresh else np.zeros(3))
+
+    def _fail(self, reason: str) -> None:
+        self.failed = reason
+        self.get_logger().error(f'simulation diverged, stopping: {reason}')
+        raise SystemExit(EXIT_DIVERGED)
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    status = 0
+    node = None
+    try:
+        node = PlantNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        status = int(exc.code or 0)
+    except Exception as exc:  # noqa: BLE001 - report clearly, exit non-zero
+        print(f'{PLANT_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        status = 1
+    finally:
+        if node is not None:
+            node.plant.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())
