@@ -16,7 +16,8 @@ Modes (parameter ``mode``, read-only):
   within ``resend_timeout`` s of wall time is published again (the
   controller drops duplicates by stamp).
 * ``realtime``: a wall-clock timer at the period applies the newest valid
-  command; if none arrived for ``watchdog_periods`` periods the torque is
+  command (until the first one arrives the robot is held at its start pose,
+  as by brakes, and the start state is repeated); if none arrived for ``watchdog_periods`` periods the torque is
   zero and a (throttled) warning says so.
 
 A command with NaN/inf or the wrong length is dropped and counted (throttled
@@ -193,6 +194,10 @@ class PlantNode(Node):
 
     def _realtime_tick(self) -> None:
         if self.failed:
+            return
+        if self.command_stamp is None:
+            # brakes on until the first valid command: keep showing the start state
+            self.pub_state.publish(self._last_state)
             return
         limit = self.get_parameter('watchdog_periods').value * self.period
         fresh = self.command_stamp is not None and time.monotonic() - self.command_stamp <= limit

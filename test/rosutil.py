@@ -1,0 +1,34 @@
+"""Helpers for tests that talk to running nodes."""
+import time
+
+from rclpy.executors import SingleThreadedExecutor
+
+
+class Inbox:
+    """Collect messages of one topic; wait for a condition by spinning (no sleeps)."""
+
+    def __init__(self, ros_graph, msg_type, topic, qos=None):
+        from delta_description.names import stack_qos
+        self.messages = []
+        self.graph = ros_graph
+        ros_graph.node.create_subscription(msg_type, topic, self.messages.append, qos or stack_qos())
+
+
+def spin_until(ros_graph, condition, timeout=30.0, what='condition'):
+    executor = SingleThreadedExecutor(context=ros_graph.context)
+    executor.add_node(ros_graph.node)
+    deadline = time.monotonic() + timeout
+    try:
+        while not condition():
+            if time.monotonic() > deadline:
+                raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+            dead = ros_graph.group.exited()
+            if dead:
+                raise AssertionError(f'{dead[0].name} exited ({dead[0].popen.returncode}):\n{dead[0].log_tail()}')
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        executor.remove_node(ros_graph.node)
+
+
+def stamp_s(msg):
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec

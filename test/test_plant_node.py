@@ -1,0 +1,62 @@
+"""delta_plant through the real topics: a gravity commander holds the robot still."""
+import numpy as np
+import pytest
+from std_msgs.msg import Float64MultiArray
+
+from delta_description import ikine, load_robot
+from delta_msgs.msg import PlantGroundTruth
+from sensor_msgs.msg import JointState
+
+from conftest import TEST_NODES
+from rosutil import Inbox, spin_until, stamp_s
+
+pytestmark = pytest.mark.ros
+ROBOT = load_robot()
+
+
+@pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
+def test_gravity_commander_holds_the_robot(ros_graph, mode):
+    truth = Inbox(ros_graph, PlantGroundTruth, '/delta/ground_truth')
+    states = Inbox(ros_graph, JointState, '/joint_states')
+    ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}')
+    ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
+    ros_graph.wait_for_nodes('delta_plant', 'delta_test_gravity_commander')
+    spin_until(ros_graph, lambda: len(truth.messages) >= 800, timeout=60, what='800 plant steps')
+    q0 = ikine(ROBOT, [0.0, 0.0, -0.285])          # spiral1's start pose
+    last = truth.messages[-1]
+    tol = 1e-6 if mode == 'lockstep' else 2e-3    # realtime: late commands meet the watchdog
+    assert np.max(np.abs(np.array(last.joint_position) - q0)) < tol
+    assert np.max(np.abs(last.joint_velocity)) < 50 * tol
+    assert last.loop_closure_error < 1e-6
+    stamps = np.array([stamp_s(m) for m in truth.messages])
+    assert np.all(np.diff(stamps) > 0)
+    js = states.messages[-1]
+    assert list(js.name) == list(ROBOT.joint_names)
+    assert all(np.isfinite(js.effort)) and js.effort[0] < 0           # holding torque pushes the arm up
+    if mode == 'lockstep':
+        assert np.allclose(np.diff(stamps), 1e-3, atol=1e-12)         # one period per command, none skipped
+
+
+def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
+    truth = Inbox(ros_graph, PlantGroundTruth, '/delta/ground_truth')
+    plant = ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', 'mode:=realtime',
+                                   '-p', 'watchdog_periods:=3')
+    ros_graph.wait_for_nodes('delta_plant')
+    from delta_description.names import stack_qos
+    from rosutil import spin_until as spin
+    pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos(latched=False))
+    from delta_bringup.graph import wait_for_topic
+    wait_for_topic(ros_graph.node, '/effort_controller/commands', publishers=1, subscribers=1)
+    for bad in ([float('nan'), 0.0, 0.0], [1.0, 2.0], [], [float('inf')] * 3):
+        pub.publish(Float64MultiArray(data=bad))
+    spin(ros_graph, lambda: 'dropped command #1' in plant.log_tail(200), what='the (throttled) drop warning')
+    assert all(stamp_s(m) == 0.0 for m in truth.messages)   # bad commands do not release the brakes
+    pub.publish(Float64MultiArray(data=[-0.25, -0.25, -0.25]))
+    spin(ros_graph, lambda: len(truth.messages) >= 100, what='100 realtime steps')
+    applied = np.array([m.applied_effort for m in truth.messages])
+    assert np.all(np.isfinite(applied))
+    # steps that still used the last command: the watchdog allows 3 periods (+1 for timer phase)
+    assert 1 <= np.count_nonzero(applied[:, 0]) <= 4
+    assert np.all(applied[-50:] == 0.0)
+    assert plant.alive()
+    spin(ros_graph, lambda: 'zero torque' in plant.log_tail(200), what='the watchdog warning')
