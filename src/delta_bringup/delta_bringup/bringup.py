@@ -199,11 +199,15 @@ def run(args) -> int:
                 metrics, n = collector.metrics()
         except GraphTimeout as exc:
             dead = group.exited()
-            status = EXIT_NODE_FAILED if dead else 4
-            print(f'bringup: the graph did not come up: {exc}', file=sys.stderr)
+            if stop['signal'] and not dead:
+                status = EXIT_INTERRUPTED
+                print('bringup: interrupted', file=sys.stderr)
+            else:
+                status = EXIT_NODE_FAILED if dead else 4
+                print(f'bringup: the graph did not come up: {exc}', file=sys.stderr)
             for child in dead:
-                print(f'--- {child.name} (exit {child.popen.returncode}), {child.log_path}:\n{child.log_tail()}',
-                      file=sys.stderr)
+                print(f'bringup: node {child.name} failed (exit status {child.popen.returncode}); '
+                      f'last lines of {child.log_path}:\n{child.log_tail()}', file=sys.stderr)
         finally:
             node.destroy_node()
             rclpy.shutdown(context=context)

@@ -104,6 +104,7 @@ class ControllerNode(Node):
                 description=f'{law} gain {key}: {GAIN_UNITS[key]}'))
         self.declare_parameter('stale_periods', 3, ParameterDescriptor(
             description='zero effort when the reference (or, realtime, the state) is older than this many periods'))
+        self.switches = 0
         # values given on the command line (or a params file) go through the same validation
         initial = [self.get_parameter(n) for n in ['controller_type', *GAIN_PARAMETERS]]
         result = self._on_set_parameters(initial)
@@ -118,7 +119,6 @@ class ControllerNode(Node):
         self.last_state_wall = None
         self.dropped_state = 0
         self.dropped_reference = 0
-        self.switches = 0
 
         self.pub_cmd = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
         self.pub_state = self.create_publisher(ControllerState, CONTROLLER_STATE, stack_qos())

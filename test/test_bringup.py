@@ -1,0 +1,122 @@
+"""bringup end to end: equivalence with the offline runner, refusals, node failure, Ctrl-C."""
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from delta_bringup.offline import run_offline
+from delta_bringup.processes import pid_alive
+
+from conftest import REPO
+
+pytestmark = pytest.mark.ros
+BRINGUP = [sys.executable, str(REPO / 'scripts' / 'bringup.py')]
+
+
+def children_of(pid):
+    out = []
+    for entry in pathlib.Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / 'stat').read_text()
+                cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
+            except OSError:
+                continue
+            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
+                out.append((int(entry.name), cmd))
+    return out
+
+
+def flat(d, prefix=''):
+    for k, v in d.items():
+        if isinstance(v, (list, tuple)):
+            for i, x in enumerate(v):
+                yield f'{prefix}{k}[{i}]', x
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            yield prefix + k, v
+
+
+@pytest.mark.parametrize('controller,scenario', [('fosmc', 'nominal'), ('smc', 'noise')])
+def test_lockstep_ros_run_equals_offline_run(tmp_path, controller, scenario):
+    out = tmp_path / 'metrics.json'
+    res = subprocess.run(BRINGUP + ['--controller', controller, '--trajectory', '3', '--scenario', scenario,
+                                    '--duration', '1.5', '--metrics-json', str(out), '--log-dir', str(tmp_path)],
+                         capture_output=True, text=True, timeout=180)
+    assert res.returncode == 0, res.stderr[-3000:]
+    assert 'RMSE theta' in res.stdout
+    ros = json.loads(out.read_text())
+    assert (ros['controller'], ros['trajectory'], ros['scenario']) == (controller, 'spiral3', scenario)
+    offline = run_offline(controller, '3', scenario, 1.5).metrics.as_dict()
+    compared = 0
+    for key, value in flat(offline):
+        assert ros_value(ros, key) == pytest.approx(value, rel=1e-6, abs=1e-15), key
+        compared += 1
+    assert compared > 15
+
+
+def ros_value(d, key):
+    if '[' in key:
+        name, idx = key[:-1].split('[')
+        return d[name][int(idx)]
+    return d[key]
+
+
+def test_unknown_choices_are_refused_with_the_valid_ones():
+    for args, valid in ((['--controller', 'lqr'], 'fosmc'), (['--trajectory', '7'], "'1'"),
+                        (['--scenario', 'storm'], 'payload')):
+        res = subprocess.run(BRINGUP + args, capture_output=True, text=True, timeout=60)
+        assert res.returncode == 2 and valid in res.stderr, res.stderr
+
+
+def test_a_node_dying_mid_run_stops_bringup_naming_it(tmp_path):
+    proc = subprocess.Popen(BRINGUP + ['--duration', '60', '--log-dir', str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        victim = None
+        while victim is None and time.monotonic() < deadline:
+            # the controller is up once its log says so
+            log = tmp_path / 'delta_controller.log'
+            if log.exists() and 'controller up' in log.read_text():
+                victim = next((p for p, cmd in children_of(proc.pid) if 'controller_node' in cmd), None)
+            time.sleep(0.05)   # polling a file written by another process; no ROS event to wait on
+        assert victim is not None, 'the controller never came up'
+        kids = [p for p, _ in children_of(proc.pid)]
+        os.kill(victim, signal.SIGKILL)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=30)
+        elapsed = time.monotonic() - t0
+        assert proc.returncode != 0
+        assert 'delta_controller' in err and 'failed' in err
+        assert elapsed < 2.0 + 5.0       # noticed within 2 s; stopping the others takes up to 5 s more
+        assert not [p for p in kids if pid_alive(p)]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+
+
+def test_ctrl_c_leaves_nothing_behind(tmp_path):
+    proc = subprocess.Popen(BRINGUP + ['--duration', '60', '--log-dir', str(tmp_path)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            log = tmp_path / 'delta_plant.log'
+            if log.exists() and 'plant up' in log.read_text():
+                break
+            time.sleep(0.05)
+        kids = [p for p, _ in children_of(proc.pid)]
+        assert kids
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+        assert proc.returncode == 130 and 'interrupted' in err
+        assert not [p for p in kids if pid_alive(p)]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
