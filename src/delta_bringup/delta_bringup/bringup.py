@@ -61,47 +61,62 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 
 class Collector:
-    """Follows the run: ground truth, reference and controller state, by stamp (ns)."""
+    """Follows the run: ground truth, reference and controller state, by stamp (ns).
+
+    Subscriptions are raw (serialized bytes) so that following the run costs
+    little CPU while the lockstep loop runs; messages are decoded at the end.
+    The stamp is read from the CDR bytes directly (header.stamp is the first
+    field of all three types: 4-byte encapsulation, then int32 sec, uint32 nanosec).
+    """
 
     def __init__(self, node, period: float, duration: float):
         from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
+        self.types = {'truth': PlantGroundTruth, 'ref': TrackingReference, 'ctrl': ControllerState}
         self.period_ns = int(round(period * 1e9))
         self.n = int(round(duration / period))       # samples 0..n-1
-        self.truth, self.ref, self.ctrl = {}, {}, {}
+        self.raw = {name: {} for name in self.types}
         qos = stack_qos()     # transient local: the run from its first sample, however late we joined
-        node.create_subscription(PlantGroundTruth, GROUND_TRUTH, lambda m: self._put(self.truth, m), qos)
-        node.create_subscription(TrackingReference, REFERENCE, lambda m: self._put(self.ref, m), qos)
-        node.create_subscription(ControllerState, CONTROLLER_STATE, lambda m: self._put(self.ctrl, m), qos)
+        for name, topic in (('truth', GROUND_TRUTH), ('ref', REFERENCE), ('ctrl', CONTROLLER_STATE)):
+            node.create_subscription(self.types[name], topic, lambda b, store=self.raw[name]: self._put(store, b),
+                                     qos, raw=True)
 
-    def _put(self, store, msg) -> None:
-        k, rem = divmod(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec, self.period_ns)
+    def _put(self, store, data: bytes) -> None:
+        sec = int.from_bytes(data[4:8], 'little', signed=True)
+        nsec = int.from_bytes(data[8:12], 'little')
+        k, rem = divmod(sec * 1_000_000_000 + nsec, self.period_ns)
         if rem == 0 and 0 <= k < self.n:
-            store[k] = msg
+            store[k] = data
+
+    @property
+    def ctrl(self):
+        return self.raw['ctrl']
 
     def done(self) -> bool:
-        return len(self.ctrl) == self.n and len(self.truth) == self.n and len(self.ref) == self.n
+        return all(len(store) == self.n for store in self.raw.values())
 
     def missing(self) -> str:
         parts = []
-        for name, store in (('ground truth', self.truth), ('reference', self.ref), ('controller state', self.ctrl)):
+        for name, store in self.raw.items():
             lost = [k for k in range(self.n) if k not in store]
             if lost:
                 parts.append(f'{name}: {len(lost)} sample(s) missing, first at t = {lost[0] * self.period_ns * 1e-9:.3f} s')
         return '; '.join(parts)
 
     def progress(self) -> float:
-        return len(self.ctrl) / self.n
+        return len(self.raw['ctrl']) / self.n
 
     def metrics(self):
-        ks = [k for k in range(self.n) if k in self.truth and k in self.ref and k in self.ctrl]
+        from rclpy.serialization import deserialize_message
+        ks = [k for k in range(self.n) if all(k in store for store in self.raw.values())]
         if not ks:
             raise RuntimeError('no complete samples were received')
-        g = lambda store, field: np.array([list(getattr(store[k], field)) for k in ks])
-        return tracking_metrics(g(self.truth, 'joint_position'), g(self.truth, 'joint_velocity'),
-                                g(self.ref, 'joint_position'), g(self.ref, 'joint_velocity'),
-                                g(self.truth, 'ee_position'), g(self.truth, 'ee_velocity'),
-                                g(self.ref, 'ee_position'), g(self.ref, 'ee_velocity'),
-                                g(self.ctrl, 'effort')), len(ks)
+        msgs = {name: [deserialize_message(self.raw[name][k], self.types[name]) for k in ks] for name in self.raw}
+        g = lambda name, field: np.array([list(getattr(m, field)) for m in msgs[name]])
+        return tracking_metrics(g('truth', 'joint_position'), g('truth', 'joint_velocity'),
+                                g('ref', 'joint_position'), g('ref', 'joint_velocity'),
+                                g('truth', 'ee_position'), g('truth', 'ee_velocity'),
+                                g('ref', 'ee_position'), g('ref', 'ee_velocity'),
+                                g('ctrl', 'effort')), len(ks)
 
 
 def node_commands(args, period: float) -> dict[str, list[str]]:

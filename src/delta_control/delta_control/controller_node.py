@@ -29,14 +29,14 @@ import sys
 import time
 
 import numpy as np
-import rclpy
+import rclpy  # noqa: F401 - ROS node module
 import yaml
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from delta_bringup.node_main import run_node
 from delta_description import load_robot
 from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS,
                                      JOINT_STATES, REFERENCE, stack_qos)
@@ -113,7 +113,7 @@ class ControllerNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.stale_periods = int(self.get_parameter('stale_periods').value)
 
-        self.references: dict[int, TrackingReference] = {}
+        self.references: dict[int, TrackingReference] = {}   # by stamp, in arrival (= time) order
         self.pending_state = None             # lockstep: the state waiting for its reference
         self.last_answered = -1               # stamp (ns) of the last state answered
         self.last_state_wall = None
@@ -244,8 +244,11 @@ class ControllerNode(Node):
             stale = True
         self.pending_state = None
         self.last_answered = t
-        for s in [s for s in self.references if s < t]:
-            del self.references[s]
+        while self.references:                 # forget what is older than this state
+            oldest = next(iter(self.references))
+            if oldest >= t:
+                break
+            del self.references[oldest]
         if stale:
             self.get_logger().warn(f'no current reference for t = {t * 1e-9:.3f} s: zero effort',
                                    throttle_duration_sec=1.0)
@@ -260,15 +263,16 @@ class ControllerNode(Node):
 
     def _publish(self, t: int, out, ref) -> None:
         cmd = Float64MultiArray()
-        cmd.data = [float(v) for v in out.tau]
+        cmd.data = out.tau.tolist()
         self.pub_cmd.publish(cmd)
         st = ControllerState()
         st.header.stamp.sec, st.header.stamp.nanosec = divmod(t, 1_000_000_000)
         st.header.frame_id = self.robot.base_frame
         st.controller_type = self.core.controller_type
-        st.error, st.error_rate = out.e.tolist(), out.edot.tolist()
-        st.sliding_surface, st.fractional_term = out.s.tolist(), out.frac.tolist()
-        st.effort, st.saturated = out.tau.tolist(), [bool(v) for v in out.saturated]
+        # float64 (3,) arrays go into float64[3] fields without conversion
+        st.error, st.error_rate = out.e, out.edot
+        st.sliding_surface, st.fractional_term = out.s, out.frac
+        st.effort, st.saturated = out.tau, out.saturated.tolist()
         if ref is not None:
             st.reference_stamp = ref.header.stamp
         st.dropped_state, st.dropped_reference = self.dropped_state, self.dropped_reference
@@ -285,22 +289,7 @@ class ControllerNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = ControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception as exc:  # noqa: BLE001 - a clear message, exit non-zero
-        print(f'{CONTROLLER_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
-        status = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_node(ControllerNode, CONTROLLER_NODE, args)
 
 
 if __name__ == '__main__':

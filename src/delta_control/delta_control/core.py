@@ -8,6 +8,7 @@ counts and drops them); nothing returns NaN.
 from __future__ import annotations
 
 import copy
+import math
 
 import numpy as np
 
@@ -31,11 +32,13 @@ class BadSample(ValueError):
 
 
 def check_vector(values, name: str) -> np.ndarray:
+    """values as a (3,) float array; BadSample if the size is wrong or any entry is NaN/inf."""
     arr = np.asarray(values, dtype=float)
     if arr.shape != (3,):
         raise BadSample(f'{name}: expected 3 values, got {arr.size}')
-    if not np.all(np.isfinite(arr)):
-        raise BadSample(f'{name}: holds NaN or inf: {arr.tolist()}')
+    a, b, c = arr.tolist()
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):   # ~10x faster than np.isfinite here
+        raise BadSample(f'{name}: holds NaN or inf: {[a, b, c]}')
     return arr
 
 
@@ -98,7 +101,8 @@ class ControllerCore:
             out = self.law.step(self.memory, q, qd, q_d, qd_d, qdd_d)
         except (ValueError, ArithmeticError) as exc:   # WorkspaceError, singular model
             raise BadSample(f'law {self.controller_type} cannot act at q = {q.tolist()}: {exc}') from exc
-        if not np.all(np.isfinite(out.tau)):
+        t0, t1, t2 = out.tau.tolist()
+        if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
             # e.g. a model evaluated at a singular pose: never command NaN
             raise BadSample(f'law {self.controller_type} produced a non-finite torque at q = {q.tolist()}')
         return out

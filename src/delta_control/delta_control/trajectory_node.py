@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
+import rclpy  # noqa: F401 - ROS node module
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from delta_bringup.node_main import run_node
 from delta_description import load_robot
 from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE, stack_qos
 from delta_description.trajectories import DEFAULT_DURATION, resolve_name, sample, trajectory_names
@@ -34,7 +34,7 @@ class TrajectoryNode(Node):
         self.declare_parameter('trajectory', 'spiral1', ro(f'one of {", ".join(trajectory_names())} (or 1, 2, 3)'))
         self.declare_parameter('duration', DEFAULT_DURATION, ro('s'))
         self.declare_parameter('period', 1e-3, ro('sample spacing, s (the control period)'))
-        self.declare_parameter('lookahead', 0.1, ro('how far ahead of /clock to publish, s'))
+        self.declare_parameter('lookahead', 0.2, ro('how far ahead of /clock to publish, s'))
         self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
         self.name_ = resolve_name(self.get_parameter('trajectory').value)
         self.duration = float(self.get_parameter('duration').value)
@@ -61,7 +61,12 @@ class TrajectoryNode(Node):
         self._publish_until(stamp_ns(msg.clock))
 
     def _publish_until(self, now: int) -> None:
-        horizon = min(self.last_index, (now + int(self.lookahead * 1e9)) // self.period_ns)
+        # top up in batches: once less than half the lookahead is left, publish up to the full
+        # lookahead (the kinematics of one batch costs about as much as that of one sample)
+        ahead = int(self.lookahead * 1e9) // self.period_ns
+        if self.next_index > now // self.period_ns + ahead // 2:
+            return
+        horizon = min(self.last_index, now // self.period_ns + ahead)
         while self.next_index <= horizon:
             stop = min(horizon, self.next_index + BATCH - 1)
             ks = range(self.next_index, stop + 1)
@@ -79,22 +84,7 @@ class TrajectoryNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    status = 0
-    try:
-        node = TrajectoryNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except Exception as exc:  # noqa: BLE001
-        print(f'{TRAJECTORY_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
-        status = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_node(TrajectoryNode, TRAJECTORY_NODE, args)
 
 
 if __name__ == '__main__':

@@ -30,14 +30,14 @@ import sys
 import time
 
 import numpy as np
-import rclpy
+import rclpy  # noqa: F401 - ROS node module
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
+from delta_bringup.node_main import run_node
 from delta_description import load_robot
 from delta_description.names import (CLOCK, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE,
                                      SCENARIOS, stack_qos)
@@ -169,9 +169,9 @@ class PlantNode(Node):
         gt.disturbance_torque, gt.applied_effort = plant.disturbance.tolist(), plant.applied.tolist()
         gt.payload_mass = float(plant.config.payload)
         gt.loop_closure_error = float(self.loop_error)
+        self.pub_state.publish(js)        # first: the controller's input is on the critical path
         self.pub_clock.publish(Clock(clock=stamp))
         self.pub_truth.publish(gt)
-        self.pub_state.publish(js)
         self._last_state = js
         self.waiting_since = time.monotonic()
 
@@ -214,25 +214,7 @@ class PlantNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    status = 0
-    node = None
-    try:
-        node = PlantNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except SystemExit as exc:
-        status = int(exc.code or 0)
-    except Exception as exc:  # noqa: BLE001 - report clearly, exit non-zero
-        print(f'{PLANT_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
-        status = 1
-    finally:
-        if node is not None:
-            node.plant.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status
+    return run_node(PlantNode, PLANT_NODE, args, on_close=lambda n: n.plant.close())
 
 
 if __name__ == '__main__':

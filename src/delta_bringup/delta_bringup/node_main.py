@@ -1,0 +1,39 @@
+"""The ``main()`` every node of the stack shares: init, spin, clean shutdown, exit status.
+
+Uses the SingleThreadedExecutor. (rclpy's experimental EventsExecutor of
+these wheels was tried: nodes spinning with it busy-looped and were not
+discovered by their peers.)
+A ``SystemExit`` raised in a callback ends the node with that status; any
+other exception is printed as one clear line and gives status 1.
+"""
+from __future__ import annotations
+
+import sys
+from typing import Callable
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+
+def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
+             on_close: Callable[['rclpy.node.Node'], None] | None = None) -> int:
+    rclpy.init(args=args)
+    node = None
+    status = 0
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except SystemExit as exc:
+        status = int(exc.code or 0)
+    except Exception as exc:  # noqa: BLE001 - one clear line, non-zero exit
+        print(f'{name}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        status = 1
+    finally:
+        if node is not None:
+            if on_close is not None:
+                on_close(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status
