@@ -184,11 +184,14 @@ def run(args) -> int:
             deadline = time.monotonic() + args.timeout
             last_report = last_progress = time.monotonic()
             seen = 0
+            first_sample_wall = None
             stalled = False
             while not collector.done():
                 executor.spin_once(timeout_sec=0.05)
                 dead = failure()
                 if len(collector.ctrl) != seen:
+                    if first_sample_wall is None:
+                        first_sample_wall = time.monotonic()
                     seen, last_progress = len(collector.ctrl), time.monotonic()
                 stalled = time.monotonic() - last_progress > args.stall_timeout
                 if dead is not None or stop['signal'] or time.monotonic() > deadline or stalled:
@@ -212,6 +215,8 @@ def run(args) -> int:
                       f'node logs in {log_dir}', file=sys.stderr)
             else:
                 metrics, n = collector.metrics()
+                run_wall = time.monotonic() - (first_sample_wall or time.monotonic())
+                rate = n / run_wall if run_wall > 0 else float('nan')
         except GraphTimeout as exc:
             dead = group.exited()
             if stop['signal'] and not dead:
@@ -233,10 +238,12 @@ def run(args) -> int:
             title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, '
                      f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
             print(format_table(metrics, title))
+            print(f'  control steps per second of wall clock: {rate:.0f} ({rate * period:.2f}x real time)')
             if args.metrics_json:
                 payload = {'controller': args.controller, 'trajectory': resolve_name(args.trajectory),
                            'scenario': args.scenario, 'duration': args.duration,
-                           'mode': 'realtime' if args.realtime else 'lockstep', **metrics.as_dict()}
+                           'mode': 'realtime' if args.realtime else 'lockstep', 'steps_per_second': rate,
+                           **metrics.as_dict()}
                 pathlib.Path(args.metrics_json).write_text(json.dumps(payload, indent=2, sort_keys=True))
         bad = {n: c for n, c in exits.items() if c not in (0, None, -signal.SIGINT)}
         if status == 0 and bad:
