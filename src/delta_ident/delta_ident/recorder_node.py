@@ -1,0 +1,90 @@
+"""ROS 2 node ``delta_recorder``: records the stack's topics into a rosbag2 bag (rosbags).
+
+Every topic of ``delta_description.names.TOPIC_TYPES`` (joint states,
+commands, reference, controller state, ground truth, clock) is subscribed
+raw and its CDR bytes go into the bag unchanged, with the message definitions
+(the custom ones from delta_msgs' .msg files) stored alongside. Storage: MCAP
+(default, Jazzy's default) or sqlite3. Timestamps: receive time on this
+host's clock (ns), as ``ros2 bag record`` does.
+
+SIGINT and SIGTERM close the bag properly (metadata written), so an
+interrupted recording is complete and readable. An output folder that
+exists, cannot be created or becomes unwritable is a clear error and a
+non-zero exit; what was written before stays readable where the storage
+allows (MCAP chunks already flushed, sqlite3 committed rows).
+"""
+from __future__ import annotations
+
+import pathlib
+import sys
+
+import rclpy  # noqa: F401 - ROS node module
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.node import Node
+
+from delta_bringup.node_main import run_node
+from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES, stack_qos
+
+from .bags import BagWriter
+
+EXIT_WRITE_FAILED = 4
+
+
+class RecorderNode(Node):
+    def __init__(self):
+        super().__init__(RECORDER_NODE)
+        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
+        self.declare_parameter('output', '', ro('bag folder to create (must not exist)'))
+        self.declare_parameter('storage', 'mcap', ro('mcap or sqlite3'))
+        self.declare_parameter('topics', list(TOPIC_TYPES), ro('topics to record'))
+        output = self.get_parameter('output').value
+        if not output:
+            raise ValueError('parameter output (the bag folder) is required')
+        topics = list(self.get_parameter('topics').value)
+        unknown = [t for t in topics if t not in TOPIC_TYPES]
+        if unknown:
+            raise ValueError(f'cannot record {unknown}: known topics are {sorted(TOPIC_TYPES)}')
+        self.writer = BagWriter(pathlib.Path(output), self.get_parameter('storage').value)
+        self.counts = {t: 0 for t in topics}
+        self.failed = None
+        for topic in topics:
+            msgtype = TOPIC_TYPES[topic]
+            self.writer.add_topic(topic, msgtype)
+            self.create_subscription(_ros_type(msgtype), topic, lambda data, t=topic: self._write(t, data),
+                                     stack_qos(latched=topic != CLOCK), raw=True)   # /clock is volatile
+        self.get_logger().info(f'recording {len(topics)} topics into {output} ({self.writer.storage})')
+
+    def _write(self, topic: str, data: bytes) -> None:
+        if self.failed:
+            return
+        try:
+            self.writer.write(topic, self.get_clock().now().nanoseconds, data)
+            self.counts[topic] += 1
+        except OSError as exc:
+            self.failed = f'cannot write to the bag: {exc}'
+            self.get_logger().error(self.failed)
+            raise SystemExit(EXIT_WRITE_FAILED)
+
+    def close(self) -> None:
+        try:
+            self.writer.close()
+        except OSError as exc:
+            print(f'{RECORDER_NODE}: closing the bag failed: {exc}', file=sys.stderr)
+        total = sum(self.counts.values())
+        print(f'{RECORDER_NODE}: wrote {total} messages: ' +
+              ', '.join(f'{t} {n}' for t, n in self.counts.items()), file=sys.stderr)
+
+
+def _ros_type(msgtype: str):
+    pkg, _, name = msgtype.split('/')
+    module = __import__(f'{pkg}.msg', fromlist=[name])
+    return getattr(module, name)
+
+
+def main(args=None) -> int:
+    # rclpy turns SIGINT and SIGTERM into a shutdown of the spin: on_close then closes the bag
+    return run_node(RecorderNode, RECORDER_NODE, args, on_close=lambda n: n.close())
+
+
+if __name__ == '__main__':
+    sys.exit(main())
