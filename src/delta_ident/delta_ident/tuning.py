@@ -1,0 +1,95 @@
+r"""PSO tuning of the controller gains (the paper's Table 2) on the offline runner.
+
+Tracking cost of one closed-loop run (documented, SI):
+
+.. math:: J = \sqrt{\tfrac1N\sum_k \lVert\theta_k - \theta_{d,k}\rVert^2}
+          + w_\tau \sqrt{\tfrac1N\sum_k \lVert\tau_k\rVert^2}
+
+with the joint error in rad and the torque in N m, and ``TORQUE_WEIGHT``
+w_tau = 1e-4 rad/(N m): tracking first, with a small price on effort so that
+ties go to the gentler controller. A run that fails (a diverged simulation)
+costs +inf. Searched gains and bounds: :data:`SEARCH_SPACE`; switching is
+``sat`` with the default boundary (sign chatters at 1 kHz), fixed.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import yaml
+
+from delta_control.core import DEFAULT_GAINS
+
+from .executors import make_executor
+from .pso import PSOResult, pso
+
+TORQUE_WEIGHT = 1e-4   # rad per N m
+SEARCH_SPACE = {       # gain: (lower, upper)
+    'pd': {'kp': (1.0, 400.0), 'kd': (1.0, 60.0)},
+    'smc': {'lam': (1.0, 100.0), 'ks': (0.0, 10.0), 'eta': (0.0, 2.0)},
+    'fosmc': {'kp': (1.0, 100.0), 'alpha': (0.01, 0.99), 'ks': (0.0, 10.0), 'eta': (0.0, 2.0)},
+}
+
+
+def tracking_cost(result) -> float:
+    e = result.q - result.reference.q[:len(result.t)]
+    j = math.sqrt(np.mean(np.sum(e ** 2, axis=1))) + TORQUE_WEIGHT * math.sqrt(np.mean(np.sum(result.tau ** 2, axis=1)))
+    return j if math.isfinite(j) else math.inf
+
+
+@dataclasses.dataclass
+class GainCost:
+    """Picklable cost of one gain vector: a whole offline run."""
+
+    controller: str
+    trajectory: str = '1'
+    scenario: str = 'nominal'
+    duration: float = 10.0
+
+    def gains(self, x) -> dict:
+        names = list(SEARCH_SPACE[self.controller])
+        return dict(DEFAULT_GAINS[self.controller], **{n: float(v) for n, v in zip(names, x)})
+
+    def __call__(self, x) -> float:
+        from delta_bringup.offline import run_offline
+        try:
+            res = run_offline(self.controller, self.trajectory, self.scenario, self.duration,
+                              gains={self.controller: self.gains(x)})
+        except (ValueError, RuntimeError, ArithmeticError):
+            return math.inf
+        return tracking_cost(res)
+
+
+@dataclasses.dataclass
+class TuningResult:
+    controller: str
+    gains: dict
+    cost: float
+    default_cost: float
+    pso: PSOResult
+
+
+def tune(controller: str, particles: int = 12, iterations: int = 10, seed: int = 0, duration: float = 10.0,
+         trajectory: str = '1', executor_kind: str = 'process', scheduler: str | None = None,
+         workers: int | None = None, progress: bool = True) -> TuningResult:
+    if controller not in SEARCH_SPACE:
+        raise ValueError(f'unknown controller {controller!r}; valid: {", ".join(SEARCH_SPACE)}')
+    space = SEARCH_SPACE[controller]
+    lower = np.array([b[0] for b in space.values()])
+    upper = np.array([b[1] for b in space.values()])
+    cost = GainCost(controller, trajectory, 'nominal', duration)
+    start = np.array([DEFAULT_GAINS[controller][n] for n in space])       # the paper's / our defaults
+    with make_executor(executor_kind, workers, scheduler) as (ex, n):
+        res = pso(cost, lower, upper, particles=particles, iterations=iterations, seed=seed, executor=ex,
+                  workers=n, progress=progress, initial=start[None], patience=max(3, iterations // 3),
+                  label=f'tuning {controller}')
+    return TuningResult(controller, cost.gains(res.x), res.cost, cost(np.clip(start, lower, upper)), res)
+
+
+def write_gains_file(path, results: list[TuningResult], note: str = '') -> None:
+    doc = {'note': note or 'PSO-tuned gains (scripts/tune_gains.py); cost: delta_ident.tuning.tracking_cost',
+           'gains': {r.controller: r.gains for r in results},
+           'cost': {r.controller: {'tuned': r.cost, 'default': r.default_cost} for r in results}}
+    with open(path, 'w') as fh:
+        yaml.safe_dump(doc, fh, sort_keys=False)
