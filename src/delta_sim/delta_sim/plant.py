@@ -26,18 +26,41 @@ the robot file) -> pybullet.
 """
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import math
 import os
+import sys
 import tempfile
 from typing import Callable
 
+import ctypes
+
 import numpy as np
-import pybullet
+
+_libc = ctypes.CDLL(None)
 
 from delta_description import DeltaRobot, fkine, ikine, jacob
 from delta_description.kinematics import chain_frames, elbow_positions
 from delta_description.urdf import urdf
+
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence what the pybullet C code prints on fd 1 (its build banner, solver switches)."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        with open(os.devnull, 'w') as null:
+            os.dup2(null.fileno(), 1)
+        yield
+    finally:
+        _libc.fflush(None)          # C stdio buffers still hold the text: drop it into /dev/null
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+with _quiet_stdout():
+    import pybullet
 
 SOLVERS = {'dantzig': pybullet.CONSTRAINT_SOLVER_LCP_DANTZIG,
            'pgs': pybullet.CONSTRAINT_SOLVER_LCP_PGS,
@@ -102,8 +125,9 @@ class DeltaPlant:
         self.robot = robot
         self.config = config or PlantConfig()
         self.period = self.config.period
-        self._client = pybullet.connect(pybullet.DIRECT)
-        self._build()
+        with _quiet_stdout():
+            self._client = pybullet.connect(pybullet.DIRECT)
+            self._build()
         self.t = 0.0
         self.q = np.zeros(3)
         self.qd = np.zeros(3)
