@@ -120,3 +120,28 @@ def test_ctrl_c_leaves_nothing_behind(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
+
+
+def test_bag_of_a_bringup_run_gives_the_printed_metrics(tmp_path):
+    bag, printed, analysed = tmp_path / 'bag', tmp_path / 'bringup.json', tmp_path / 'bag.json'
+    res = subprocess.run(BRINGUP + ['--controller', 'pd', '--trajectory', '2', '--duration', '1.0', '--record',
+                                    str(bag), '--metrics-json', str(printed)], capture_output=True, text=True,
+                         timeout=180)
+    assert res.returncode == 0, res.stderr[-2000:]
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'analyze_bag.py'), str(bag), '--metrics-json',
+                          str(analysed), '--figures', str(tmp_path / 'fig')], capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 0, res.stderr
+    a, b = json.loads(analysed.read_text()), json.loads(printed.read_text())
+    assert a['samples'] == b['samples'] == 1000
+    for key, value in flat(b):
+        if key in ('steps_per_second', 'duration'):
+            continue
+        assert ros_value(a, key) == pytest.approx(value, rel=1e-12), key
+    assert (tmp_path / 'fig' / 'run.png').stat().st_size > 10_000
+
+
+def test_analyze_bag_refuses_a_broken_bag(tmp_path):
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'analyze_bag.py'), str(tmp_path)],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr

@@ -111,12 +111,17 @@ class Collector:
         if not ks:
             raise RuntimeError('no complete samples were received')
         msgs = {name: [deserialize_message(self.raw[name][k], self.types[name]) for k in ks] for name in self.raw}
-        g = lambda name, field: np.array([list(getattr(m, field)) for m in msgs[name]])
-        return tracking_metrics(g('truth', 'joint_position'), g('truth', 'joint_velocity'),
-                                g('ref', 'joint_position'), g('ref', 'joint_velocity'),
-                                g('truth', 'ee_position'), g('truth', 'ee_velocity'),
-                                g('ref', 'ee_position'), g('ref', 'ee_velocity'),
-                                g('ctrl', 'effort')), len(ks)
+        return metrics_from_messages(msgs['truth'], msgs['ref'], msgs['ctrl']), len(ks)
+
+
+def metrics_from_messages(truth, ref, ctrl):
+    """Eq. 32-35 from aligned lists of ground-truth, reference and controller-state messages
+    (rclpy or rosbags message objects alike: only field names are used)."""
+    g = lambda msgs, field: np.array([np.asarray(getattr(m, field), dtype=float) for m in msgs])
+    return tracking_metrics(g(truth, 'joint_position'), g(truth, 'joint_velocity'),
+                            g(ref, 'joint_position'), g(ref, 'joint_velocity'),
+                            g(truth, 'ee_position'), g(truth, 'ee_velocity'),
+                            g(ref, 'ee_position'), g(ref, 'ee_velocity'), g(ctrl, 'effort'))
 
 
 def node_commands(args, period: float) -> dict[str, list[str]]:

@@ -7,9 +7,14 @@ Tracking cost of one closed-loop run (documented, SI):
 
 with the joint error in rad and the torque in N m, and ``TORQUE_WEIGHT``
 w_tau = 1e-4 rad/(N m): tracking first, with a small price on effort so that
-ties go to the gentler controller. A run that fails (a diverged simulation)
-costs +inf. Searched gains and bounds: :data:`SEARCH_SPACE`; switching is
-``sat`` with the default boundary (sign chatters at 1 kHz), fixed.
+ties go to the gentler controller. The tuning cost is the mean of J over
+``TUNING_SCENARIOS``: the nominal run and the noise run (seed 0). On the
+noise-free plant alone every law just wants the largest gains the search
+allows (measured: PD, SMC and FOSMC all ended on their upper bounds); the
++-0.5 deg measurement noise is what makes high gains pay, as on a real robot.
+A run that fails (a diverged simulation) costs +inf. Searched gains and
+bounds: :data:`SEARCH_SPACE`; switching is ``sat`` with the default boundary
+(sign chatters at 1 kHz), fixed.
 """
 from __future__ import annotations
 
@@ -25,6 +30,7 @@ from .executors import make_executor
 from .pso import PSOResult, pso
 
 TORQUE_WEIGHT = 1e-4   # rad per N m
+TUNING_SCENARIOS = ('nominal', 'noise')
 SEARCH_SPACE = {       # gain: (lower, upper)
     'pd': {'kp': (1.0, 400.0), 'kd': (1.0, 60.0)},
     'smc': {'lam': (1.0, 100.0), 'ks': (0.0, 10.0), 'eta': (0.0, 2.0)},
@@ -44,7 +50,7 @@ class GainCost:
 
     controller: str
     trajectory: str = '1'
-    scenario: str = 'nominal'
+    scenarios: tuple = TUNING_SCENARIOS
     duration: float = 10.0
 
     def gains(self, x) -> dict:
@@ -53,12 +59,15 @@ class GainCost:
 
     def __call__(self, x) -> float:
         from delta_bringup.offline import run_offline
-        try:
-            res = run_offline(self.controller, self.trajectory, self.scenario, self.duration,
-                              gains={self.controller: self.gains(x)})
-        except (ValueError, RuntimeError, ArithmeticError):
-            return math.inf
-        return tracking_cost(res)
+        costs = []
+        for scenario in self.scenarios:
+            try:
+                res = run_offline(self.controller, self.trajectory, scenario, self.duration,
+                                  gains={self.controller: self.gains(x)})
+            except (ValueError, RuntimeError, ArithmeticError):
+                return math.inf
+            costs.append(tracking_cost(res))
+        return float(np.mean(costs))
 
 
 @dataclasses.dataclass
@@ -78,7 +87,7 @@ def tune(controller: str, particles: int = 12, iterations: int = 10, seed: int =
     space = SEARCH_SPACE[controller]
     lower = np.array([b[0] for b in space.values()])
     upper = np.array([b[1] for b in space.values()])
-    cost = GainCost(controller, trajectory, 'nominal', duration)
+    cost = GainCost(controller, trajectory, TUNING_SCENARIOS, duration)
     start = np.array([DEFAULT_GAINS[controller][n] for n in space])       # the paper's / our defaults
     with make_executor(executor_kind, workers, scheduler) as (ex, n):
         res = pso(cost, lower, upper, particles=particles, iterations=iterations, seed=seed, executor=ex,

@@ -1,0 +1,60 @@
+#!/usr/bin/env python3
+"""Reproduce the paper's Tables 3-6 and Figs. 7-14 on our plant (offline runner, in parallel).
+
+    scripts/experiments.py [--seeds 10] [--duration 10] [--out results] [--gains-file F]
+                           [--workers N | --scheduler tcp://host:8786] [--scenarios ...]
+
+Writes OUT/table{3,4,5,6}_*.md and .csv (ours beside the paper's), OUT/verdicts.md,
+OUT/figures/*.png and OUT/summary.md.
+"""
+import argparse
+import pathlib
+import sys
+import time
+
+import yaml
+
+from delta_bringup import experiments as E
+from delta_ident.executors import make_executor
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--out', default='results')
+    ap.add_argument('--seeds', type=int, default=10, help='noise-scenario repetitions')
+    ap.add_argument('--duration', type=float, default=10.0)
+    ap.add_argument('--scenarios', nargs='+', default=list(E.SCENARIO_ORDER), choices=E.SCENARIO_ORDER)
+    ap.add_argument('--gains-file', help='YAML gains (e.g. config/tuned_gains.yaml); default: Table 2 gains')
+    ap.add_argument('--workers', type=int)
+    ap.add_argument('--scheduler', help='Dask scheduler address')
+    ap.add_argument('--no-figures', action='store_true')
+    args = ap.parse_args(argv)
+    if args.seeds < 1:
+        ap.error('--seeds must be >= 1')
+    gains = yaml.safe_load(open(args.gains_file))['gains'] if args.gains_file else None
+    out = pathlib.Path(args.out)
+    (out / 'figures').mkdir(parents=True, exist_ok=True)
+    case_list = E.cases(scenarios=args.scenarios, seeds=args.seeds, duration=args.duration, gains=gains)
+    t0 = time.monotonic()
+    with make_executor('process', args.workers, args.scheduler) as (ex, n):
+        print(f'experiments: {len(case_list)} runs on {n} worker(s)', file=sys.stderr)
+        results = E.run_matrix(case_list, ex, progress=sys.stderr.isatty())
+    wall = time.monotonic() - t0
+    agg = E.aggregate(results)
+    written = E.write_tables(agg, out)
+    verdict = E.verdicts(agg)
+    (out / 'verdicts.md').write_text(verdict)
+    if not args.no_figures:
+        written += E.write_figures(results, out / 'figures')
+    summary = (f'# Results\n\nProduced by `scripts/experiments.py --seeds {args.seeds} --duration {args.duration}'
+               f'{" --gains-file " + args.gains_file if args.gains_file else ""}`: {len(case_list)} offline runs '
+               f'in {wall:.0f} s on {n} worker(s).\n\n' + verdict)
+    (out / 'summary.md').write_text(summary)
+    print(verdict)
+    print(f'experiments: {len(case_list)} runs in {wall:.1f} s; wrote {len(written) + 2} files under {out}',
+          file=sys.stderr)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,246 @@
+"""The paper's robustness study (Tables 3-6, Figs. 7-14) on our plant, and verdicts on its claims.
+
+Every case is one offline run (``run_case``, picklable, so the matrix runs on
+any executor: local processes or Dask). The noise scenario is repeated over
+seeds and reported as mean +- std. Tables put our value beside the paper's
+(position RMSE and the global norm in mm as in the paper; joint RMSE in rad;
+torque in N m). Verdicts check each claim of the paper on our numbers and on
+the paper's own table.
+"""
+from __future__ import annotations
+
+import csv
+import dataclasses
+import pathlib
+
+import numpy as np
+
+from .paper_tables import CONTROLLERS, ROWS, TABLE_NUMBER, paper_value
+
+SCENARIO_ORDER = ('nominal', 'disturbance', 'payload', 'noise')
+TRAJECTORIES = (1, 2, 3)
+DOWNSAMPLE = 10   # keep every 10th sample of the series for figures
+
+
+@dataclasses.dataclass(frozen=True)
+class Case:
+    controller: str
+    trajectory: int
+    scenario: str
+    seed: int = 0
+    duration: float = 10.0
+    gains: tuple = ()        # ((law, ((gain, value), ...)), ...) hashable form of a gains dict
+    model: str = 'nominal'
+    model_file: str = ''
+
+
+def gains_dict(case: Case) -> dict | None:
+    return {law: dict(g) for law, g in case.gains} or None
+
+
+def freeze_gains(gains: dict | None) -> tuple:
+    return tuple((law, tuple(sorted(g.items()))) for law, g in sorted((gains or {}).items()))
+
+
+def metric_row_values(m) -> dict:
+    """Our metrics in the paper's rows and units."""
+    out = {}
+    for i in range(3):
+        out[f'rmse_theta{i + 1}'] = m['rmse_joint'][i]
+        out[f'rms_tau{i + 1}'] = m['rms_torque'][i]
+        out[f'individual_norm{i + 1}'] = m['individual_norm'][i]
+    for i, ax in enumerate('xyz'):
+        out[f'rmse_{ax}_mm'] = m['rmse_position_mm'][i]
+    out['global_norm'] = m['global_norm_mm']
+    return out
+
+
+def run_case(case: Case) -> dict:
+    """One offline run: metrics (paper rows) and downsampled series for the figures."""
+    from delta_control.models import make_model
+    from delta_description import load_robot
+
+    from .offline import run_offline
+    robot = load_robot()
+    model = make_model(robot, case.model, case.model_file or None)
+    res = run_offline(case.controller, str(case.trajectory), case.scenario, case.duration, seed=case.seed,
+                      gains=gains_dict(case), robot=robot, model=model)
+    s = slice(None, None, DOWNSAMPLE)
+    series = {'t': res.t[s], 'p': res.p[s], 'p_d': res.reference.p[:len(res.t)][s],
+              'e_joint1': (res.q[:, 0] - res.reference.q[:len(res.t), 0])[s], 'tau1': res.tau[s, 0]}
+    return {'case': case, 'rows': metric_row_values(res.metrics.as_dict()), 'series': series}
+
+
+def cases(controllers=CONTROLLERS, trajectories=TRAJECTORIES, scenarios=SCENARIO_ORDER, seeds: int = 10,
+          duration: float = 10.0, gains: dict | None = None) -> list[Case]:
+    frozen = freeze_gains(gains)
+    out = []
+    for sc in scenarios:
+        for tr in trajectories:
+            for c in controllers:
+                for seed in (range(seeds) if sc == 'noise' else [0]):
+                    out.append(Case(c, tr, sc, seed, duration, frozen))
+    return out
+
+
+def run_matrix(case_list: list[Case], executor=None, progress: bool = False) -> list[dict]:
+    if executor is None:
+        return [run_case(c) for c in case_list]
+    futures = [executor.submit(run_case, c) for c in case_list]
+    results = []
+    bar = None
+    if progress:
+        import sys
+
+        from tqdm import tqdm
+        bar = tqdm(total=len(futures), desc='experiments', file=sys.stderr, leave=False)
+    for f in futures:
+        results.append(f.result())
+        if bar is not None:
+            bar.update(1)
+    if bar is not None:
+        bar.close()
+    return results
+
+
+def aggregate(results: list[dict]) -> dict:
+    """{(scenario, trajectory, controller): {row: (mean, std, n)}}."""
+    groups: dict = {}
+    for r in results:
+        c = r['case']
+        groups.setdefault((c.scenario, c.trajectory, c.controller), []).append(r['rows'])
+    out = {}
+    for key, rows in groups.items():
+        out[key] = {name: (float(np.mean([x[name] for x in rows])), float(np.std([x[name] for x in rows])),
+                           len(rows)) for name in ROWS}
+    return out
+
+
+def _fmt(mean, std, n):
+    return f'{mean:.4g} ± {std:.2g}' if n > 1 else f'{mean:.4g}'
+
+
+def write_tables(agg: dict, out: pathlib.Path) -> list[pathlib.Path]:
+    written = []
+    for sc in SCENARIO_ORDER:
+        if not any(k[0] == sc for k in agg):
+            continue
+        n = TABLE_NUMBER[sc]
+        md = [f'# Table {n} ({sc}): ours beside the paper\'s',
+              '', 'Each cell: ours / paper. Joint RMSE in rad, position RMSE and global norm in mm '
+              '(and mm/s), torque RMS in N m, individual norm from rad and rad/s.'
+              + (' Noise: mean ± std over seeds.' if sc == 'noise' else ''), '']
+        head = '| index |' + ''.join(f' traj {t} {c.upper()} |' for t in TRAJECTORIES for c in CONTROLLERS)
+        md += [head, '|---|' + '---|' * 9]
+        rows_csv = [['index'] + [f'traj{t}_{c}_{w}' for t in TRAJECTORIES for c in CONTROLLERS
+                                 for w in ('ours_mean', 'ours_std', 'paper')]]
+        for row in ROWS:
+            cells, csv_cells = [], [row]
+            for t in TRAJECTORIES:
+                for c in CONTROLLERS:
+                    ours = agg.get((sc, t, c))
+                    paper = paper_value(sc, row, t, c)
+                    if ours is None:
+                        cells.append(f' – / {paper:.4g}')
+                        csv_cells += ['', '', paper]
+                    else:
+                        mean, std, k = ours[row]
+                        cells.append(f' {_fmt(mean, std, k)} / {paper:.4g}')
+                        csv_cells += [mean, std, paper]
+            md.append(f'| {row} |' + ' |'.join(cells) + ' |')
+            rows_csv.append(csv_cells)
+        p_md, p_csv = out / f'table{n}_{sc}.md', out / f'table{n}_{sc}.csv'
+        p_md.write_text('\n'.join(md) + '\n')
+        with open(p_csv, 'w', newline='') as fh:
+            csv.writer(fh).writerows(rows_csv)
+        written += [p_md, p_csv]
+    return written
+
+
+CLAIMS = (
+    ('lowest joint RMSE (all three joints)', ('rmse_theta1', 'rmse_theta2', 'rmse_theta3')),
+    ('lowest position RMSE (x, y and z)', ('rmse_x_mm', 'rmse_y_mm', 'rmse_z_mm')),
+    ('lowest individual norms (all three joints)', ('individual_norm1', 'individual_norm2', 'individual_norm3')),
+    ('lowest global norm', ('global_norm',)),
+    ('least RMS torque (all three joints)', ('rms_tau1', 'rms_tau2', 'rms_tau3')),
+)
+
+
+def _claim_holds(values: dict, rows) -> tuple[bool, list[str]]:
+    """values: controller -> row -> number. FOSMC strictly lowest on every row?"""
+    fails = [r for r in rows if not all(values['fosmc'][r] < values[c][r] for c in CONTROLLERS if c != 'fosmc')]
+    return not fails, fails
+
+
+def verdicts(agg: dict) -> str:
+    lines = ['# Verdicts on the paper\'s claims ("FOSMC has the ...")', '',
+             'For each scenario and trajectory: does the claim hold on our plant, and in the paper\'s own table?',
+             '', '| scenario | claim | ours: holds on | ours: fails on (rows) | paper\'s table: holds on |',
+             '|---|---|---|---|---|']
+    for sc in SCENARIO_ORDER:
+        if not any(k[0] == sc for k in agg):
+            continue
+        for text, rows in CLAIMS:
+            ours_ok, ours_fail, paper_ok = [], [], []
+            for t in TRAJECTORIES:
+                if all((sc, t, c) in agg for c in CONTROLLERS):
+                    ours = {c: {r: agg[(sc, t, c)][r][0] for r in ROWS} for c in CONTROLLERS}
+                    ok, fails = _claim_holds(ours, rows)
+                    (ours_ok if ok else ours_fail).append(f'{t}' if ok else f'{t} ({", ".join(fails)})')
+                paper = {c: {r: paper_value(sc, r, t, c) for r in ROWS} for c in CONTROLLERS}
+                if _claim_holds(paper, rows)[0]:
+                    paper_ok.append(str(t))
+            lines.append(f'| {sc} | {text} | {", ".join(ours_ok) or "none"} | {"; ".join(ours_fail) or "–"} '
+                         f'| {", ".join(paper_ok) or "none"} |')
+    return '\n'.join(lines) + '\n'
+
+
+def write_figures(results: list[dict], out: pathlib.Path) -> list[pathlib.Path]:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    colours = {'fosmc': 'tab:red', 'smc': 'tab:blue', 'pd': 'tab:green'}
+    pick = {}
+    for r in results:
+        c = r['case']
+        if c.seed == 0:
+            pick[(c.scenario, c.trajectory, c.controller)] = r['series']
+    written = []
+    kinds = {'tracking': 'platform path (mm)', 'x_error': 'x position error (mm)',
+             'joint1_error': 'joint 1 error (rad)', 'joint1_torque': 'joint 1 torque (N m)'}
+    for sc in SCENARIO_ORDER:
+        for kind, label in kinds.items():
+            if not any(k[0] == sc for k in pick):
+                continue
+            fig = plt.figure(figsize=(15, 4.6))
+            for j, t in enumerate(TRAJECTORIES):
+                ax = fig.add_subplot(1, 3, j + 1, projection='3d' if kind == 'tracking' else None)
+                for c in CONTROLLERS:
+                    s = pick.get((sc, t, c))
+                    if s is None:
+                        continue
+                    if kind == 'tracking':
+                        ax.plot(*(1e3 * s['p']).T, color=colours[c], lw=0.8, label=c.upper())
+                    else:
+                        y = {'x_error': 1e3 * (s['p'][:, 0] - s['p_d'][:, 0]), 'joint1_error': s['e_joint1'],
+                             'joint1_torque': s['tau1']}[kind]
+                        ax.plot(s['t'], y, color=colours[c], lw=0.8, label=c.upper())
+                s = next((pick[(sc, t, c)] for c in CONTROLLERS if (sc, t, c) in pick), None)
+                if kind == 'tracking' and s is not None:
+                    ax.plot(*(1e3 * s['p_d']).T, 'k--', lw=0.8, label='reference')
+                    ax.set_xlabel('x (mm)'), ax.set_ylabel('y (mm)'), ax.set_zlabel('z (mm)')
+                    zc = 1e3 * float(np.mean(s['p_d'][:, 2]))
+                    span = max(10.0, 1e3 * float(np.ptp(s['p_d'][:, 2])))   # no sub-mm z axis
+                    ax.set_zlim(zc - span, zc + span)
+                else:
+                    ax.set_xlabel('t (s)'), ax.set_ylabel(label)
+                    ax.grid(True, alpha=0.3)
+                ax.set_title(f'({"abc"[j]}) trajectory {t}')
+                ax.legend(fontsize=8)
+            fig.suptitle(f'{label}, scenario: {sc}')
+            fig.tight_layout()
+            path = out / f'{sc}_{kind}.png'
+            fig.savefig(path, dpi=90)
+            plt.close(fig)
+            written.append(path)
+    return written
