@@ -235,8 +235,9 @@ def write_figures(results: list[dict], out: pathlib.Path) -> list[pathlib.Path]:
                 else:
                     ax.set_xlabel('t (s)'), ax.set_ylabel(label)
                     ax.grid(True, alpha=0.3)
-                ax.set_title(f'({"abc"[j]}) trajectory {t}')
-                ax.legend(fontsize=8)
+                ax.set_title(f'({"abc"[j]}) trajectory {t}' + ('' if s is not None else ': not run'))
+                if s is not None:
+                    ax.legend(fontsize=8)
             fig.suptitle(f'{label}, scenario: {sc}')
             fig.tight_layout()
             path = out / f'{sc}_{kind}.png'

@@ -1,0 +1,40 @@
+"""The experiment matrix: tables beside the paper's, verdicts, figures (short runs)."""
+import csv
+
+import pytest
+
+from delta_bringup import experiments as E
+from delta_bringup.paper_tables import ROWS, paper_value
+from delta_ident.executors import make_executor
+
+
+@pytest.fixture(scope='module')
+def results():
+    cases = E.cases(trajectories=(1, 3), scenarios=('nominal', 'noise'), seeds=2, duration=0.6)
+    assert len(cases) == 2 * 3 + 2 * 3 * 2
+    with make_executor('process', workers=2) as (ex, _):
+        return E.run_matrix(cases, ex)
+
+
+def test_noise_is_repeated_over_seeds_with_mean_and_std(results):
+    agg = E.aggregate(results)
+    mean, std, n = agg[('noise', 1, 'fosmc')]['rmse_theta1']
+    assert n == 2 and std > 0                               # different seeds, different noise
+    assert agg[('nominal', 1, 'fosmc')]['rmse_theta1'][1:] == (0.0, 1)
+
+
+def test_tables_put_ours_beside_the_paper(results, tmp_path):
+    agg = E.aggregate(results)
+    files = E.write_tables(agg, tmp_path)
+    md = (tmp_path / 'table3_nominal.md').read_text()
+    assert '| global_norm |' in md and f'{paper_value("nominal", "global_norm", 1, "fosmc"):.4g}' in md
+    rows = list(csv.reader(open(tmp_path / 'table6_noise.csv')))
+    assert [r[0] for r in rows[1:]] == list(ROWS)
+    assert len(files) == 4
+
+
+def test_verdicts_and_figures(results, tmp_path):
+    text = E.verdicts(E.aggregate(results))
+    assert 'lowest global norm' in text and '| nominal |' in text
+    figs = E.write_figures(results, tmp_path)
+    assert len(figs) == 8 and all(p.stat().st_size > 10_000 for p in figs)
