@@ -49,6 +49,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--seed', type=int, default=0, help='seed of the noise scenario')
     ap.add_argument('--gains-file', default='', help='YAML gains for the controller')
     ap.add_argument('--log-dir', help='where the nodes write their logs (default: a temporary folder)')
+    ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
     ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
     ap.add_argument('--stall-timeout', type=float, default=20.0,
                     help='give up when no sample arrived for this many s of wall time')
@@ -132,7 +133,8 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
     cmds = {
         PLANT_NODE: [py, '-m', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}',
                      '-p', f'period:={period}', '-p', f'scenario:={args.scenario}', '-p', f'seed:={args.seed}',
-                     '-p', f'start_trajectory:={traj}'],
+                     '-p', f'start_trajectory:={traj}']
+                    + (['-p', f'stats_file:={args.realtime_stats}'] if args.realtime_stats else []),
         CONTROLLER_NODE: [py, '-m', 'delta_control.controller_node', '--ros-args', '-p', f'mode:={mode}',
                           '-p', f'period:={period}', '-p', f'controller_type:={args.controller}']
                          + (['-p', f'gains_file:={args.gains_file}'] if args.gains_file else []),

@@ -164,6 +164,7 @@ class Oustaloup:
 
     def reset(self) -> None:
         self._s = np.zeros((self._b0.shape[0], self.width))
+        self._x = np.zeros_like(self._s)
         self._e0 = None
         self._last = np.zeros(self.width)
         self._started = False
@@ -174,7 +175,9 @@ class Oustaloup:
             self._e0 = e.copy()
         u = self._gain * (e - self._e0)
         y = self._P * u + self._Q @ self._s            # every section's output, (sections, n)
-        x = np.vstack((u[None, :], y[:-1]))            # every section's input
+        x = self._x                                    # every section's input: u, then y shifted
+        x[0] = u
+        x[1:] = y[:-1]
         self._s = self._c1 * x - self._a1c * self._s
         out = y[-1]
         dy = (out - self._last) / self.period if self._started else np.zeros(self.width)

@@ -65,7 +65,7 @@ def switch(s: np.ndarray, kind: str, boundary: float) -> np.ndarray:
     if kind == 'sign':
         return np.sign(s)
     if kind == 'sat':
-        return np.clip(s / boundary, -1.0, 1.0)
+        return np.minimum(np.maximum(s / boundary, -1.0), 1.0)
     if kind == 'tanh':
         return np.tanh(s / boundary)
     raise GainError(f'unknown switching function {kind!r}; valid: {", ".join(SWITCHING)}')
@@ -140,8 +140,10 @@ class ComputedTorqueLaw:
         M, C, G = self.model.mcg(q, qd)
         tau_raw, s, frac = self._torque(memory, M, C, G, q, qd, e, edot,
                                         np.asarray(qd_d, float), np.asarray(qdd_d, float))
-        tau = np.clip(tau_raw, -self.effort_limit, self.effort_limit)
-        return LawOutput(tau, tau_raw, np.abs(tau_raw) > self.effort_limit, e, edot, s, frac)
+        lim = self.effort_limit
+        saturated = np.abs(tau_raw) > lim
+        tau = np.minimum(np.maximum(tau_raw, -lim), lim)     # np.clip's dispatch costs more than this
+        return LawOutput(tau, tau_raw, saturated, e, edot, s, frac)
 
     def _torque(self, memory, M, C, G, q, qd, e, edot, qd_d, qdd_d):
         raise NotImplementedError

@@ -227,6 +227,7 @@ class DeltaPlant:
                                            physicsClientId=c)
         self.t, self.steps = 0.0, 0
         self.q, self.qd = q.copy(), qd.copy()
+        self._qd_list = qd.tolist()
         self.applied = np.zeros(3)
         self.disturbance = np.zeros(3)
 
@@ -237,31 +238,45 @@ class DeltaPlant:
         state or a loop-closure error above ``max_loop_error``; ValueError on a
         torque that is not 3 finite numbers.
         """
-        tau = np.asarray(tau, dtype=float)
-        if tau.shape != (3,) or not np.all(np.isfinite(tau)):
+        try:
+            t0, t1, t2 = (float(v) for v in tau)
+        except (TypeError, ValueError):
+            raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}') from None
+        if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
             raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}')
         cfg, robot, c = self.config, self.robot, self._client
-        applied = np.clip(tau, -robot.effort_limit, robot.effort_limit) if cfg.limit_effort else tau
-        dist = cfg.disturbance(self.t) if cfg.disturbance is not None else np.zeros(3)
-        h = cfg.period / cfg.substeps
-        qd = self.qd
+        # plain floats: this runs 1000 times per simulated second
+        if cfg.limit_effort:
+            lim = robot.effort_limit
+            t0, t1, t2 = min(max(t0, -lim), lim), min(max(t1, -lim), lim), min(max(t2, -lim), lim)
+        applied = [t0, t1, t2]
+        dist = cfg.disturbance(self.t) if cfg.disturbance is not None else None
+        if dist is not None:
+            d0, d1, d2 = (float(v) for v in dist)
+            base = [t0 + d0, t1 + d1, t2 + d2]
+        else:
+            base = applied
+        fv, fc = robot.viscous_friction, robot.coulomb_friction
+        use_friction = cfg.friction and (fv or fc)
+        qd = self._qd_list
         for _ in range(cfg.substeps):
-            total = applied + dist
-            if cfg.friction:
-                total = total - robot.viscous_friction * qd - robot.coulomb_friction * np.sign(qd)
+            total = base
+            if use_friction:
+                total = [b - fv * w - (math.copysign(fc, w) if w else 0.0) for b, w in zip(base, qd)]
             pybullet.setJointMotorControlArray(self.arms, self.joints, pybullet.TORQUE_CONTROL,
-                                               forces=total.tolist(), physicsClientId=c)
+                                               forces=total, physicsClientId=c)
             pybullet.stepSimulation(physicsClientId=c)
             states = pybullet.getJointStates(self.arms, self.joints, physicsClientId=c)
-            qd = np.array([s[1] for s in states])
-        self.q = np.array([s[0] for s in states])
-        self.qd = qd
-        self.t = (self.steps + 1) * cfg.period
+            qd = [states[0][1], states[1][1], states[2][1]]
+        q = [states[0][0], states[1][0], states[2][0]]
+        self._qd_list = qd
         self.steps += 1
-        self.applied, self.disturbance = applied, np.asarray(dist, dtype=float)
-        del h
-        if not (np.all(np.isfinite(self.q)) and np.all(np.isfinite(self.qd))):
+        self.t = self.steps * cfg.period
+        self.applied = np.array(applied)
+        self.disturbance = np.zeros(3) if dist is None else np.array([d0, d1, d2])
+        if not math.isfinite(q[0] + q[1] + q[2] + qd[0] + qd[1] + qd[2]):
             raise PlantDiverged(f't = {self.t:.3f} s: the simulation produced a non-finite joint state')
+        self.q, self.qd = np.array(q), np.array(qd)
         return self.q.copy(), self.qd.copy()
 
     def check_loops(self) -> float:

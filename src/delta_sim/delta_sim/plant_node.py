@@ -69,6 +69,7 @@ class PlantNode(Node):
         self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
         self.declare_parameter('watchdog_periods', 3, ParameterDescriptor(
             description='realtime: zero torque after this many periods without a valid command'))
+        self.declare_parameter('stats_file', '', ro('realtime: write deadline and latency statistics (JSON) here at exit'))
         self.declare_parameter('resend_timeout', 1.0, ParameterDescriptor(
             description='lockstep: republish an unanswered state after this many seconds (wall)'))
         self.add_on_set_parameters_callback(self._on_set_parameters)
@@ -95,6 +96,12 @@ class PlantNode(Node):
         self.loop_error = self.plant.loop_closure_error()
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
         self.failed = None                  # set when the simulation diverged
+        # realtime statistics: latency state publish -> command arrival (s), ticks without a new command
+        self.latencies: list[float] = []
+        self.deadline_misses = 0
+        self.ticks = 0
+        self._new_command = False
+        self._published_at = None
 
         self.pub_state = self.create_publisher(JointState, JOINT_STATES, stack_qos())
         self.pub_clock = self.create_publisher(Clock, CLOCK, stack_qos(latched=False))
@@ -135,6 +142,9 @@ class PlantNode(Node):
             self.command = data
             self.command_stamp = time.monotonic()
             self.received += 1
+            if self.mode == 'realtime' and self._published_at is not None and not self._new_command:
+                self.latencies.append(self.command_stamp - self._published_at)
+                self._new_command = True
         if self.mode == 'lockstep' and self.waiting_since is not None:
             # the answer to the outstanding state (a bad one still advances, with the last valid torque)
             self.waiting_since = None
@@ -170,6 +180,7 @@ class PlantNode(Node):
         gt.payload_mass = float(plant.config.payload)
         gt.loop_closure_error = float(self.loop_error)
         self.pub_state.publish(js)        # first: the controller's input is on the critical path
+        self._published_at = time.monotonic()
         self.pub_clock.publish(Clock(clock=stamp))
         self.pub_truth.publish(gt)
         self._last_state = js
@@ -199,6 +210,10 @@ class PlantNode(Node):
             # brakes on until the first valid command: keep showing the start state
             self.pub_state.publish(self._last_state)
             return
+        self.ticks += 1
+        if not self._new_command:
+            self.deadline_misses += 1       # no answer to the previous state before this tick
+        self._new_command = False
         limit = self.get_parameter('watchdog_periods').value * self.period
         fresh = self.command_stamp is not None and time.monotonic() - self.command_stamp <= limit
         if not fresh:
@@ -207,6 +222,20 @@ class PlantNode(Node):
                                        throttle_duration_sec=1.0)
         self._advance(self.command if fresh else np.zeros(3))
 
+    def realtime_stats(self) -> dict:
+        lat = np.array(self.latencies) if self.latencies else np.array([np.nan])
+        return {'ticks': self.ticks, 'deadline_misses': self.deadline_misses, 'commands': self.received,
+                'dropped_commands': self.dropped, 'latency_p50_s': float(np.percentile(lat, 50)),
+                'latency_p99_s': float(np.percentile(lat, 99)), 'latency_max_s': float(np.max(lat))}
+
+    def close(self) -> None:
+        path = self.get_parameter('stats_file').value
+        if self.mode == 'realtime' and path:
+            import json
+            with open(path, 'w') as fh:
+                json.dump(self.realtime_stats(), fh, indent=2)
+        self.plant.close()
+
     def _fail(self, reason: str) -> None:
         self.failed = reason
         self.get_logger().error(f'simulation diverged, stopping: {reason}')
@@ -214,7 +243,7 @@ class PlantNode(Node):
 
 
 def main(args=None) -> int:
-    return run_node(PlantNode, PLANT_NODE, args, on_close=lambda n: n.plant.close())
+    return run_node(PlantNode, PLANT_NODE, args, on_close=lambda n: n.close())
 
 
 if __name__ == '__main__':
