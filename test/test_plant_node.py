@@ -60,3 +60,22 @@ def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
     assert np.all(applied[-50:] == 0.0)
     assert plant.alive()
     spin(ros_graph, lambda: 'zero torque' in plant.log_tail(200), what='the watchdog warning')
+
+
+def test_a_diverging_simulation_stops_the_node_with_a_clear_error(ros_graph):
+    plant = ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', 'mode:=realtime',
+                                   '-p', 'limit_effort:=false', '-p', 'max_loop_error:=0.0001')
+    ros_graph.wait_for_nodes('delta_plant')
+    from delta_description.names import stack_qos
+    from delta_bringup.graph import wait_for_topic
+    pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos(latched=False))
+    wait_for_topic(ros_graph.node, '/effort_controller/commands', publishers=1, subscribers=1)
+
+    def push():
+        if plant.alive():
+            pub.publish(Float64MultiArray(data=[5e4, -5e4, 5e4]))
+        return not plant.alive()
+    spin_until(ros_graph, push, timeout=30, what='the plant to stop')
+    assert plant.popen.returncode == 3
+    log = plant.log_tail(50)
+    assert 'diverged' in log and 'Traceback' not in log

@@ -26,6 +26,7 @@ stops the node with an error and exit status 3.
 """
 from __future__ import annotations
 
+import dataclasses
 import sys
 import time
 
@@ -67,6 +68,8 @@ class PlantNode(Node):
         self.declare_parameter('start_trajectory', 'spiral1',
                                ro('the robot starts at rest at this trajectory\'s first pose'))
         self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
+        self.declare_parameter('limit_effort', True, ro('saturate commands at the robot file\'s effort limit'))
+        self.declare_parameter('max_loop_error', 1e-3, ro('stop as diverged above this loop-closure error, m'))
         self.declare_parameter('watchdog_periods', 3, ParameterDescriptor(
             description='realtime: zero torque after this many periods without a valid command'))
         self.declare_parameter('stats_file', '', ro('realtime: write deadline and latency statistics (JSON) here at exit'))
@@ -83,6 +86,8 @@ class PlantNode(Node):
         robot_file = self.get_parameter('robot_file').value or None
         self.robot = load_robot(robot_file)
         plant_cfg, sensor_cfg = make_scenario(scen, self.period, int(self.get_parameter('seed').value))
+        plant_cfg = dataclasses.replace(plant_cfg, limit_effort=bool(self.get_parameter('limit_effort').value),
+                                        max_loop_error=float(self.get_parameter('max_loop_error').value))
         self.plant = DeltaPlant(self.robot, plant_cfg)
         self.sensor = Sensor(sensor_cfg, self.period)
         start = resolve_name(self.get_parameter('start_trajectory').value)
