@@ -3,8 +3,9 @@
 /echo_in/<kind> -> /echo_out/<kind> for kind in reference, controller_state,
 ground_truth. Used to prove the custom messages cross process boundaries.
 """
-import rclpy
-from rclpy.executors import ExternalShutdownException
+import sys
+
+from delta_bringup.node_main import run_node
 from rclpy.node import Node
 
 from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
@@ -24,16 +25,8 @@ class Echo(Node):
 
 
 def main():
-    rclpy.init()
-    node = Echo()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(Echo, 'delta_test_echo')
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())

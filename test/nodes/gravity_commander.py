@@ -6,8 +6,9 @@ a minimal commander that should hold the Delta robot still. It proves that the
 plant node's topics carry state and torque correctly, in lockstep and realtime.
 """
 import numpy as np
-import rclpy
-from rclpy.executors import ExternalShutdownException
+import sys
+
+from delta_bringup.node_main import run_node
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -35,16 +36,8 @@ class GravityCommander(Node):
 
 
 def main():
-    rclpy.init()
-    node = GravityCommander()
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return run_node(GravityCommander, 'delta_test_gravity_commander')
 
 
 if __name__ == '__main__':
-    main()
+    sys.exit(main())
