@@ -3,9 +3,10 @@
 
 (a) FOSMC sensitivity to alpha over (0, 1) on each trajectory, against SMC with
     the same surface gain: does the fractional term buy anything, and where?
-(b) each controller with each model (nominal; identified physical; the paper's
-    14-parameter regression model, both identified by least squares from an
-    offline run on trajectory 1), on each trajectory: what model error costs each law.
+(b) each controller with each model (nominal; the physical base parameters
+    identified by least squares; the paper's 14-parameter regression model
+    identified by PSO on Eq. 17, both from an offline run on trajectory 1), on
+    each trajectory: what model error costs each law.
 
     scripts/studies.py [--out results] [--duration 10] [--workers N | --scheduler ADDR]
 """
@@ -32,9 +33,12 @@ def identified_models(out: pathlib.Path, duration: float) -> dict:
     res = run_offline('fosmc', '1', 'nominal', duration)
     effort = np.vstack([np.zeros(3), res.tau[:-1]])
     data = I.regression_data(robot, res.t, res.q, res.qd, effort, name='spiral1')
+    # physical model: least squares; the paper's model: PSO on Eq. 17 as the paper does (bounded: its
+    # unconstrained least-squares fit on spiral 1 has a negative X1, i.e. a negative inertia)
+    fits = {'identified': I.fit_least_squares(robot, data, 'lumped'),
+            'paper': I.fit_paper_pso(robot, data, I.fit_least_squares(robot, data, 'paper'), seed=0)}
     paths = {}
-    for kind, model in (('identified', 'lumped'), ('paper', 'paper')):
-        fit = I.fit_least_squares(robot, data, model)
+    for kind, fit in fits.items():
         paths[kind] = out / f'{kind}_model.yaml'
         fit.write(paths[kind])
     return paths
@@ -79,8 +83,8 @@ def main(argv=None) -> int:
         lines.append(f'| {ctrl} | {a} | ' + ' | '.join(f'{by_t[t]["global_norm"]:.4g} | {by_t[t]["rmse_theta1"]:.3e}'
                                                      for t in E.TRAJECTORIES) + ' |')
     lines += ['', '## (b) controller x model (nominal scenario)', '',
-              'Global norm (mm, mm/s). Models identified by least squares on an offline spiral-1 run '
-              '(`results/models/`).', '',
+              'Global norm (mm, mm/s). Models identified from an offline spiral-1 run (physical: least '
+              'squares; paper: PSO on Eq. 17), in `results/models/`.', '',
               '| model | controller | ' + ' | '.join(f'traj {t}' for t in E.TRAJECTORIES) + ' |',
               '|---|---|---|---|---|']
     table = {}
