@@ -28,13 +28,16 @@ def main(argv=None) -> int:
     ap.add_argument('--workers', type=int)
     ap.add_argument('--scheduler', help='Dask scheduler address')
     ap.add_argument('--no-figures', action='store_true')
+    ap.add_argument('--via-ros', action='store_true',
+                    help='run each case through the ROS graph (bringup, lockstep) instead of offline; no figures')
     args = ap.parse_args(argv)
     if args.seeds < 1:
         ap.error('--seeds must be >= 1')
     gains = yaml.safe_load(open(args.gains_file))['gains'] if args.gains_file else None
     out = pathlib.Path(args.out)
     (out / 'figures').mkdir(parents=True, exist_ok=True)
-    case_list = E.cases(scenarios=args.scenarios, seeds=args.seeds, duration=args.duration, gains=gains)
+    case_list = E.cases(scenarios=args.scenarios, seeds=args.seeds, duration=args.duration, gains=gains,
+                        via_ros=args.via_ros)
     t0 = time.monotonic()
     with make_executor('process', args.workers, args.scheduler) as (ex, n):
         print(f'experiments: {len(case_list)} runs on {n} worker(s)', file=sys.stderr)
@@ -44,9 +47,10 @@ def main(argv=None) -> int:
     written = E.write_tables(agg, out)
     verdict = E.verdicts(agg)
     (out / 'verdicts.md').write_text(verdict)
-    if not args.no_figures:
+    if not (args.no_figures or args.via_ros):
         written += E.write_figures(results, out / 'figures')
     summary = (f'# Results\n\nProduced by `scripts/experiments.py --seeds {args.seeds} --duration {args.duration}'
+               f'{" --via-ros" if args.via_ros else ""}'
                f'{" --gains-file " + args.gains_file if args.gains_file else ""}`: {len(case_list)} offline runs '
                f'in {wall:.0f} s on {n} worker(s).\n\n' + verdict)
     (out / 'summary.md').write_text(summary)

@@ -38,3 +38,11 @@ def test_verdicts_and_figures(results, tmp_path):
     assert 'lowest global norm' in text and '| nominal |' in text
     figs = E.write_figures(results, tmp_path)
     assert len(figs) == 8 and all(p.stat().st_size > 10_000 for p in figs)
+
+
+def test_a_case_through_the_ros_graph_matches_the_offline_case():
+    offline = E.run_case(E.Case('smc', 2, 'nominal', 0, 0.5))
+    ros = E.run_case(E.Case('smc', 2, 'nominal', 0, 0.5, via_ros=True))
+    for row, value in offline['rows'].items():
+        assert ros['rows'][row] == pytest.approx(value, rel=1e-6), row
+    assert ros['series'] is None

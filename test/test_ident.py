@@ -123,3 +123,26 @@ def test_tuning_improves_on_the_defaults():
     r = tune('smc', particles=4, iterations=2, duration=1.0, executor_kind='serial', progress=False)
     assert r.cost <= r.default_cost          # the defaults are one of the particles
     assert set(r.gains) >= {'lam', 'ks', 'eta'}
+
+
+def test_identify_cli_refuses_bags_it_cannot_use(tmp_path):
+    import subprocess
+    import sys
+
+    from conftest import REPO
+    from delta_ident.bags import BagWriter
+    empty = tmp_path / 'not_a_bag'
+    empty.mkdir()
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'identify.py'), str(empty)],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
+    # a valid bag without /joint_states is refused naming what is missing
+    bag = tmp_path / 'clock_only'
+    w = BagWriter(bag)
+    w.add_topic('/clock', 'rosgraph_msgs/msg/Clock')
+    w.write('/clock', 1, w.store.serialize_cdr(w.store.types['rosgraph_msgs/msg/Clock'](
+        clock=w.store.types['builtin_interfaces/msg/Time'](sec=0, nanosec=0)), 'rosgraph_msgs/msg/Clock'))
+    w.close()
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'identify.py'), str(bag)],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and '/joint_states' in res.stderr and 'Traceback' not in res.stderr

@@ -32,6 +32,7 @@ class Case:
     gains: tuple = ()        # ((law, ((gain, value), ...)), ...) hashable form of a gains dict
     model: str = 'nominal'
     model_file: str = ''
+    via_ros: bool = False    # through the ROS graph (bringup, lockstep) instead of the offline runner
 
 
 def gains_dict(case: Case) -> dict | None:
@@ -55,8 +56,37 @@ def metric_row_values(m) -> dict:
     return out
 
 
+def run_case_via_ros(case: Case) -> dict:
+    """One lockstep run through the ROS graph (scripts/bringup.py): metrics only, no series."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+
+    import yaml
+    if case.model != 'nominal':
+        raise ValueError('--via-ros runs use the nominal model')
+    script = pathlib.Path(__file__).resolve().parents[3] / 'scripts' / 'bringup.py'
+    with tempfile.TemporaryDirectory() as tmp:
+        out = pathlib.Path(tmp) / 'metrics.json'
+        cmd = [sys.executable, str(script), '--controller', case.controller, '--trajectory', str(case.trajectory),
+               '--scenario', case.scenario, '--seed', str(case.seed), '--duration', str(case.duration),
+               '--metrics-json', str(out)]
+        if case.gains:
+            gfile = pathlib.Path(tmp) / 'gains.yaml'
+            gfile.write_text(yaml.safe_dump({'gains': gains_dict(case)}))
+            cmd += ['--gains-file', str(gfile)]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        if res.returncode != 0:
+            raise RuntimeError(f'bringup failed for {case}:\n{res.stderr[-2000:]}')
+        metrics = json.loads(out.read_text())
+    return {'case': case, 'rows': metric_row_values(metrics), 'series': None}
+
+
 def run_case(case: Case) -> dict:
     """One offline run: metrics (paper rows) and downsampled series for the figures."""
+    if case.via_ros:
+        return run_case_via_ros(case)
     from delta_control.models import make_model
     from delta_description import load_robot
 
@@ -72,14 +102,14 @@ def run_case(case: Case) -> dict:
 
 
 def cases(controllers=CONTROLLERS, trajectories=TRAJECTORIES, scenarios=SCENARIO_ORDER, seeds: int = 10,
-          duration: float = 10.0, gains: dict | None = None) -> list[Case]:
+          duration: float = 10.0, gains: dict | None = None, via_ros: bool = False) -> list[Case]:
     frozen = freeze_gains(gains)
     out = []
     for sc in scenarios:
         for tr in trajectories:
             for c in controllers:
                 for seed in (range(seeds) if sc == 'noise' else [0]):
-                    out.append(Case(c, tr, sc, seed, duration, frozen))
+                    out.append(Case(c, tr, sc, seed, duration, frozen, via_ros=via_ros))
     return out
 
 
@@ -203,7 +233,7 @@ def write_figures(results: list[dict], out: pathlib.Path) -> list[pathlib.Path]:
     pick = {}
     for r in results:
         c = r['case']
-        if c.seed == 0:
+        if c.seed == 0 and r['series'] is not None:
             pick[(c.scenario, c.trajectory, c.controller)] = r['series']
     written = []
     kinds = {'tracking': 'platform path (mm)', 'x_error': 'x position error (mm)',

@@ -85,7 +85,8 @@ def read_bag(path, topics=None) -> dict[str, TopicData]:
         with Reader(path) as reader:
             conns = [c for c in reader.connections if topics is None or c.topic in topics]
             raw = {c.topic: ([], [], []) for c in conns}
-            for conn, t, data in reader.messages(connections=conns):
+            # (an empty connection list would mean "all" to rosbags)
+            for conn, t, data in (reader.messages(connections=conns) if conns else ()):
                 msg = store.deserialize_cdr(data, conn.msgtype)
                 rec = raw[conn.topic]
                 rec[0].append(t)
