@@ -41,6 +41,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--trajectory', default='1', choices=TRAJECTORY_CHOICES, help="the paper's spiral 1, 2 or 3")
     ap.add_argument('--scenario', default='nominal', choices=SCENARIOS)
     ap.add_argument('--duration', type=float, default=10.0, help='s of sim time')
+    ap.add_argument('--period', type=float, default=1e-3, help='control period, s')
     ap.add_argument('--realtime', action='store_true', help='wall-clock paced plant (default: lockstep)')
     ap.add_argument('--record', metavar='DIR', help='record a bag into DIR (delta_recorder)')
     ap.add_argument('--metrics-json', metavar='FILE', help='write the metrics as JSON')
@@ -56,6 +57,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if not args.duration > 0:
         ap.error('--duration must be > 0 s')
+    if not 1e-4 <= args.period <= 0.1:
+        ap.error('--period must be in [1e-4, 0.1] s')
     if args.domain_id is not None and not 0 <= args.domain_id <= 101:
         ap.error('--domain-id must be in 0..101')
     return args
@@ -152,7 +155,7 @@ def run(args) -> int:
 
     from .graph import GraphTimeout, wait_for_nodes
 
-    period = 1e-3
+    period = args.period
     log_dir = pathlib.Path(args.log_dir or tempfile.mkdtemp(prefix='delta_bringup_'))
     stop = {'signal': None}
 

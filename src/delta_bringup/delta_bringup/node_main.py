@@ -8,6 +8,7 @@ other exception is printed as one clear line and gives status 1.
 """
 from __future__ import annotations
 
+import gc
 import sys
 from typing import Callable
 
@@ -22,6 +23,10 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     status = 0
     try:
         node = factory()
+        # everything built so far lives for the whole run: keep it out of the cyclic GC's scans,
+        # so that a full collection in the 1 kHz loop stays short
+        gc.collect()
+        gc.freeze()
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -10,7 +10,7 @@ Parameters (``ros2 param set /delta_controller controller_type smc``):
 the fractional memory is shared by all laws); gains ``pd.kp``, ``pd.kd``,
 ``smc.lambda``, ``smc.ks``, ``smc.eta``, ``smc.switching``, ``smc.boundary``,
 ``fosmc.kp``, ``fosmc.alpha``, ``fosmc.ks``, ``fosmc.eta``,
-``fosmc.switching``, ``fosmc.boundary``; ``stale_periods``. Read-only:
+``fosmc.switching``, ``fosmc.boundary``; ``stale_periods``, ``state_timeout_periods``. Read-only:
 ``mode`` (lockstep | realtime), ``period``, ``model`` (nominal | identified |
 paper), ``model_file``, ``gains_file``, ``fractional_operator``. A refused
 value leaves the old one in force and says why.
@@ -19,8 +19,10 @@ Tick: take the state, match the reference by stamp (lockstep: exactly that
 stamp, waiting for it if it has not arrived; realtime: the newest one not
 after the state), compute, saturate, publish. It never raises and never
 publishes NaN: NaN/inf or wrong-length samples are dropped and counted;
-a stale reference (older than ``stale_periods`` periods) or stale state
-(realtime) gives zero effort and a warning. In lockstep it answers exactly
+a stale reference (older than ``stale_periods`` periods) gives zero effort and
+a warning; in realtime, joint states that stop for ``state_timeout_periods``
+periods give one zero command and a warning (short gaps are the plant
+watchdog's business). In lockstep it answers exactly
 one command per state stamp (duplicates and out-of-order states are dropped).
 """
 from __future__ import annotations
@@ -103,7 +105,10 @@ class ControllerNode(Node):
             self.declare_parameter(name, self.core.gains[law][key], ParameterDescriptor(
                 description=f'{law} gain {key}: {GAIN_UNITS[key]}'))
         self.declare_parameter('stale_periods', 3, ParameterDescriptor(
-            description='zero effort when the reference (or, realtime, the state) is older than this many periods'))
+            description='zero effort when the matching reference is older than this many periods'))
+        self.declare_parameter('state_timeout_periods', 100, ParameterDescriptor(
+            description='realtime: publish zero effort when no joint state came for this many periods '
+                        '(the plant\'s own watchdog covers short gaps; scheduling jitter of a few ms is normal)'))
         self.switches = 0
         # values given on the command line (or a params file) go through the same validation
         initial = [self.get_parameter(n) for n in ['controller_type', *GAIN_PARAMETERS]]
@@ -112,6 +117,8 @@ class ControllerNode(Node):
             raise ValueError(f'invalid parameters: {result.reason}')
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.stale_periods = int(self.get_parameter('stale_periods').value)
+        self.state_timeout_periods = int(self.get_parameter('state_timeout_periods').value)
+        self.zeroed_for_stale_state = False
 
         self.references: dict[int, TrackingReference] = {}   # by stamp, in arrival (= time) order
         self.pending_state = None             # lockstep: the state waiting for its reference
@@ -146,9 +153,9 @@ class ControllerNode(Node):
                 if key != 'switching' and (isinstance(value, bool) or not isinstance(value, (int, float))):
                     return SetParametersResult(successful=False, reason=f'{p.name} must be a number, got {value!r}')
                 staged.setdefault(law, {})[key] = value
-            elif p.name == 'stale_periods':
+            elif p.name in ('stale_periods', 'state_timeout_periods'):
                 if not (isinstance(p.value, int) and p.value >= 1):
-                    return SetParametersResult(successful=False, reason='stale_periods must be an integer >= 1')
+                    return SetParametersResult(successful=False, reason=f'{p.name} must be an integer >= 1')
         try:   # validate every change before applying any
             for law, changes in staged.items():
                 self.core.validated_law(law, **changes)
@@ -163,6 +170,8 @@ class ControllerNode(Node):
         for p in params:
             if p.name == 'stale_periods':
                 self.stale_periods = p.value
+            elif p.name == 'state_timeout_periods':
+                self.state_timeout_periods = p.value
         return SetParametersResult(successful=True)
 
     # -- inputs ------------------------------------------------------------------------
@@ -281,11 +290,15 @@ class ControllerNode(Node):
     def _watch_state(self) -> None:
         if self.last_state_wall is None:
             return
-        if time.monotonic() - self.last_state_wall > self.stale_periods * self.period:
-            self.get_logger().warn('joint states stopped: zero effort', throttle_duration_sec=1.0)
-            cmd = Float64MultiArray()
-            cmd.data = [0.0, 0.0, 0.0]
-            self.pub_cmd.publish(cmd)
+        if time.monotonic() - self.last_state_wall > self.state_timeout_periods * self.period:
+            if not self.zeroed_for_stale_state:       # once per outage: the plant's watchdog does the rest
+                self.zeroed_for_stale_state = True
+                self.get_logger().warn('joint states stopped: zero effort', throttle_duration_sec=1.0)
+                cmd = Float64MultiArray()
+                cmd.data = [0.0, 0.0, 0.0]
+                self.pub_cmd.publish(cmd)
+        else:
+            self.zeroed_for_stale_state = False
 
 
 def main(args=None) -> int:

@@ -119,17 +119,20 @@ class Oustaloup:
     """Caputo D^alpha by a discretised Oustaloup filter: O(1) work per step.
 
     s^alpha ~ K prod_k (s + w_z,k)/(s + w_p,k) on [wb, wh] rad/s (defaults
-    1e-4..2e3 rad/s, order N = 9, i.e. 19 sections). Each section is
+    1e-4..2e3 rad/s at 1 kHz, wh below 0.65 x Nyquist at slower rates; order
+    N = 9, i.e. 19 sections). Each section is
     discretised by Tustin with prewarping at its own corner frequency and
     run in direct form; the cascade is applied to e - e(0).
     """
 
     def __init__(self, alpha: float, period: float, width: int = 3, wb: float = 1e-4,
-                 wh: float = 2e3, order: int = 9):
+                 wh: float | None = None, order: int = 9):
         self.alpha = _check_alpha(alpha)
         self.period = float(period)
         if not period > 0:
             raise ValueError(f'period must be > 0 s, got {period}')
+        if wh is None:   # 2e3 rad/s at 1 kHz; kept below 0.65 of Nyquist at slower rates
+            wh = min(2e3, 0.65 * math.pi / period)
         if not (0 < wb < wh < math.pi / period):
             raise ValueError(f'need 0 < wb < wh < pi/period = {math.pi / period:.1f} rad/s')
         self.width = int(width)

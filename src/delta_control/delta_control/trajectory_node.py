@@ -47,7 +47,9 @@ class TrajectoryNode(Node):
         self.last_index = int(round(self.duration / self.period))
         self.next_index = 0
         self.pub = self.create_publisher(TrackingReference, REFERENCE, stack_qos())
-        self.create_subscription(Clock, CLOCK, self._on_clock, stack_qos(latched=False))
+        # only the newest clock matters (depth 1): a backlog of 1 kHz clock messages on a busy
+        # machine would make this node fall behind the time it must stay ahead of
+        self.create_subscription(Clock, CLOCK, self._on_clock, 1)
         # the first window does not wait for /clock: the plant's first clock
         # message may go out before this node has discovered it
         self.create_timer(0.05, self._first_window)

@@ -17,8 +17,8 @@ Modes (parameter ``mode``, read-only):
   controller drops duplicates by stamp).
 * ``realtime``: a wall-clock timer at the period applies the newest valid
   command (until the first one arrives the robot is held at its start pose,
-  as by brakes, and the start state is repeated); if none arrived for ``watchdog_periods`` periods the torque is
-  zero and a (throttled) warning says so.
+  as by brakes, and the start state is repeated); if none arrived during the last ``watchdog_periods``
+  periods (counted in plant ticks) the torque is zero and a (throttled) warning says so.
 
 A command with NaN/inf or the wrong length is dropped and counted (throttled
 warning); the last valid command (or zero) applies. A diverging simulation
@@ -96,6 +96,7 @@ class PlantNode(Node):
 
         self.command = np.zeros(3)          # last valid command
         self.command_stamp = None           # wall time it arrived (monotonic)
+        self.ticks_since_command = 0        # realtime: plant periods since the last valid command
         self.dropped = 0
         self.received = 0
         self.loop_error = self.plant.loop_closure_error()
@@ -146,6 +147,7 @@ class PlantNode(Node):
         if data is not None:
             self.command = data
             self.command_stamp = time.monotonic()
+            self.ticks_since_command = 0
             self.received += 1
             if self.mode == 'realtime' and self._published_at is not None and not self._new_command:
                 self.latencies.append(self.command_stamp - self._published_at)
@@ -219,12 +221,13 @@ class PlantNode(Node):
         if not self._new_command:
             self.deadline_misses += 1       # no answer to the previous state before this tick
         self._new_command = False
-        limit = self.get_parameter('watchdog_periods').value * self.period
-        fresh = self.command_stamp is not None and time.monotonic() - self.command_stamp <= limit
+        # counted in plant periods, not wall time: if this process itself was descheduled, the
+        # controller is not to blame for the periods that did not happen
+        limit = self.get_parameter('watchdog_periods').value
+        fresh = self.ticks_since_command < limit
+        self.ticks_since_command += 1
         if not fresh:
-            if self.command_stamp is not None:
-                self.get_logger().warn(f'no valid command for more than {limit * 1e3:.0f} ms: zero torque',
-                                       throttle_duration_sec=1.0)
+            self.get_logger().warn(f'no valid command for {limit} periods: zero torque', throttle_duration_sec=1.0)
         self._advance(self.command if fresh else np.zeros(3))
 
     def realtime_stats(self) -> dict:
