@@ -68,6 +68,8 @@ class PlantNode(Node):
         self.declare_parameter('start_trajectory', 'spiral1',
                                ro('the robot starts at rest at this trajectory\'s first pose'))
         self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
+        self.declare_parameter('clock_every', 10, ro('publish /clock every this many steps (10: 100 Hz at 1 kHz); '
+                                                     'stamps, not /clock, pace the control loop'))
         self.declare_parameter('limit_effort', True, ro('saturate commands at the robot file\'s effort limit'))
         self.declare_parameter('max_loop_error', 1e-3, ro('stop as diverged above this loop-closure error, m'))
         self.declare_parameter('watchdog_periods', 3, ParameterDescriptor(
@@ -93,6 +95,9 @@ class PlantNode(Node):
         start = resolve_name(self.get_parameter('start_trajectory').value)
         self.plant.reset(sample(self.robot, start, [0.0]).q[0])
         self.period_ns = int(round(self.period * 1e9))
+        self.clock_every = int(self.get_parameter('clock_every').value)
+        if self.clock_every < 1:
+            raise ValueError(f'clock_every must be >= 1, got {self.clock_every}')
 
         self.command = np.zeros(3)          # last valid command
         self.command_stamp = None           # wall time it arrived (monotonic)
@@ -188,7 +193,8 @@ class PlantNode(Node):
         gt.loop_closure_error = float(self.loop_error)
         self.pub_state.publish(js)        # first: the controller's input is on the critical path
         self._published_at = time.monotonic()
-        self.pub_clock.publish(Clock(clock=stamp))
+        if plant.steps % self.clock_every == 0:
+            self.pub_clock.publish(Clock(clock=stamp))
         self.pub_truth.publish(gt)
         self._last_state = js
         self.waiting_since = time.monotonic()
