@@ -107,7 +107,7 @@ def test_model_file_round_trip(runs, tmp_path):
     fit.write(tmp_path / 'm.yaml')
     model = load_model_file(ROBOT, tmp_path / 'm.yaml')
     M, _, _ = model.mcg([0.25] * 3, [0.0] * 3)
-    assert M[0, 0] == pytest.approx(DeltaDynamics(ROBOT).inertia([0.25] * 3)[0, 0], rel=0.05)
+    assert M[0][0] == pytest.approx(DeltaDynamics(ROBOT).inertia([0.25] * 3)[0, 0], rel=0.05)
     paper = I.fit_least_squares(ROBOT, runs['2'], 'paper')
     paper.write(tmp_path / 'p.yaml')
     assert load_model_file(ROBOT, tmp_path / 'p.yaml').name == 'paper'

@@ -185,6 +185,6 @@ def test_paper_model_interface():
     assert np.allclose(M, 0.0417 * np.eye(3)) and not C.any()
     assert np.allclose(G, -0.25 * np.cos([0.2, 0.3, 0.4]))
     nominal = LumpedModel(ROBOT)
-    assert nominal.mcg([0.2, 0.3, 0.4], [0, 0, 0])[0].shape == (3, 3)
+    assert np.asarray(nominal.mcg([0.2, 0.3, 0.4], [0, 0, 0])[0]).shape == (3, 3)
     with pytest.raises(ValueError, match='parameter file'):
         make_model(ROBOT, 'identified')

@@ -60,17 +60,6 @@ def _vec(value, name: str, positive: bool = False) -> np.ndarray:
     return arr
 
 
-def switch(s: np.ndarray, kind: str, boundary: float) -> np.ndarray:
-    """sign(s), sat(s/phi) or tanh(s/phi)."""
-    if kind == 'sign':
-        return np.sign(s)
-    if kind == 'sat':
-        return np.minimum(np.maximum(s / boundary, -1.0), 1.0)
-    if kind == 'tanh':
-        return np.tanh(s / boundary)
-    raise GainError(f'unknown switching function {kind!r}; valid: {", ".join(SWITCHING)}')
-
-
 @dataclasses.dataclass(frozen=True)
 class LawOutput:
     tau: np.ndarray            # commanded torque after saturation, N m
@@ -138,15 +127,31 @@ class ComputedTorqueLaw:
         edot = qd - np.asarray(qd_d, float)
         memory.update(e)
         M, C, G = self.model.mcg(q, qd)
-        tau_raw, s, frac = self._torque(memory, M, C, G, q, qd, e, edot,
-                                        np.asarray(qd_d, float), np.asarray(qdd_d, float))
+        # the arithmetic on 3-vectors is done in plain floats: at 1 kHz numpy's per-call
+        # overhead on 3-element arrays would cost more than the arithmetic itself
+        tau_raw, s, frac = self._torque(memory, M, C, G, qd.tolist(), e.tolist(), edot.tolist(),
+                                        list(map(float, qd_d)), list(map(float, qdd_d)))
         lim = self.effort_limit
-        saturated = np.abs(tau_raw) > lim
-        tau = np.minimum(np.maximum(tau_raw, -lim), lim)     # np.clip's dispatch costs more than this
-        return LawOutput(tau, tau_raw, saturated, e, edot, s, frac)
+        tau = [min(max(t, -lim), lim) for t in tau_raw]
+        return LawOutput(np.array(tau), np.array(tau_raw), np.array([abs(t) > lim for t in tau_raw]),
+                         e, edot, np.array(s), np.array(frac))
 
-    def _torque(self, memory, M, C, G, q, qd, e, edot, qd_d, qdd_d):
+    def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
+        """(tau_raw, s, frac) as lists of 3 floats; M, C indexable [i][j], G [i]."""
         raise NotImplementedError
+
+
+def _mv(A, v):
+    """A @ v for a 3x3 A (nested sequence or array) and a 3-list v, in floats."""
+    return [A[i][0] * v[0] + A[i][1] * v[1] + A[i][2] * v[2] for i in range(3)]
+
+
+def _switch_scalar(s: float, kind: str, boundary: float) -> float:
+    if kind == 'sign':
+        return math.copysign(1.0, s) if s else 0.0
+    if kind == 'sat':
+        return min(max(s / boundary, -1.0), 1.0)
+    return math.tanh(s / boundary)
 
 
 class PDLaw(ComputedTorqueLaw):
@@ -161,10 +166,14 @@ class PDLaw(ComputedTorqueLaw):
         super().__init__(model, effort_limit)
         self.kp = _vec(kp, 'kp')
         self.kd = _vec(kd, 'kd', positive=True)
+        self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
 
-    def _torque(self, memory, M, C, G, q, qd, e, edot, qd_d, qdd_d):
-        tau = M @ (qdd_d - self.kd * edot - self.kp * e) + C @ qd + G
-        return tau, edot + (self.kp / self.kd) * e, np.zeros(3)
+    def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
+        kp, kd = self._kp, self._kd
+        a = _mv(M, [qdd_d[i] - kd[i] * edot[i] - kp[i] * e[i] for i in range(3)])
+        c = _mv(C, qd)
+        tau = [a[i] + c[i] + G[i] for i in range(3)]
+        return tau, [edot[i] + kp[i] / kd[i] * e[i] for i in range(3)], [0.0, 0.0, 0.0]
 
 
 class SMCLaw(ComputedTorqueLaw):
@@ -186,16 +195,21 @@ class SMCLaw(ComputedTorqueLaw):
         if not boundary > 0:
             raise GainError(f'boundary must be > 0 rad/s, got {boundary}')
         self.switching, self.boundary = switching, float(boundary)
+        self._lam, self._ks, self._eta = self.lam.tolist(), self.ks.tolist(), self.eta.tolist()
 
-    def _surface(self, memory, e, edot):
-        return np.zeros(3), np.zeros(3), self.lam
+    def _surface(self, memory):
+        """(D^alpha e, D^(alpha+1) e) as lists: zero for the integer-order law."""
+        return [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
 
-    def _torque(self, memory, M, C, G, q, qd, e, edot, qd_d, qdd_d):
-        frac, dfrac, kp = self._surface(memory, e, edot)
-        s = edot + frac + kp * e
-        qd_r = qd_d - frac - kp * e
-        qdd_r = qdd_d - dfrac - kp * edot
-        tau = M @ qdd_r + C @ qd_r + G - self.ks * s - self.eta * switch(s, self.switching, self.boundary)
+    def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
+        frac, dfrac = self._surface(memory)
+        kp, ks, eta = self._lam, self._ks, self._eta
+        s = [edot[i] + frac[i] + kp[i] * e[i] for i in range(3)]
+        qd_r = [qd_d[i] - frac[i] - kp[i] * e[i] for i in range(3)]
+        qdd_r = [qdd_d[i] - dfrac[i] - kp[i] * edot[i] for i in range(3)]
+        a, c = _mv(M, qdd_r), _mv(C, qd_r)
+        kind, phi = self.switching, self.boundary
+        tau = [a[i] + c[i] + G[i] - ks[i] * s[i] - eta[i] * _switch_scalar(s[i], kind, phi) for i in range(3)]
         return tau, s, frac
 
 
@@ -219,10 +233,10 @@ class FOSMCLaw(SMCLaw):
     def kp(self):
         return self.lam
 
-    def _surface(self, memory, e, edot):
+    def _surface(self, memory):
         if memory.alpha != self.alpha:
             raise GainError(f'memory has alpha = {memory.alpha}, law has {self.alpha}: call memory.set_alpha')
-        return memory.frac, memory.dfrac, self.lam
+        return memory.frac.tolist(), memory.dfrac.tolist()
 
 
 LAWS = {'pd': PDLaw, 'smc': SMCLaw, 'fosmc': FOSMCLaw}

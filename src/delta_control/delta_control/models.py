@@ -25,8 +25,11 @@ from delta_description import regressors
 class JointSpaceModel(Protocol):
     name: str
 
-    def mcg(self, q, qd) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M (3,3) kg m^2, C (3,3) kg m^2/s, G (3,) N m) at one sample."""
+    def mcg(self, q, qd):
+        """(M (3x3) kg m^2, C (3x3) kg m^2/s, G (3) N m) at one sample, G including friction.
+
+        Any indexable form: ``M[i][j]`` and ``G[i]`` (nested tuples or numpy arrays).
+        """
 
 
 class LumpedModel:
@@ -38,7 +41,7 @@ class LumpedModel:
 
     def mcg(self, q, qd):
         T = self.dynamics.terms(q, qd)
-        return np.array(T.M), np.array(T.C), np.array(T.G) + np.array(T.F)
+        return T.M, T.C, (T.G[0] + T.F[0], T.G[1] + T.F[1], T.G[2] + T.F[2])
 
 
 class PaperRegressionModel:
