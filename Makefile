@@ -31,12 +31,13 @@ STAMP_REQ := $(VENV)/.stamp-requirements
 STAMP_MSGS := $(VENV)/.stamp-delta-msgs
 STAMP_PKGS := $(VENV)/.stamp-python-packages
 
-.PHONY: help env run test bench clean distclean
+.PHONY: help env run test bench faults clean distclean
 
 help:
 	@echo "make run    - set up if needed, run the main job (bringup: fosmc, trajectory 1, nominal)"
 	@echo "make test   - set up if needed, run every test"
 	@echo "make bench  - set up if needed, run the benchmarks and print one table"
+	@echo "make faults - set up if needed, run the fault-injection suite and print the fault report"
 	@echo "make env    - create or update .venv only"
 
 env: $(STAMP_PKGS)
@@ -81,6 +82,9 @@ test: env
 
 bench: env
 	$(PY) scripts/bench.py
+
+faults: env
+	$(PY) scripts/faults.py --out results/faults.md
 
 clean:
 	rm -rf $(BUILD) .pytest_cache

@@ -1,0 +1,393 @@
+"""Fault injection against the real processes, from a separate process, through real topics and signals.
+
+Each ``fault_*`` function starts what it needs on a private domain, injects one
+class of fault, checks what must hold, stops everything, and returns a
+:class:`FaultResult` row. ``test/test_faults.py`` asserts every row;
+``scripts/faults.py`` (``make faults``) prints them as the fault report.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from contextlib import contextmanager
+
+import numpy as np
+
+REPO = pathlib.Path(__file__).resolve().parents[3]
+BRINGUP = [sys.executable, str(REPO / 'scripts' / 'bringup.py')]
+
+
+@dataclasses.dataclass
+class FaultResult:
+    fault: str
+    expected: str
+    observed: str
+    lost: str           # messages lost or corrupted
+    recovery_s: float   # time until normal service again (nan: not applicable)
+    ok: bool
+
+
+@contextmanager
+def graph(name: str):
+    """(group, node, context, spin_until) on a private domain; everything stopped at exit."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from .processes import ProcessGroup, reserve_domain_id
+    with reserve_domain_id() as domain:
+        group = ProcessGroup(domain, tempfile.mkdtemp(prefix=f'delta_fault_{name}_'))
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain)
+        node = rclpy.create_node(f'delta_fault_{name}', context=context)
+
+        def spin_until(cond, timeout=30.0):
+            # a fresh executor per wait: it sees the subscriptions created since the last one
+            executor = SingleThreadedExecutor(context=context)
+            executor.add_node(node)
+            deadline = time.monotonic() + timeout
+            try:
+                while not cond():
+                    if time.monotonic() > deadline:
+                        return False
+                    executor.spin_once(timeout_sec=0.02)
+                return True
+            finally:
+                executor.remove_node(node)
+        try:
+            yield group, node, spin_until
+        finally:
+            node.destroy_node()
+            rclpy.shutdown(context=context)
+            group.stop_all()
+
+
+def _plant(group, mode='realtime', *extra):
+    return group.start_module('plant', 'delta_sim.plant_node', ['--ros-args', '-p', f'mode:={mode}', *extra])
+
+
+def fault_malformed_commands() -> FaultResult:
+    """NaN, +-inf, wrong length, empty and huge commands to the plant; then a burst of 10,000."""
+    from std_msgs.msg import Float64MultiArray
+
+    from delta_description import load_robot
+    from delta_description.names import EFFORT_COMMANDS, GROUND_TRUTH, stack_qos
+    from delta_msgs.msg import PlantGroundTruth
+
+    from .graph import wait_for_nodes, wait_for_topic
+    limit = load_robot().effort_limit
+    with graph('cmd') as (group, node, spin_until):
+        truth = []
+        node.create_subscription(PlantGroundTruth, GROUND_TRUTH, truth.append, stack_qos())
+        plant = _plant(group)
+        wait_for_nodes(node, ['delta_plant'])
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
+        wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
+        bad = [[math.nan, 0.0, 0.0], [math.inf, 0.0, 0.0], [-math.inf, 0.0, 0.0], [1.0, 2.0], [], [0.0] * 4]
+        for data in bad:
+            pub.publish(Float64MultiArray(data=data))
+        pub.publish(Float64MultiArray(data=[1e12, -1e12, 0.0]))       # huge but finite: saturated
+        t0 = time.monotonic()
+        for _ in range(10_000):                                        # burst
+            pub.publish(Float64MultiArray(data=[-0.25, -0.25, -0.25]))
+        burst = time.monotonic() - t0
+        spin_until(lambda: len(truth) >= 300, timeout=30)
+        applied = np.array([m.applied_effort for m in truth]) if truth else np.zeros((0, 3))
+        finite = bool(np.all(np.isfinite(applied)))
+        within = bool(np.all(np.abs(applied) <= limit + 1e-12))
+        alive = plant.alive()
+        log = plant.log_tail(400)
+    ok = alive and finite and within and len(truth) >= 300 and 'dropped command #1' in log
+    return FaultResult('malformed commands to the plant (NaN, +-inf, wrong length, empty, huge) + 10,000 in '
+                       f'{burst:.2f} s', 'dropped and counted; huge ones saturated; plant keeps running',
+                       f'alive={alive}, applied finite={finite}, max abs(applied) <= {limit} N m: {within}, '
+                       f'{len(truth)} steps after', 'none (all bad ones dropped by design)', math.nan, ok)
+
+
+def fault_malformed_states() -> FaultResult:
+    """NaN/inf/wrong-length/empty states and out-of-order/duplicated stamps to the controller."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from delta_description import load_robot
+    from delta_description.names import EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos
+    from delta_description.trajectories import sample_grid
+    from delta_msgs.msg import TrackingReference
+
+    from .graph import wait_for_nodes, wait_for_topic
+    robot = load_robot()
+    ref = sample_grid(robot, 'spiral1', 0.1)
+    with graph('state') as (group, node, spin_until):
+        cmds = []
+        node.create_subscription(Float64MultiArray, EFFORT_COMMANDS, cmds.append, stack_qos())
+        ctrl = group.start_module('controller', 'delta_control.controller_node')
+        wait_for_nodes(node, ['delta_controller'])
+        pub_js = node.create_publisher(JointState, JOINT_STATES, stack_qos())
+        pub_ref = node.create_publisher(TrackingReference, REFERENCE, stack_qos())
+        wait_for_topic(node, JOINT_STATES, publishers=1, subscribers=1)
+        wait_for_topic(node, REFERENCE, publishers=1, subscribers=1)
+        wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
+        for k in range(len(ref)):
+            m = TrackingReference()
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+            m.joint_position, m.joint_velocity, m.joint_acceleration = ref.q[k], ref.qd[k], ref.qdd[k]
+            pub_ref.publish(m)
+
+        def state(k, pos, vel=(0.0, 0.0, 0.0)):
+            js = JointState(name=list(robot.joint_names), position=list(pos), velocity=list(vel))
+            js.header.stamp.sec, js.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+            pub_js.publish(js)
+        valid = 0
+        for k in range(60):
+            if k % 10 == 5:
+                state(k, [math.nan, 0.2, 0.2])
+                state(k, [math.inf, 0.2, 0.2])
+                state(k, [0.1, 0.2])
+                state(k, [])
+            state(k, ref.q[k])
+            valid += 1
+            if k % 10 == 7:
+                state(k, ref.q[k])              # duplicate stamp
+                state(k - 3, ref.q[k - 3])      # out of order
+            spin_until(lambda: len(cmds) >= valid, timeout=10)
+        spin_until(lambda: False, timeout=0.3)   # let any wrong extra answer arrive
+        data = np.array([c.data for c in cmds]) if cmds else np.zeros((0, 3))
+        finite = bool(np.all(np.isfinite(data)))
+        alive = ctrl.alive()
+    ok = alive and finite and len(cmds) == valid
+    return FaultResult('malformed states to the controller (NaN, inf, wrong length, empty, duplicate and '
+                       'out-of-order stamps)', 'dropped and counted; exactly one finite command per new valid state',
+                       f'alive={alive}, {len(cmds)} commands for {valid} valid states, all finite={finite}',
+                       'none' if ok else f'{valid - len(cmds)} answers missing', math.nan, ok)
+
+
+def fault_parameter_abuse() -> FaultResult:
+    """Unknown type, wrong types, negative gains, alpha outside (0, 1); 100 switches in a second mid-run."""
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, SetParameters
+
+    from delta_description.names import CONTROLLER_STATE, stack_qos
+    from delta_msgs.msg import ControllerState
+
+    from .bringup import node_commands, parse_args
+    from .graph import wait_for_nodes
+
+    def pv(v):
+        if isinstance(v, str):
+            return ParameterValue(type=ParameterType.PARAMETER_STRING, string_value=v)
+        return ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=v)
+    with graph('param') as (group, node, spin_until):
+        states = []
+        node.create_subscription(ControllerState, CONTROLLER_STATE, states.append, stack_qos())
+        args = parse_args(['--duration', '3'])
+        for name, argv in node_commands(args, 1e-3).items():
+            group.start(name, argv)
+        wait_for_nodes(node, ['delta_plant', 'delta_controller', 'delta_trajectory'])
+        set_cli = node.create_client(SetParameters, '/delta_controller/set_parameters')
+        get_cli = node.create_client(GetParameters, '/delta_controller/get_parameters')
+        set_cli.wait_for_service(timeout_sec=10)
+        get_cli.wait_for_service(timeout_sec=10)
+
+        def call(cli, req):
+            fut = cli.call_async(req)
+            spin_until(fut.done, timeout=10)
+            return fut.result()
+
+        def set_(name, value):
+            return call(set_cli, SetParameters.Request(parameters=[Parameter(name=name, value=pv(value))])).results[0]
+        abuse = [('controller_type', 'lqr'), ('controller_type', 3.0), ('fosmc.alpha', 1.5), ('fosmc.alpha', 0.0),
+                 ('pd.kp', -1.0), ('smc.ks', 'big'), ('smc.switching', 'relay')]
+        refused = [not set_(n, v).successful for n, v in abuse]
+        kept = call(get_cli, GetParameters.Request(names=['controller_type', 'fosmc.alpha'])).values
+        kept_ok = kept[0].string_value == 'fosmc' and abs(kept[1].double_value - 0.2327) < 1e-12
+        spin_until(lambda: len(states) > 200, timeout=30)
+        t0 = time.monotonic()
+        switches = 0
+        while time.monotonic() - t0 < 1.0 and switches < 100:
+            if set_('controller_type', ['pd', 'smc', 'fosmc'][switches % 3]).successful:
+                switches += 1
+        n_before = len(states)
+        progressed = spin_until(lambda: len(states) > n_before + 200, timeout=30)
+        effort = np.array([m.effort for m in states])
+        finite = bool(np.all(np.isfinite(effort)))
+        alive = all(c.alive() for c in group.children)
+    ok = all(refused) and kept_ok and finite and alive and progressed and switches >= 50
+    return FaultResult('parameter abuse (unknown type, wrong types, negative gain, alpha 0 and 1.5, unknown '
+                       f'switching) and {switches} switches in 1 s mid-run',
+                       'each refused with a reason, old value kept; switching never yields NaN',
+                       f'refused {sum(refused)}/{len(abuse)}, old values kept={kept_ok}, efforts finite={finite}, '
+                       f'run continued={progressed}', 'none', math.nan, ok)
+
+
+def _children(pid):
+    out = []
+    for entry in pathlib.Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / 'stat').read_text()
+                cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
+            except OSError:
+                continue
+            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
+                out.append((int(entry.name), cmd))
+    return out
+
+
+def fault_process_signal(target: str, sig: int) -> FaultResult:
+    """Kill one node of a bringup run (or bringup itself) with ``sig`` mid-run."""
+    from .processes import pid_alive
+    modules = {'delta_plant': 'plant_node', 'delta_controller': 'controller_node',
+               'delta_trajectory': 'trajectory_node', 'bringup': None}
+    log_dir = pathlib.Path(tempfile.mkdtemp(prefix='delta_fault_sig_'))
+    proc = subprocess.Popen(BRINGUP + ['--duration', '60', '--log-dir', str(log_dir)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            log = log_dir / 'delta_plant.log'
+            if log.exists() and 'plant up' in log.read_text() and (log_dir / 'delta_controller.log').exists() \
+                    and 'controller up' in (log_dir / 'delta_controller.log').read_text():
+                break
+            time.sleep(0.05)   # waiting on another process's log file: no ROS event to wait on
+        time.sleep(0.5)        # let the run get going (mid-run, not at start-up)
+        kids = [p for p, _ in _children(proc.pid)]
+        victim = proc.pid if modules[target] is None else next(
+            (p for p, cmd in _children(proc.pid) if modules[target] in cmd), None)
+        os.kill(victim, sig)
+        t0 = time.monotonic()
+        _, err = proc.communicate(timeout=30)
+        elapsed = time.monotonic() - t0
+        left = [p for p in kids if pid_alive(p)]
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    name = signal.Signals(sig).name
+    if modules[target] is None:
+        ok = not left and proc.returncode != 0
+        expected = 'bringup stops every child and exits non-zero'
+    else:
+        ok = proc.returncode != 0 and target in err and 'failed' in err and not left and elapsed < 7.0
+        expected = 'bringup notices within 2 s, stops the others, exits non-zero naming the node'
+    return FaultResult(f'{name} to {target} mid-run', expected,
+                       f'bringup exit {proc.returncode} after {elapsed:.2f} s, named: {target in err}, '
+                       f'processes left: {len(left)}', 'run aborted (by design)', elapsed, ok)
+
+
+def fault_bad_bags() -> FaultResult:
+    """Truncated, corrupt, empty bags and a folder without metadata, to the analysis tools."""
+    from delta_ident.bags import BagWriter
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix='delta_fault_bag_'))
+    good = tmp / 'good'
+    w = BagWriter(good)
+    w.add_topic('/clock', 'rosgraph_msgs/msg/Clock')
+    clock = w.store.types['rosgraph_msgs/msg/Clock']
+    stamp = w.store.types['builtin_interfaces/msg/Time']
+    for k in range(100):
+        w.write('/clock', k, w.store.serialize_cdr(clock(clock=stamp(sec=0, nanosec=k)), 'rosgraph_msgs/msg/Clock'))
+    w.close()
+    cases = {}
+    truncated = tmp / 'truncated'
+    truncated.mkdir()
+    for f in good.iterdir():
+        data = f.read_bytes()
+        (truncated / f.name).write_bytes(data if f.suffix == '.yaml' else data[: len(data) // 3])
+    corrupt = tmp / 'corrupt'
+    corrupt.mkdir()
+    for f in good.iterdir():
+        data = bytearray(f.read_bytes())
+        if f.suffix != '.yaml':
+            data[100:400] = os.urandom(300)
+        (corrupt / f.name).write_bytes(bytes(data))
+    empty = tmp / 'empty'
+    empty.mkdir()
+    (empty / 'metadata.yaml').write_text('')
+    nometa = tmp / 'nometa'
+    nometa.mkdir()
+    for f in good.iterdir():
+        if f.suffix != '.yaml':
+            (nometa / f.name).write_bytes(f.read_bytes())
+    for name, path in (('truncated', truncated), ('corrupt', corrupt), ('empty', empty), ('no metadata', nometa)):
+        for tool in ('analyze_bag.py', 'identify.py'):
+            res = subprocess.run([sys.executable, str(REPO / 'scripts' / tool), str(path)], capture_output=True,
+                                 text=True, timeout=60)
+            cases[(name, tool)] = (res.returncode, 'Traceback' in res.stderr, res.stderr.strip().splitlines()[-1:])
+    ok = all(code != 0 and not tb for code, tb, _ in cases.values())
+    return FaultResult('truncated, corrupt, empty bags and a bag folder without metadata (analyze_bag, identify)',
+                       'a one-line error and a non-zero exit, no traceback',
+                       '; '.join(f'{n}/{t}: exit {c}{" TRACEBACK" if tb else ""}' for (n, t), (c, tb, _) in
+                                 cases.items()), 'n/a', math.nan, ok)
+
+
+def fault_recorder_output() -> FaultResult:
+    """The recorder's output folder exists already, or its parent is not a folder."""
+    with graph('rec') as (group, node, spin_until):
+        tmp = pathlib.Path(tempfile.mkdtemp(prefix='delta_fault_rec_'))
+        (tmp / 'a_file').write_text('x')
+        r1 = group.start_module('rec_exists', 'delta_ident.recorder_node', ['--ros-args', '-p', f'output:={tmp}'])
+        r2 = group.start_module('rec_parent', 'delta_ident.recorder_node',
+                                ['--ros-args', '-p', f'output:={tmp / "a_file" / "bag"}'])
+        codes = [r.popen.wait(timeout=30) for r in (r1, r2)]
+        logs = [r.log_tail(5) for r in (r1, r2)]
+    ok = all(c != 0 for c in codes) and 'already exists' in logs[0] and 'does not exist' in logs[1] \
+        and not any('Traceback' in l for l in logs)
+    return FaultResult('recorder output folder exists / its parent is not a folder',
+                       'clear error, non-zero exit, nothing overwritten',
+                       f'exit codes {codes}; messages: {[l.splitlines()[-1] for l in logs]}', 'n/a', math.nan, ok)
+
+
+def fault_diverging_plant() -> FaultResult:
+    """Torques far above the limit with limiting off: the mechanism comes apart."""
+    from std_msgs.msg import Float64MultiArray
+
+    from delta_description.names import EFFORT_COMMANDS, stack_qos
+
+    from .graph import wait_for_nodes, wait_for_topic
+    with graph('div') as (group, node, spin_until):
+        plant = _plant(group, 'realtime', '-p', 'limit_effort:=false', '-p', 'max_loop_error:=0.0001')
+        wait_for_nodes(node, ['delta_plant'])
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
+        wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
+        t0 = time.monotonic()
+
+        def push():
+            if plant.alive():
+                pub.publish(Float64MultiArray(data=[5e4, -5e4, 5e4]))
+            return not plant.alive()
+        spin_until(push, timeout=30)
+        elapsed = time.monotonic() - t0
+        code, log = plant.popen.returncode, plant.log_tail(20)
+    ok = code == 3 and 'diverged' in log and 'Traceback' not in log
+    return FaultResult('diverging plant (5e4 N m with limiting off)', 'the plant stops with a clear error, exit 3',
+                       f'exit {code} after {elapsed:.2f} s: {[l for l in log.splitlines() if "diverged" in l][-1:]}',
+                       'n/a', elapsed, ok)
+
+
+def all_faults():
+    yield fault_malformed_commands
+    yield fault_malformed_states
+    yield fault_parameter_abuse
+    for target in ('delta_plant', 'delta_controller', 'delta_trajectory'):
+        for sig in (signal.SIGKILL, signal.SIGTERM):
+            yield lambda target=target, sig=sig: fault_process_signal(target, sig)
+    yield lambda: fault_process_signal('bringup', signal.SIGTERM)
+    yield fault_bad_bags
+    yield fault_recorder_output
+    yield fault_diverging_plant
+
+
+def report(rows: list[FaultResult]) -> str:
+    lines = ['| fault | expected | observed | lost / corrupted | recovery (s) | result |', '|---|---|---|---|---|---|']
+    for r in rows:
+        rec = '–' if math.isnan(r.recovery_s) else f'{r.recovery_s:.2f}'
+        lines.append(f'| {r.fault} | {r.expected} | {r.observed} | {r.lost} | {rec} | {"ok" if r.ok else "FAILED"} |')
+    return '\n'.join(lines)
+
+
+__all__ = ['FaultResult', 'all_faults', 'report', 'json']
