@@ -109,6 +109,7 @@ class PlantNode(Node):
         self.failed = None                  # set when the simulation diverged
         # realtime statistics: latency state publish -> command arrival (s), ticks without a new command
         self.latencies: list[float] = []
+        self.latency_times: list[float] = []   # sim time of each latency sample, s
         self.deadline_misses = 0
         self.ticks = 0
         self._new_command = False
@@ -156,6 +157,7 @@ class PlantNode(Node):
             self.received += 1
             if self.mode == 'realtime' and self._published_at is not None and not self._new_command:
                 self.latencies.append(self.command_stamp - self._published_at)
+                self.latency_times.append(self.plant.t)
                 self._new_command = True
         if self.mode == 'lockstep' and self.waiting_since is not None:
             # the answer to the outstanding state (a bad one still advances, with the last valid torque)
@@ -238,7 +240,13 @@ class PlantNode(Node):
 
     def realtime_stats(self) -> dict:
         lat = np.array(self.latencies) if self.latencies else np.array([np.nan])
-        return {'ticks': self.ticks, 'deadline_misses': self.deadline_misses, 'commands': self.received,
+        times = np.array(self.latency_times)
+        windows = {}
+        for start in np.arange(0.0, float(times.max()) if times.size else 0.0, 10.0):
+            sel = lat[(times >= start) & (times < start + 10.0)] if times.size else lat[:0]
+            if sel.size:
+                windows[f'{start:.0f}'] = float(np.percentile(sel, 99))
+        return {'p99_by_10s_of_sim_time': windows, 'ticks': self.ticks, 'deadline_misses': self.deadline_misses, 'commands': self.received,
                 'dropped_commands': self.dropped, 'latency_p50_s': float(np.percentile(lat, 50)),
                 'latency_p99_s': float(np.percentile(lat, 99)), 'latency_max_s': float(np.max(lat))}
 

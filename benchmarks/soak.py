@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Soak: the stack in real-time mode with controller switches every few seconds (not part of make test).
+
+    .venv/bin/python benchmarks/soak.py [--duration 600] [--period 0.002] [--switch-every 3]
+
+Reports the resident memory of each process at start and end (goal: growth < 10 MB),
+deadline misses and the state-to-command latency p99 per 10 s of sim time. (Real-time
+at 1 kHz is beyond this machine's Python graph, see README; the default is 500 Hz.)
+"""
+import argparse
+import json
+import pathlib
+import subprocess
+import sys
+import tempfile
+import time
+
+REPO = pathlib.Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO / 'src' / 'delta_bringup'))
+
+
+def rss_mb(pid):
+    try:
+        for line in open(f'/proc/{pid}/status'):
+            if line.startswith('VmRSS:'):
+                return int(line.split()[1]) / 1024.0
+    except OSError:
+        return float('nan')
+    return float('nan')
+
+
+def children(pid):
+    out = {}
+    for entry in pathlib.Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / 'stat').read_text()
+                cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
+            except OSError:
+                continue
+            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
+                name = next((m for m in ('plant_node', 'controller_node', 'trajectory_node') if m in cmd), cmd[:30])
+                out[name] = int(entry.name)
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--duration', type=float, default=600.0, help='s of sim time')
+    ap.add_argument('--period', type=float, default=0.002)
+    ap.add_argument('--switch-every', type=float, default=3.0, help='s of wall time between switches')
+    args = ap.parse_args(argv)
+    import rclpy
+    from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+    from rcl_interfaces.srv import SetParameters
+    with tempfile.TemporaryDirectory() as tmp:
+        stats = pathlib.Path(tmp) / 'rt.json'
+        domain = 100
+        proc = subprocess.Popen([sys.executable, str(REPO / 'scripts' / 'bringup.py'), '--realtime', '--period',
+                                 str(args.period), '--duration', str(args.duration), '--realtime-stats', str(stats),
+                                 '--domain-id', str(domain), '--timeout', str(args.duration * 3 + 60)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        context = rclpy.Context()
+        rclpy.init(context=context, domain_id=domain)
+        node = rclpy.create_node('delta_soak', context=context)
+        from rclpy.executors import SingleThreadedExecutor
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        cli = node.create_client(SetParameters, '/delta_controller/set_parameters')
+        cli.wait_for_service(timeout_sec=60)
+        kids = children(proc.pid)
+        start = {n: rss_mb(p) for n, p in kids.items()}
+        switches, failed, k = 0, 0, 0
+        while proc.poll() is None:
+            kind = ('pd', 'smc', 'fosmc')[k % 3]
+            k += 1
+            req = SetParameters.Request(parameters=[Parameter(name='controller_type', value=ParameterValue(
+                type=ParameterType.PARAMETER_STRING, string_value=kind))])
+            fut = cli.call_async(req)
+            executor.spin_until_future_complete(fut, timeout_sec=5.0)
+            if fut.done() and fut.result().results[0].successful:
+                switches += 1
+            else:
+                failed += 1
+            end = {n: rss_mb(p) for n, p in kids.items()}
+            t_next = time.monotonic() + args.switch_every
+            while time.monotonic() < t_next and proc.poll() is None:
+                executor.spin_once(timeout_sec=0.1)
+        out, err = proc.communicate()
+        executor.remove_node(node)
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+        s = json.loads(stats.read_text()) if stats.exists() else {}
+    print(f'soak: bringup exit {proc.returncode}; {switches} switches ({failed} failed)')
+    print('| process | RSS start (MB) | RSS end (MB) | growth (MB) |\n|---|---|---|---|')
+    for n in start:
+        print(f'| {n} | {start[n]:.1f} | {end[n]:.1f} | {end[n] - start[n]:+.1f} |')
+    if s:
+        print(f'ticks {s["ticks"]}, unanswered {s["deadline_misses"]} ({100 * s["deadline_misses"] / max(1, s["ticks"]):.1f} %), '
+              f'latency p50 {s["latency_p50_s"] * 1e3:.2f} ms, p99 {s["latency_p99_s"] * 1e3:.2f} ms')
+        print('p99 latency per 10 s of sim time (ms):', {k: round(v * 1e3, 2) for k, v in s['p99_by_10s_of_sim_time'].items()})
+    print('\n'.join(err.splitlines()[-3:]))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
