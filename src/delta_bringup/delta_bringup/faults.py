@@ -270,8 +270,13 @@ def fault_process_signal(target: str, sig: int) -> FaultResult:
             proc.kill()
     name = signal.Signals(sig).name
     if modules[target] is None:
+        # SIGKILL cannot be handled by bringup: its children get SIGTERM from the kernel (PDEATHSIG)
+        deadline = time.monotonic() + 10
+        while [p for p in kids if pid_alive(p)] and time.monotonic() < deadline:
+            time.sleep(0.05)   # the children exit on their own; nothing to wait on but their pids
+        left = [p for p in kids if pid_alive(p)]
         ok = not left and proc.returncode != 0
-        expected = 'bringup stops every child and exits non-zero'
+        expected = 'every child stops (SIGKILL: by parent-death signal) and bringup exits non-zero'
     else:
         ok = proc.returncode != 0 and target in err and 'failed' in err and not left and elapsed < 7.0
         expected = 'bringup notices within 2 s, stops the others, exits non-zero naming the node'
@@ -377,6 +382,7 @@ def all_faults():
         for sig in (signal.SIGKILL, signal.SIGTERM):
             yield lambda target=target, sig=sig: fault_process_signal(target, sig)
     yield lambda: fault_process_signal('bringup', signal.SIGTERM)
+    yield lambda: fault_process_signal('bringup', signal.SIGKILL)
     yield fault_bad_bags
     yield fault_recorder_output
     yield fault_diverging_plant

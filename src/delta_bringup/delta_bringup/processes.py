@@ -25,6 +25,18 @@ import time
 from typing import Iterator, Sequence
 
 LOCK_DIR = pathlib.Path(tempfile.gettempdir()) / 'delta_ros_domains'
+PR_SET_PDEATHSIG = 1   # linux/prctl.h
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: receive SIGTERM when the parent dies, even by SIGKILL.
+
+    Survives the exec (and the ROS wheels' re-exec); without it, children in their own
+    session would outlive a killed bringup. (The signal follows the *thread* that started
+    the child: start children from a thread that lives as long as they should.)
+    """
+    import ctypes
+    ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 DOMAIN_RANGE = range(1, 102)  # 0 is everybody's default; 101 is the last valid id
 
 
@@ -109,7 +121,8 @@ class ProcessGroup:
         log = open(log_path, 'wb')
         try:
             popen = subprocess.Popen(list(argv), stdout=log, stderr=subprocess.STDOUT, env=env,
-                                     stdin=subprocess.DEVNULL, start_new_session=True)
+                                     stdin=subprocess.DEVNULL, start_new_session=True,
+                                     preexec_fn=_die_with_parent if sys.platform.startswith('linux') else None)
         finally:
             log.close()
         child = ChildProcess(name, popen, log_path)
