@@ -108,8 +108,13 @@ class PlantNode(Node):
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
         self.failed = None                  # set when the simulation diverged
         # realtime statistics: latency state publish -> command arrival (s), ticks without a new command
-        self.latencies: list[float] = []
-        self.latency_times: list[float] = []   # sim time of each latency sample, s
+        # bounded memory for any run length: a 1-us histogram of all latencies (up to 0.2 s)
+        # and the p99 of each 10 s window of sim time
+        self.latency_hist = np.zeros(200_001, dtype=np.int64)
+        self.latency_max = 0.0
+        self._window: list[float] = []
+        self._window_start = 0.0
+        self.window_p99: dict[str, float] = {}
         self.deadline_misses = 0
         self.ticks = 0
         self._new_command = False
@@ -156,8 +161,7 @@ class PlantNode(Node):
             self.ticks_since_command = 0
             self.received += 1
             if self.mode == 'realtime' and self._published_at is not None and not self._new_command:
-                self.latencies.append(self.command_stamp - self._published_at)
-                self.latency_times.append(self.plant.t)
+                self._record_latency(self.command_stamp - self._published_at)
                 self._new_command = True
         if self.mode == 'lockstep' and self.waiting_since is not None:
             # the answer to the outstanding state (a bad one still advances, with the last valid torque)
@@ -238,17 +242,30 @@ class PlantNode(Node):
             self.get_logger().warn(f'no valid command for {limit} periods: zero torque', throttle_duration_sec=1.0)
         self._advance(self.command if fresh else np.zeros(3))
 
+    def _record_latency(self, lat: float) -> None:
+        self.latency_hist[min(int(lat * 1e6), self.latency_hist.size - 1)] += 1
+        self.latency_max = max(self.latency_max, lat)
+        if self.plant.t >= self._window_start + 10.0:
+            if self._window:
+                self.window_p99[f'{self._window_start:.0f}'] = float(np.percentile(self._window, 99))
+            self._window, self._window_start = [], 10.0 * (self.plant.t // 10.0)
+        self._window.append(lat)
+
+    def _percentile(self, q: float) -> float:
+        total = int(self.latency_hist.sum())
+        if total == 0:
+            return float('nan')
+        idx = int(np.searchsorted(np.cumsum(self.latency_hist), q / 100.0 * total))
+        return (idx + 0.5) * 1e-6
+
     def realtime_stats(self) -> dict:
-        lat = np.array(self.latencies) if self.latencies else np.array([np.nan])
-        times = np.array(self.latency_times)
-        windows = {}
-        for start in np.arange(0.0, float(times.max()) if times.size else 0.0, 10.0):
-            sel = lat[(times >= start) & (times < start + 10.0)] if times.size else lat[:0]
-            if sel.size:
-                windows[f'{start:.0f}'] = float(np.percentile(sel, 99))
-        return {'p99_by_10s_of_sim_time': windows, 'ticks': self.ticks, 'deadline_misses': self.deadline_misses, 'commands': self.received,
-                'dropped_commands': self.dropped, 'latency_p50_s': float(np.percentile(lat, 50)),
-                'latency_p99_s': float(np.percentile(lat, 99)), 'latency_max_s': float(np.max(lat))}
+        windows = dict(self.window_p99)
+        if self._window:
+            windows[f'{self._window_start:.0f}'] = float(np.percentile(self._window, 99))
+        return {'p99_by_10s_of_sim_time': windows, 'ticks': self.ticks, 'deadline_misses': self.deadline_misses,
+                'commands': self.received, 'dropped_commands': self.dropped,
+                'latency_p50_s': self._percentile(50), 'latency_p99_s': self._percentile(99),
+                'latency_max_s': self.latency_max}
 
     def close(self) -> None:
         path = self.get_parameter('stats_file').value
