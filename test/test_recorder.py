@@ -22,7 +22,13 @@ def test_recording_interrupted_by_a_signal_is_complete(ros_graph, tmp_path, sig,
     ros_graph.wait_for_nodes('delta_recorder')
     ros_graph.start_module('plant', 'delta_sim.plant_node')
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
-    spin_until(ros_graph, lambda: len(truth.messages) >= 500, timeout=60, what='500 steps')
+    # the recorder must be receiving from the plant before we judge its bag (on a loaded
+    # machine, discovery can take longer than 500 lockstep steps); it logs each topic's first message
+    spin_until(ros_graph, lambda: all(f'first message on {t}' in rec.log_tail(100)
+                                      for t in ('/joint_states', '/delta/ground_truth', '/clock')),
+               timeout=60, what='the recorder to receive from the plant')
+    n0 = len(truth.messages)
+    spin_until(ros_graph, lambda: len(truth.messages) >= n0 + 500, timeout=60, what='500 steps')
     rec.popen.send_signal(sig)
     assert rec.popen.wait(timeout=20) == 0, rec.log_tail()
     data = read_bag(bag)

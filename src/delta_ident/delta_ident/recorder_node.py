@@ -7,7 +7,8 @@ raw and its CDR bytes go into the bag unchanged, with the message definitions
 (default, Jazzy's default) or sqlite3. Timestamps: receive time on this
 host's clock (ns), as ``ros2 bag record`` does.
 
-SIGINT and SIGTERM close the bag properly (metadata written), so an
+SIGINT and SIGTERM end the recording: what the middleware still holds is
+taken first, then the bag is closed properly (metadata written), so an
 interrupted recording is complete and readable. An output folder that
 exists, cannot be created or becomes unwritable is a clear error and a
 non-zero exit; what was written before stays readable where the storage
@@ -18,11 +19,10 @@ from __future__ import annotations
 import pathlib
 import sys
 
-import rclpy  # noqa: F401 - ROS node module
+import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from delta_bringup.node_main import run_node
 from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES, stack_qos
 
 from .bags import BagWriter
@@ -60,6 +60,8 @@ class RecorderNode(Node):
         try:
             self.writer.write(topic, self.get_clock().now().nanoseconds, data)
             self.counts[topic] += 1
+            if self.counts[topic] == 1:
+                self.get_logger().info(f'first message on {topic}')
         except OSError as exc:
             self.failed = f'cannot write to the bag: {exc}'
             self.get_logger().error(self.failed)
@@ -82,8 +84,49 @@ def _ros_type(msgtype: str):
 
 
 def main(args=None) -> int:
-    # rclpy turns SIGINT and SIGTERM into a shutdown of the spin: on_close then closes the bag
-    return run_node(RecorderNode, RECORDER_NODE, args, on_close=lambda n: n.close())
+    """Spin until SIGINT/SIGTERM, then take every message still queued, then close the bag.
+
+    rclpy's own signal handling would shut the context down at once and drop what the
+    middleware still holds for us (on a busy machine, hundreds of messages): so the
+    signals only set a flag here, and the queue is drained before the bag is closed.
+    """
+    import signal as sig
+    import time
+
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.signals import SignalHandlerOptions
+    stop = {'flag': False}
+
+    def on_signal(signum, frame):
+        stop['flag'] = True
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    sig.signal(sig.SIGINT, on_signal)
+    sig.signal(sig.SIGTERM, on_signal)
+    node, status = None, 0
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop['flag'] and not node.failed:
+            executor.spin_once(timeout_sec=0.1)
+        # drain: keep taking messages until nothing new arrived for 0.3 s
+        quiet_since, seen = time.monotonic(), sum(node.counts.values())
+        while time.monotonic() - quiet_since < 0.3 and not node.failed:
+            executor.spin_once(timeout_sec=0.05)
+            now = sum(node.counts.values())
+            if now != seen:
+                seen, quiet_since = now, time.monotonic()
+    except SystemExit as exc:
+        status = int(exc.code or 0)
+    except Exception as exc:  # noqa: BLE001 - one clear line, non-zero exit
+        print(f'{RECORDER_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        status = 1
+    finally:
+        if node is not None:
+            node.close()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return status if node is None or not node.failed else EXIT_WRITE_FAILED
 
 
 if __name__ == '__main__':
