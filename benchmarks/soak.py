@@ -16,7 +16,6 @@ import tempfile
 import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO / 'src' / 'delta_bringup'))
 
 
 def rss_mb(pid):
@@ -30,18 +29,9 @@ def rss_mb(pid):
 
 
 def children(pid):
-    out = {}
-    for entry in pathlib.Path('/proc').iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / 'stat').read_text()
-                cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
-            except OSError:
-                continue
-            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
-                name = next((m for m in ('plant_node', 'controller_node', 'trajectory_node') if m in cmd), cmd[:30])
-                out[name] = int(entry.name)
-    return out
+    from delta_bringup.processes import child_processes
+    return {next((m for m in ('plant_node', 'controller_node', 'trajectory_node') if m in cmd), cmd[:30]): p
+            for p, cmd in child_processes(pid)}
 
 
 def main(argv=None) -> int:

@@ -11,26 +11,12 @@ import numpy as np
 import pytest
 
 from delta_bringup.offline import run_offline
-from delta_bringup.processes import pid_alive
+from delta_bringup.processes import child_processes as children_of, pid_alive
 
 from conftest import REPO
 
 pytestmark = pytest.mark.ros
 BRINGUP = [sys.executable, str(REPO / 'scripts' / 'bringup.py')]
-
-
-def children_of(pid):
-    out = []
-    for entry in pathlib.Path('/proc').iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / 'stat').read_text()
-                cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
-            except OSError:
-                continue
-            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
-                out.append((int(entry.name), cmd))
-    return out
 
 
 def flat(d, prefix=''):

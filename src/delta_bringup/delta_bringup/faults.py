@@ -226,23 +226,9 @@ def fault_parameter_abuse() -> FaultResult:
                        f'run continued={progressed}', 'none', math.nan, ok)
 
 
-def _children(pid):
-    out = []
-    for entry in pathlib.Path('/proc').iterdir():
-        if entry.name.isdigit():
-            try:
-                stat = (entry / 'stat').read_text()
-                cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
-            except OSError:
-                continue
-            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
-                out.append((int(entry.name), cmd))
-    return out
-
-
 def fault_process_signal(target: str, sig: int) -> FaultResult:
     """Kill one node of a bringup run (or bringup itself) with ``sig`` mid-run."""
-    from .processes import pid_alive
+    from .processes import child_processes as _children, pid_alive
     modules = {'delta_plant': 'plant_node', 'delta_controller': 'controller_node',
                'delta_trajectory': 'trajectory_node', 'bringup': None}
     log_dir = pathlib.Path(tempfile.mkdtemp(prefix='delta_fault_sig_'))

@@ -179,3 +179,18 @@ def pid_alive(pid: int) -> bool:
         return state != 'Z'
     except (FileNotFoundError, IndexError):
         return False
+
+
+def child_processes(pid: int) -> list[tuple[int, str]]:
+    """(pid, command line) of the direct children of ``pid``, read from /proc."""
+    out = []
+    for entry in pathlib.Path('/proc').iterdir():
+        if entry.name.isdigit():
+            try:
+                stat = (entry / 'stat').read_text()
+                cmd = (entry / 'cmdline').read_bytes().replace(b'\0', b' ').decode()
+            except OSError:
+                continue
+            if int(stat.rsplit(')', 1)[1].split()[1]) == pid:
+                out.append((int(entry.name), cmd))
+    return out
