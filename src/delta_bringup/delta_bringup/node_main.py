@@ -17,8 +17,18 @@ from rclpy.executors import ExternalShutdownException
 
 
 def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
-             on_close: Callable[['rclpy.node.Node'], None] | None = None) -> int:
-    rclpy.init(args=args)
+             on_close: Callable[['rclpy.node.Node'], None] | None = None,
+             spin: Callable[['rclpy.node.Node'], None] | None = None, own_signals: bool = False) -> int:
+    """Create the node, spin it (``rclpy.spin`` or ``spin(node)``), close, return the exit status.
+
+    ``own_signals=True`` leaves SIGINT/SIGTERM to the caller's ``spin`` (rclpy's handlers would
+    shut the context down at once, before the node could finish its work).
+    """
+    if own_signals:
+        from rclpy.signals import SignalHandlerOptions
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    else:
+        rclpy.init(args=args)
     node = None
     status = 0
     try:
@@ -27,7 +37,7 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         # so that a full collection in the 1 kHz loop stays short
         gc.collect()
         gc.freeze()
-        rclpy.spin(node)
+        (spin or rclpy.spin)(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:

@@ -19,10 +19,11 @@ from __future__ import annotations
 import pathlib
 import sys
 
-import rclpy
+import rclpy  # noqa: F401 - ROS node module
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
+from delta_bringup.node_main import run_node
 from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES, stack_qos
 
 from .bags import BagWriter
@@ -83,8 +84,8 @@ def _ros_type(msgtype: str):
     return getattr(module, name)
 
 
-def main(args=None) -> int:
-    """Spin until SIGINT/SIGTERM, then take every message still queued, then close the bag.
+def spin_until_signal_then_drain(node: RecorderNode) -> None:
+    """Spin until SIGINT/SIGTERM, then take every message still queued (until 0.3 s of quiet).
 
     rclpy's own signal handling would shut the context down at once and drop what the
     middleware still holds for us (on a busy machine, hundreds of messages): so the
@@ -94,39 +95,27 @@ def main(args=None) -> int:
     import time
 
     from rclpy.executors import SingleThreadedExecutor
-    from rclpy.signals import SignalHandlerOptions
     stop = {'flag': False}
+    for s in (sig.SIGINT, sig.SIGTERM):
+        sig.signal(s, lambda *_: stop.update(flag=True))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while not stop['flag'] and not node.failed:
+        executor.spin_once(timeout_sec=0.1)
+    quiet_since, seen = time.monotonic(), sum(node.counts.values())
+    while time.monotonic() - quiet_since < 0.3 and not node.failed:
+        executor.spin_once(timeout_sec=0.05)
+        now = sum(node.counts.values())
+        if now != seen:
+            seen, quiet_since = now, time.monotonic()
+    executor.remove_node(node)
+    if node.failed:
+        raise SystemExit(EXIT_WRITE_FAILED)
 
-    def on_signal(signum, frame):
-        stop['flag'] = True
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    sig.signal(sig.SIGINT, on_signal)
-    sig.signal(sig.SIGTERM, on_signal)
-    node, status = None, 0
-    try:
-        node = RecorderNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        while not stop['flag'] and not node.failed:
-            executor.spin_once(timeout_sec=0.1)
-        # drain: keep taking messages until nothing new arrived for 0.3 s
-        quiet_since, seen = time.monotonic(), sum(node.counts.values())
-        while time.monotonic() - quiet_since < 0.3 and not node.failed:
-            executor.spin_once(timeout_sec=0.05)
-            now = sum(node.counts.values())
-            if now != seen:
-                seen, quiet_since = now, time.monotonic()
-    except SystemExit as exc:
-        status = int(exc.code or 0)
-    except Exception as exc:  # noqa: BLE001 - one clear line, non-zero exit
-        print(f'{RECORDER_NODE}: {type(exc).__name__}: {exc}', file=sys.stderr)
-        status = 1
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return status if node is None or not node.failed else EXIT_WRITE_FAILED
+
+def main(args=None) -> int:
+    return run_node(RecorderNode, RECORDER_NODE, args, on_close=lambda n: n.close(),
+                    spin=spin_until_signal_then_drain, own_signals=True)
 
 
 if __name__ == '__main__':
