@@ -102,7 +102,8 @@ def test_lockstep_one_answer_per_state_bumpless_switch_and_bad_input(ros_graph):
             rig.send_state(k, q, qd)                    # a duplicate stamp: dropped
         expected.append(offline.compute(q, qd, REF.q[k], REF.qd[k], REF.qdd[k]).tau)
         shadow_tau.append(shadow.compute(q, qd, REF.q[k], REF.qd[k], REF.qdd[k]).tau)
-        spin_until(ros_graph, lambda: len(rig.commands.messages) == k + 1, what=f'the answer to state {k}')
+        spin_until(ros_graph, lambda: len(rig.commands.messages) == k + 1 and len(rig.states.messages) == k + 1,
+                   what=f'the answer to state {k}')
     got = np.array([m.data for m in rig.commands.messages])
     assert got.shape == (120, 3)                        # exactly one command per (valid, new) state
     assert np.max(np.abs(got - np.array(expected))) < 1e-12   # the node computes what the core computes

@@ -23,7 +23,7 @@ import numpy as np
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, GROUND_TRUTH,
                                      PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
-                                     stack_qos)
+                                     QOS_DEPTH, stack_qos)
 from delta_description.trajectories import resolve_name
 
 from .processes import ProcessGroup, reserve_domain_id
@@ -31,6 +31,7 @@ from .processes import ProcessGroup, reserve_domain_id
 TRAJECTORY_CHOICES = ('1', '2', '3')
 EXIT_NODE_FAILED = 3
 EXIT_INTERRUPTED = 130
+OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
 
 
 
@@ -71,6 +72,8 @@ class Collector:
     little CPU while the lockstep loop runs; messages are decoded at the end.
     The stamp is read from the CDR bytes directly (header.stamp is the first
     field of all three types: 4-byte encapsulation, then int32 sec, uint32 nanosec).
+    The plant's publication times (the middleware's source timestamps, wall clock)
+    give the run's pace, however late this observer received the samples.
     """
 
     def __init__(self, node, period: float, duration: float):
@@ -79,17 +82,31 @@ class Collector:
         self.period_ns = int(round(period * 1e9))
         self.n = int(round(duration / period))       # samples 0..n-1
         self.raw = {name: {} for name in self.types}
+        self.truth_sent_ns = {}     # k -> source timestamp of the ground-truth sample (ns, wall clock)
         qos = stack_qos()     # transient local: the run from its first sample, however late we joined
         for name, topic in (('truth', GROUND_TRUTH), ('ref', REFERENCE), ('ctrl', CONTROLLER_STATE)):
-            node.create_subscription(self.types[name], topic, lambda b, store=self.raw[name]: self._put(store, b),
-                                     qos, raw=True)
+            node.create_subscription(
+                self.types[name], topic,
+                lambda b, info, store=self.raw[name], sent=self.truth_sent_ns if name == 'truth' else None:
+                    self._put(store, b, info, sent),
+                qos, raw=True)
 
-    def _put(self, store, data: bytes) -> None:
+    def _put(self, store, data: bytes, info, sent) -> None:
         sec = int.from_bytes(data[4:8], 'little', signed=True)
         nsec = int.from_bytes(data[8:12], 'little')
         k, rem = divmod(sec * 1_000_000_000 + nsec, self.period_ns)
         if rem == 0 and 0 <= k < self.n:
             store[k] = data
+            if sent is not None:
+                sent[k] = info['source_timestamp']
+
+    def steps_per_second(self) -> float:
+        """Samples the plant published per second of wall clock (from its publication times)."""
+        if len(self.truth_sent_ns) < 2:
+            return float('nan')
+        first, last = min(self.truth_sent_ns), max(self.truth_sent_ns)
+        span = (self.truth_sent_ns[last] - self.truth_sent_ns[first]) * 1e-9
+        return (last - first) / span if span > 0 else float('nan')
 
     @property
     def ctrl(self):
@@ -151,8 +168,8 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
 
 def run(args) -> int:
     import rclpy
-    from rclpy.executors import SingleThreadedExecutor
 
+    from .fast_spin import FastSpinner
     from .graph import GraphTimeout, wait_for_nodes
 
     period = args.period
@@ -189,27 +206,26 @@ def run(args) -> int:
                 return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
 
             wait_for_nodes(node, cmds, timeout=60.0, abort=abort_reason)
-            executor = SingleThreadedExecutor(context=context)
-            executor.add_node(node)
-            deadline = time.monotonic() + args.timeout
-            last_report = last_progress = time.monotonic()
-            seen = 0
-            first_sample_wall = None
-            stalled = False
-            while not collector.done():
-                executor.spin_once(timeout_sec=0.05)
-                dead = failure()
-                if len(collector.ctrl) != seen:
-                    if first_sample_wall is None:
-                        first_sample_wall = time.monotonic()
-                    seen, last_progress = len(collector.ctrl), time.monotonic()
-                stalled = time.monotonic() - last_progress > args.stall_timeout
-                if dead is not None or stop['signal'] or time.monotonic() > deadline or stalled:
-                    break
-                if time.monotonic() - last_report > 5.0:
-                    last_report = time.monotonic()
-                    print(f'bringup: {100 * collector.progress():.0f} % of {args.duration} s', file=sys.stderr)
-            executor.remove_node(node)
+            # the observer drains its queues every OBSERVE_PERIOD_S instead of waking for each
+            # sample (two per control step): measured, that costs the lockstep loop ~15 % of its
+            # rate on two cores; the writers' deep history keeps the samples meanwhile
+            with FastSpinner(node, max_take=QOS_DEPTH) as spinner:
+                deadline = time.monotonic() + args.timeout
+                last_report = last_progress = time.monotonic()
+                seen = 0
+                stalled = False
+                while not collector.done():
+                    time.sleep(OBSERVE_PERIOD_S)
+                    spinner.spin_once(timeout_sec=0)
+                    dead = failure()
+                    if len(collector.ctrl) != seen:
+                        seen, last_progress = len(collector.ctrl), time.monotonic()
+                    stalled = time.monotonic() - last_progress > args.stall_timeout
+                    if dead is not None or stop['signal'] or time.monotonic() > deadline or stalled:
+                        break
+                    if time.monotonic() - last_report > 5.0:
+                        last_report = time.monotonic()
+                        print(f'bringup: {100 * collector.progress():.0f} % of {args.duration} s', file=sys.stderr)
             dead = failure()
             if dead is not None:
                 status = EXIT_NODE_FAILED
@@ -225,8 +241,7 @@ def run(args) -> int:
                       f'node logs in {log_dir}', file=sys.stderr)
             else:
                 metrics, n = collector.metrics()
-                run_wall = time.monotonic() - (first_sample_wall or time.monotonic())
-                rate = n / run_wall if run_wall > 0 else float('nan')
+                rate = collector.steps_per_second()
         except GraphTimeout as exc:
             dead = group.exited()
             if stop['signal'] and not dead:

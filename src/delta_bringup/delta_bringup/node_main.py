@@ -1,25 +1,30 @@
 """The ``main()`` every node of the stack shares: init, spin, clean shutdown, exit status.
 
-Uses the SingleThreadedExecutor. (rclpy's experimental EventsExecutor of
-these wheels was tried: nodes spinning with it busy-looped and were not
-discovered by their peers.)
+Spins with :func:`delta_bringup.fast_spin.spin_fast` (one reused wait set;
+services through a SingleThreadedExecutor), which costs a fraction of
+``rclpy.spin`` per message. (rclpy's experimental EventsExecutor of these
+wheels was tried: nodes spinning with it busy-looped and were not discovered
+by their peers.)
 A ``SystemExit`` raised in a callback ends the node with that status; any
 other exception is printed as one clear line and gives status 1.
 """
 from __future__ import annotations
 
 import gc
+import os
 import sys
 from typing import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from delta_bringup.fast_spin import spin_fast
+
 
 def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
              on_close: Callable[['rclpy.node.Node'], None] | None = None,
              spin: Callable[['rclpy.node.Node'], None] | None = None, own_signals: bool = False) -> int:
-    """Create the node, spin it (``rclpy.spin`` or ``spin(node)``), close, return the exit status.
+    """Create the node, spin it (``spin_fast`` or ``spin(node)``), close, return the exit status.
 
     ``own_signals=True`` leaves SIGINT/SIGTERM to the caller's ``spin`` (rclpy's handlers would
     shut the context down at once, before the node could finish its work).
@@ -37,7 +42,17 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         # so that a full collection in the 1 kHz loop stays short
         gc.collect()
         gc.freeze()
-        (spin or rclpy.spin)(node)
+        spin = spin or spin_fast
+        profile_dir = os.environ.get('DELTA_PROFILE_DIR')
+        if profile_dir:     # developer aid: a cProfile dump per node, <dir>/<node>.prof
+            import cProfile
+            profiler = cProfile.Profile()
+            try:
+                profiler.runcall(spin, node)
+            finally:
+                profiler.dump_stats(os.path.join(profile_dir, f'{name}.prof'))
+        else:
+            spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except SystemExit as exc:

@@ -205,6 +205,9 @@ class ControllerNode(Node):
         if t <= self.last_answered:
             self._drop_state(f'state stamp {t} ns not newer than the last answered {self.last_answered} ns')
             return
+        if self.pending_state is not None and t <= self.pending_state[0]:
+            self._drop_state(f'state stamp {t} ns not newer than the waiting state\'s {self.pending_state[0]} ns')
+            return
         self.last_state_wall = time.monotonic()
         self.pending_state = (t, q, qd)
         self._serve()
