@@ -41,6 +41,8 @@ def main(argv=None) -> int:
     ap.add_argument('--switch-every', type=float, default=3.0, help='s of wall time between switches')
     args = ap.parse_args(argv)
     import rclpy
+
+    from delta_bringup.processes import use_middleware_defaults
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
     with tempfile.TemporaryDirectory() as tmp:
@@ -51,6 +53,7 @@ def main(argv=None) -> int:
                                  '--domain-id', str(domain), '--timeout', str(args.duration * 3 + 60)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         context = rclpy.Context()
+        use_middleware_defaults()
         rclpy.init(context=context, domain_id=domain)
         node = rclpy.create_node('delta_soak', context=context)
         from rclpy.executors import SingleThreadedExecutor

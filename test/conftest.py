@@ -47,11 +47,12 @@ class RosGraph:
 def ros_graph(tmp_path):
     import rclpy
 
-    from delta_bringup.processes import ProcessGroup, pid_alive, reserve_domain_id
+    from delta_bringup.processes import ProcessGroup, pid_alive, reserve_domain_id, use_middleware_defaults
 
     with reserve_domain_id() as domain:
         group = ProcessGroup(domain, tmp_path / 'logs')
         context = rclpy.Context()
+        use_middleware_defaults()
         rclpy.init(context=context, domain_id=domain)
         node = rclpy.create_node('delta_test_client', context=context)
         try:

@@ -26,7 +26,7 @@ from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLL
                                      QOS_DEPTH, stack_qos)
 from delta_description.trajectories import resolve_name
 
-from .processes import ProcessGroup, reserve_domain_id
+from .processes import ProcessGroup, reserve_domain_id, use_middleware_defaults
 
 TRAJECTORY_CHOICES = ('1', '2', '3')
 EXIT_NODE_FAILED = 3
@@ -183,6 +183,7 @@ def run(args) -> int:
     with reserve_domain_id(args.domain_id) as domain:
         group = ProcessGroup(domain, log_dir, localhost_only=not args.network)
         context = rclpy.Context()
+        use_middleware_defaults()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         node = rclpy.create_node('delta_bringup', context=context)
         status = 0

@@ -41,10 +41,11 @@ def graph(name: str):
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
-    from .processes import ProcessGroup, reserve_domain_id
+    from .processes import ProcessGroup, reserve_domain_id, use_middleware_defaults
     with reserve_domain_id() as domain:
         group = ProcessGroup(domain, tempfile.mkdtemp(prefix=f'delta_fault_{name}_'))
         context = rclpy.Context()
+        use_middleware_defaults()
         rclpy.init(context=context, domain_id=domain)
         node = rclpy.create_node(f'delta_fault_{name}', context=context)
 

@@ -19,6 +19,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 
 from delta_bringup.fast_spin import spin_fast
+from delta_bringup.processes import use_middleware_defaults
 
 
 def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
@@ -29,6 +30,7 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     ``own_signals=True`` leaves SIGINT/SIGTERM to the caller's ``spin`` (rclpy's handlers would
     shut the context down at once, before the node could finish its work).
     """
+    use_middleware_defaults()
     if own_signals:
         from rclpy.signals import SignalHandlerOptions
         rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)

@@ -69,9 +69,26 @@ def reserve_domain_id(preferred: int | None = None) -> Iterator[int]:
                        f'(locks in {LOCK_DIR})')
 
 
+FASTDDS_PROFILE = pathlib.Path(__file__).resolve().parent / 'fastdds_profile.xml'
+
+
+def middleware_defaults() -> dict[str, str]:
+    """Middleware settings every process of the stack uses unless the user set them:
+    the stack's Fast DDS profile (reliable-protocol timers; see the file's comment)."""
+    return {'FASTRTPS_DEFAULT_PROFILES_FILE': str(FASTDDS_PROFILE)}
+
+
+def use_middleware_defaults() -> None:
+    """Apply :func:`middleware_defaults` to this process (before its first rclpy.init)."""
+    for key, value in middleware_defaults().items():
+        os.environ.setdefault(key, value)
+
+
 def ros_environment(domain_id: int, localhost_only: bool = True) -> dict[str, str]:
     """Environment for a child node: this process's plus the isolation variables."""
     env = dict(os.environ)
+    for key, value in middleware_defaults().items():
+        env.setdefault(key, value)
     env['ROS_DOMAIN_ID'] = str(domain_id)
     if localhost_only:
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'

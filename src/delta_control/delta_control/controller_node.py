@@ -127,6 +127,9 @@ class ControllerNode(Node):
         self.dropped_state = 0
         self.dropped_reference = 0
 
+        self._st = ControllerState()
+        self._st.header.frame_id = self.robot.base_frame
+        self._no_stamp = self._st.reference_stamp     # zero: no reference was used
         self.pub_cmd = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
         self.pub_state = self.create_publisher(ControllerState, CONTROLLER_STATE, stack_qos())
         self.create_subscription(JointState, JOINT_STATES, self._on_state, stack_qos(latched=False))
@@ -277,16 +280,14 @@ class ControllerNode(Node):
         cmd = Float64MultiArray()
         cmd.data = out.tau.tolist()
         self.pub_cmd.publish(cmd)
-        st = ControllerState()
+        st = self._st                     # one object refilled each tick (publish copies it)
         st.header.stamp.sec, st.header.stamp.nanosec = divmod(t, 1_000_000_000)
-        st.header.frame_id = self.robot.base_frame
         st.controller_type = self.core.controller_type
         # float64 (3,) arrays go into float64[3] fields without conversion
         st.error, st.error_rate = out.e, out.edot
         st.sliding_surface, st.fractional_term = out.s, out.frac
         st.effort, st.saturated = out.tau, out.saturated.tolist()
-        if ref is not None:
-            st.reference_stamp = ref.header.stamp
+        st.reference_stamp = ref.header.stamp if ref is not None else self._no_stamp
         st.dropped_state, st.dropped_reference = self.dropped_state, self.dropped_reference
         self.pub_state.publish(st)
 

@@ -27,11 +27,13 @@ stops the node with an error and exit status 3.
 from __future__ import annotations
 
 import dataclasses
+import math
 import sys
 import time
 
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
+from builtin_interfaces.msg import Time
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
@@ -50,11 +52,6 @@ from .scenarios import Sensor, scenario as make_scenario
 
 EXIT_DIVERGED = 3
 LOOP_CHECK_EVERY = 10   # steps between loop-closure checks (each costs ~50 us)
-
-
-def stamp_of(t_ns: int):
-    from builtin_interfaces.msg import Time
-    return Time(sec=t_ns // 1_000_000_000, nanosec=t_ns % 1_000_000_000)
 
 
 class PlantNode(Node):
@@ -120,6 +117,11 @@ class PlantNode(Node):
         self._new_command = False
         self._published_at = None
 
+        self._js = JointState()
+        self._js.name = list(self.robot.joint_names)
+        self._gt = PlantGroundTruth()
+        self._gt.header.frame_id = self.robot.base_frame
+        self._gt.payload_mass = float(self.plant.config.payload)
         self.pub_state = self.create_publisher(JointState, JOINT_STATES, stack_qos())
         self.pub_clock = self.create_publisher(Clock, CLOCK, stack_qos(latched=False))
         self.pub_truth = self.create_publisher(PlantGroundTruth, GROUND_TRUTH, stack_qos())
@@ -144,14 +146,15 @@ class PlantNode(Node):
 
     # -- commands --------------------------------------------------------------
     def _valid(self, msg: Float64MultiArray):
-        data = np.asarray(msg.data, dtype=float)
-        if data.shape != (3,) or not np.all(np.isfinite(data)):
+        data = msg.data
+        # math.isfinite per entry: an order of magnitude cheaper than numpy for three values
+        if len(data) != 3 or not all(map(math.isfinite, data)):
             self.dropped += 1
             self.get_logger().warn(
-                f'dropped command #{self.dropped}: expected 3 finite torques, got {data.size} value(s) '
-                f'{data.tolist()[:6]}', throttle_duration_sec=1.0)
+                f'dropped command #{self.dropped}: expected 3 finite torques, got {len(data)} value(s) '
+                f'{list(data)[:6]}', throttle_duration_sec=1.0)
             return None
-        return data
+        return np.array(data, dtype=float)
 
     def _on_command(self, msg: Float64MultiArray) -> None:
         data = self._valid(msg)
@@ -180,27 +183,25 @@ class PlantNode(Node):
         self._publish_state()
 
     def _publish_state(self) -> None:
+        # one JointState and one PlantGroundTruth object, refilled each period (publish copies
+        # them): constructing two messages per period cost more than the rest of this method
         plant = self.plant
         t_ns = plant.steps * self.period_ns
-        stamp = stamp_of(t_ns)
+        sec, nanosec = divmod(t_ns, 1_000_000_000)
         qm, qdm = self.sensor.measure(plant.q, plant.qd)
-        js = JointState()
-        js.header.stamp = stamp
-        js.name = list(self.robot.joint_names)
+        js, gt = self._js, self._gt
+        js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
         js.position, js.velocity, js.effort = qm.tolist(), qdm.tolist(), plant.applied.tolist()
         p, pd, _ = plant.platform_state()
-        gt = PlantGroundTruth()
-        gt.header.stamp = stamp
-        gt.header.frame_id = self.robot.base_frame
+        gt.header.stamp.sec, gt.header.stamp.nanosec = sec, nanosec
         gt.joint_position, gt.joint_velocity = plant.q.tolist(), plant.qd.tolist()
         gt.ee_position, gt.ee_velocity = p.tolist(), pd.tolist()
         gt.disturbance_torque, gt.applied_effort = plant.disturbance.tolist(), plant.applied.tolist()
-        gt.payload_mass = float(plant.config.payload)
         gt.loop_closure_error = float(self.loop_error)
         self.pub_state.publish(js)        # first: the controller's input is on the critical path
         self._published_at = time.monotonic()
         if plant.steps % self.clock_every == 0:
-            self.pub_clock.publish(Clock(clock=stamp))
+            self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
         self.pub_truth.publish(gt)
         self._last_state = js
         self.waiting_since = time.monotonic()

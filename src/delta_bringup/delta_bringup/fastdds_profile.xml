@@ -1,0 +1,30 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!--
+  Fast DDS defaults for the stack's processes (bringup and the test fixtures set
+  FASTRTPS_DEFAULT_PROFILES_FILE to this file unless the user has set it).
+  rmw_fastrtps still applies each topic's ROS QoS (reliability, durability,
+  history) over these profiles; only the reliable protocol's timers change.
+
+  Why: with Fast DDS's defaults every sample written to a reliable reader
+  re-arms the writer's NACK-suppression timer (duration 0) and every received
+  heartbeat the reader's ACKNACK timer (5 ms); each re-arm wakes the
+  participant's event thread, which then contends with the publishing thread
+  for the writer's mutex. Measured in the lockstep loop (4 samples per control
+  step): the plant's event thread woke 6,500 times a second. With the values
+  below it wakes ~110 times a second and the stack spends ~20 % less CPU per
+  control step (scripts/bench.py graph). Cost: a sample lost on the wire is
+  repaired up to 100 ms later instead of ~5 ms (on this host's shared-memory
+  transport samples are not lost; across a network, lower these).
+-->
+<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
+  <data_writer profile_name="delta_default_writer" is_default_profile="true">
+    <times>
+      <nackSupressionDuration><sec>0</sec><nanosec>100000000</nanosec></nackSupressionDuration>
+    </times>
+  </data_writer>
+  <data_reader profile_name="delta_default_reader" is_default_profile="true">
+    <times>
+      <heartbeatResponseDelay><sec>0</sec><nanosec>100000000</nanosec></heartbeatResponseDelay>
+    </times>
+  </data_reader>
+</profiles>
