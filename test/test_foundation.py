@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from delta_description.names import stack_qos
 
 from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
 
@@ -61,7 +61,7 @@ def test_custom_messages_cross_processes(ros_graph):
     ros_graph.start_script('echo', TEST_NODES / 'echo_node.py')
     ros_graph.wait_for_nodes('delta_test_echo')
     node = ros_graph.node
-    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+    qos = stack_qos()       # transient local, as the echo node: no sample lost to matching order
     sent = filled_messages()
     received = {}
     types = {k: type(v) for k, v in sent.items()}

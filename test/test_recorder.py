@@ -25,7 +25,8 @@ def test_recording_interrupted_by_a_signal_is_complete(ros_graph, tmp_path, sig,
     # the recorder must be receiving from the plant before we judge its bag (on a loaded
     # machine, discovery can take longer than 500 lockstep steps); it logs each topic's first message
     spin_until(ros_graph, lambda: all(f'first message on {t}' in rec.log_tail(100)
-                                      for t in ('/joint_states', '/delta/ground_truth', '/clock')),
+                                      for t in ('/joint_states', '/delta/ground_truth', '/clock',
+                                                '/effort_controller/commands')),
                timeout=60, what='the recorder to receive from the plant')
     n0 = len(truth.messages)
     spin_until(ros_graph, lambda: len(truth.messages) >= n0 + 500, timeout=60, what='500 steps')

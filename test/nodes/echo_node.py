@@ -6,6 +6,7 @@ ground_truth. Used to prove the custom messages cross process boundaries.
 import sys
 
 from delta_bringup.node_main import run_node
+from delta_description.names import stack_qos
 from rclpy.node import Node
 
 from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
@@ -17,11 +18,14 @@ KINDS = {'reference': TrackingReference, 'controller_state': ControllerState,
 class Echo(Node):
     def __init__(self):
         super().__init__('delta_test_echo')
+        # transient local both ways: a sample sent before both ends of a topic have matched
+        # (the graph shows the endpoints a little before the protocol matches them) is not lost
+        qos = stack_qos()
         self._pubs = {}
         for kind, msg_type in KINDS.items():
-            pub = self.create_publisher(msg_type, f'/echo_out/{kind}', 10)
+            pub = self.create_publisher(msg_type, f'/echo_out/{kind}', qos)
             self._pubs[kind] = pub
-            self.create_subscription(msg_type, f'/echo_in/{kind}', pub.publish, 10)
+            self.create_subscription(msg_type, f'/echo_in/{kind}', pub.publish, qos)
 
 
 def main():

@@ -48,19 +48,24 @@ class RecorderNode(Node):
         self.writer = BagWriter(pathlib.Path(output), self.get_parameter('storage').value)
         self.counts = {t: 0 for t in topics}
         self.failed = None
+        self.stop_wall_ns = None            # set at SIGINT/SIGTERM: drain what was sent before
+        self.taken_from_before_stop = 0
         for topic in topics:
             msgtype = TOPIC_TYPES[topic]
             self.writer.add_topic(topic, msgtype)
-            self.create_subscription(_ros_type(msgtype), topic, lambda data, t=topic: self._write(t, data),
+            self.create_subscription(_ros_type(msgtype), topic,
+                                     lambda data, info, t=topic: self._write(t, data, info['source_timestamp']),
                                      stack_qos(latched=topic != CLOCK), raw=True)   # /clock is volatile
         self.get_logger().info(f'recording {len(topics)} topics into {output} ({self.writer.storage})')
 
-    def _write(self, topic: str, data: bytes) -> None:
+    def _write(self, topic: str, data: bytes, sent_ns: int) -> None:
         if self.failed:
             return
         try:
             self.writer.write(topic, self.get_clock().now().nanoseconds, data)
             self.counts[topic] += 1
+            if self.stop_wall_ns is not None and sent_ns <= self.stop_wall_ns:
+                self.taken_from_before_stop += 1
             if self.counts[topic] == 1:
                 self.get_logger().info(f'first message on {topic}')
         except OSError as exc:
@@ -84,31 +89,39 @@ def _ros_type(msgtype: str):
     return getattr(module, name)
 
 
-def spin_until_signal_then_drain(node: RecorderNode) -> None:
-    """Spin until SIGINT/SIGTERM, then take every message still queued (until 0.3 s of quiet).
+def spin_until_signal_then_drain(node: RecorderNode, quiet_s: float = 0.3, max_drain_s: float = 10.0) -> None:
+    """Spin until SIGINT/SIGTERM, then take every message sent before the signal.
 
     rclpy's own signal handling would shut the context down at once and drop what the
     middleware still holds for us (on a busy machine, hundreds of messages): so the
-    signals only set a flag here, and the queue is drained before the bag is closed.
+    signals only set a flag here, and the queues are drained before the bag is closed.
+    The drain ends at the first turn that takes only messages sent after the signal
+    (the publishers' source timestamps; the stack still runs), after ``quiet_s`` without
+    any message, or after ``max_drain_s`` at most.
     """
     import signal as sig
     import time
 
-    from rclpy.executors import SingleThreadedExecutor
+    from delta_bringup.fast_spin import FastSpinner
     stop = {'flag': False}
     for s in (sig.SIGINT, sig.SIGTERM):
         sig.signal(s, lambda *_: stop.update(flag=True))
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    while not stop['flag'] and not node.failed:
-        executor.spin_once(timeout_sec=0.1)
-    quiet_since, seen = time.monotonic(), sum(node.counts.values())
-    while time.monotonic() - quiet_since < 0.3 and not node.failed:
-        executor.spin_once(timeout_sec=0.05)
-        now = sum(node.counts.values())
-        if now != seen:
-            seen, quiet_since = now, time.monotonic()
-    executor.remove_node(node)
+    with FastSpinner(node) as spinner:
+        while not stop['flag'] and not node.failed:
+            spinner.spin_once(0.1)
+        node.stop_wall_ns = time.time_ns()
+        started = last_message = time.monotonic()
+        while not node.failed:
+            before_total, before_old = sum(node.counts.values()), node.taken_from_before_stop
+            spinner.spin_once(0.05)
+            now = time.monotonic()
+            took = sum(node.counts.values()) - before_total
+            if took:
+                last_message = now
+                if node.taken_from_before_stop == before_old:
+                    break                   # everything taken this turn was sent after the signal
+            if now - last_message > quiet_s or now - started > max_drain_s:
+                break
     if node.failed:
         raise SystemExit(EXIT_WRITE_FAILED)
 
