@@ -23,6 +23,13 @@ Modes (parameter ``mode``, read-only):
 A command with NaN/inf or the wrong length is dropped and counted (throttled
 warning); the last valid command (or zero) applies. A diverging simulation
 stops the node with an error and exit status 3.
+
+Realtime statistics (``stats_file``): ticks, deadline misses (the previous
+state still unanswered at a tick) and the state-to-answer latency. Commands
+carry no stamp, so with ``stats_file`` set the plant also follows
+``/delta/controller_state`` (raw), which delta_controller publishes right
+after each command and which names the state it answered: exact matching;
+the latency includes building and sending that message (conservative).
 """
 from __future__ import annotations
 
@@ -42,10 +49,10 @@ from std_msgs.msg import Float64MultiArray
 
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
-from delta_description.names import (CLOCK, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE,
+from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE,
                                      SCENARIOS, stack_qos)
 from delta_description.trajectories import resolve_name, sample
-from delta_msgs.msg import PlantGroundTruth
+from delta_msgs.msg import ControllerState, PlantGroundTruth
 
 from .plant import DeltaPlant, PlantDiverged
 from .scenarios import Sensor, scenario as make_scenario
@@ -114,8 +121,13 @@ class PlantNode(Node):
         self.window_p99: dict[str, float] = {}
         self.deadline_misses = 0
         self.ticks = 0
-        self._new_command = False
-        self._published_at = None
+        # realtime statistics (only with stats_file): publication time of each state not answered
+        # yet, by stamp. Commands carry no stamp, so the answer is recognised by the controller's
+        # ControllerState, which delta_controller publishes right after the command and which
+        # names the state it answered: exact matching, slightly conservative latency
+        self._unanswered: dict[int, float] = {}
+        self._last_stamp = None
+        self._measure = self.mode == 'realtime' and bool(self.get_parameter('stats_file').value)
 
         self._js = JointState()
         self._js.name = list(self.robot.joint_names)
@@ -126,6 +138,9 @@ class PlantNode(Node):
         self.pub_clock = self.create_publisher(Clock, CLOCK, stack_qos(latched=False))
         self.pub_truth = self.create_publisher(PlantGroundTruth, GROUND_TRUTH, stack_qos())
         self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos(latched=False))
+        if self._measure:
+            self.create_subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen,
+                                     stack_qos(latched=False), raw=True)
         if self.mode == 'lockstep':
             self.started = False
             self.create_timer(0.05, self._lockstep_housekeeping)
@@ -163,9 +178,6 @@ class PlantNode(Node):
             self.command_stamp = time.monotonic()
             self.ticks_since_command = 0
             self.received += 1
-            if self.mode == 'realtime' and self._published_at is not None and not self._new_command:
-                self._record_latency(self.command_stamp - self._published_at)
-                self._new_command = True
         if self.mode == 'lockstep' and self.waiting_since is not None:
             # the answer to the outstanding state (a bad one still advances, with the last valid torque)
             self.waiting_since = None
@@ -199,7 +211,9 @@ class PlantNode(Node):
         gt.disturbance_torque, gt.applied_effort = plant.disturbance.tolist(), plant.applied.tolist()
         gt.loop_closure_error = float(self.loop_error)
         self.pub_state.publish(js)        # first: the controller's input is on the critical path
-        self._published_at = time.monotonic()
+        if self._measure:
+            self._unanswered[t_ns] = time.monotonic()
+            self._last_stamp = t_ns
         if plant.steps % self.clock_every == 0:
             self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
         self.pub_truth.publish(gt)
@@ -231,9 +245,12 @@ class PlantNode(Node):
             self.pub_state.publish(self._last_state)
             return
         self.ticks += 1
-        if not self._new_command:
-            self.deadline_misses += 1       # no answer to the previous state before this tick
-        self._new_command = False
+        if self._measure:
+            if self._last_stamp in self._unanswered:
+                self.deadline_misses += 1   # the previous state has no answer yet at this tick
+            if len(self._unanswered) > 1000:    # never answered: forget the oldest
+                for stamp in sorted(self._unanswered)[:500]:
+                    del self._unanswered[stamp]
         # counted in plant periods, not wall time: if this process itself was descheduled, the
         # controller is not to blame for the periods that did not happen
         limit = self.get_parameter('watchdog_periods').value
@@ -242,6 +259,14 @@ class PlantNode(Node):
         if not fresh:
             self.get_logger().warn(f'no valid command for {limit} periods: zero torque', throttle_duration_sec=1.0)
         self._advance(self.command if fresh else np.zeros(3))
+
+    def _on_answer_seen(self, data: bytes) -> None:
+        # header.stamp from the CDR bytes (4-byte encapsulation, int32 sec, uint32 nanosec)
+        stamp = int.from_bytes(data[4:8], 'little', signed=True) * 1_000_000_000 + \
+            int.from_bytes(data[8:12], 'little')
+        published = self._unanswered.pop(stamp, None)
+        if published is not None:
+            self._record_latency(time.monotonic() - published)
 
     def _record_latency(self, lat: float) -> None:
         self.latency_hist[min(int(lat * 1e6), self.latency_hist.size - 1)] += 1
