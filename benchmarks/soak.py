@@ -3,7 +3,9 @@
 
     .venv/bin/python benchmarks/soak.py [--duration 600] [--period 0.002] [--switch-every 3]
 
-Reports the resident memory of each process at start and end (goal: growth < 10 MB),
+Reports the resident memory of each process at start, after a warm-up (--warmup s of wall
+time: every publisher's history of QOS_DEPTH samples for late joiners is full by then, a
+bounded cache by design) and at the end (goal: growth < 10 MB), a timeline per minute,
 deadline misses and the state-to-command latency p99 per 10 s of sim time. (Real-time
 at 1 kHz is beyond this machine's Python graph, see README; the default is 500 Hz.)
 """
@@ -39,6 +41,7 @@ def main(argv=None) -> int:
     ap.add_argument('--duration', type=float, default=600.0, help='s of sim time')
     ap.add_argument('--period', type=float, default=0.002)
     ap.add_argument('--switch-every', type=float, default=3.0, help='s of wall time between switches')
+    ap.add_argument('--warmup', type=float, default=60.0, help='s of wall time before the warm RSS reading')
     args = ap.parse_args(argv)
     import rclpy
 
@@ -63,6 +66,9 @@ def main(argv=None) -> int:
         cli.wait_for_service(timeout_sec=60)
         kids = children(proc.pid)
         start = {n: rss_mb(p) for n, p in kids.items()}
+        t_start = time.monotonic()
+        warm = None
+        timeline = []            # (wall s, {process: MB}) once a minute
         switches, failed, k = 0, 0, 0
         while proc.poll() is None:
             kind = ('pd', 'smc', 'fosmc')[k % 3]
@@ -76,6 +82,11 @@ def main(argv=None) -> int:
             else:
                 failed += 1
             end = {n: rss_mb(p) for n, p in kids.items()}
+            elapsed = time.monotonic() - t_start
+            if warm is None and elapsed >= args.warmup:
+                warm = end
+            if not timeline or elapsed - timeline[-1][0] >= 60.0:
+                timeline.append((elapsed, end))
             t_next = time.monotonic() + args.switch_every
             while time.monotonic() < t_next and proc.poll() is None:
                 executor.spin_once(timeout_sec=0.1)
@@ -85,9 +96,13 @@ def main(argv=None) -> int:
         rclpy.shutdown(context=context)
         s = json.loads(stats.read_text()) if stats.exists() else {}
     print(f'soak: bringup exit {proc.returncode}; {switches} switches ({failed} failed)')
-    print('| process | RSS start (MB) | RSS end (MB) | growth (MB) |\n|---|---|---|---|')
+    warm = warm or start
+    print(f'| process | RSS start (MB) | RSS after {args.warmup:.0f} s (MB) | RSS end (MB) | growth from start (MB) '
+          f'| growth after warm-up (MB) |\n|---|---|---|---|---|---|')
     for n in start:
-        print(f'| {n} | {start[n]:.1f} | {end[n]:.1f} | {end[n] - start[n]:+.1f} |')
+        print(f'| {n} | {start[n]:.1f} | {warm[n]:.1f} | {end[n]:.1f} | {end[n] - start[n]:+.1f} | {end[n] - warm[n]:+.1f} |')
+    print('RSS timeline (MB):', '; '.join(f'{t:.0f} s: ' + ', '.join(f'{n} {v:.1f}' for n, v in r.items())
+                                         for t, r in timeline))
     if s:
         print(f'ticks {s["ticks"]}, unanswered {s["deadline_misses"]} ({100 * s["deadline_misses"] / max(1, s["ticks"]):.1f} %), '
               f'latency p50 {s["latency_p50_s"] * 1e3:.2f} ms, p99 {s["latency_p99_s"] * 1e3:.2f} ms')

@@ -97,3 +97,18 @@ def test_alpha_outside_open_interval_is_refused(alpha):
 def test_unknown_operator_lists_valid_ones():
     with pytest.raises(ValueError, match='oustaloup'):
         make_operator('fancy', 0.5, H)
+
+
+@pytest.mark.parametrize('alpha', [0.05, 0.2327, 0.5, 0.95])
+def test_oustaloup_modal_form_equals_the_cascade_of_its_sections(alpha):
+    """The filter runs as a sum of first-order modes; scipy's sosfilt runs the same Tustin
+    sections one after the other (a second method, independent code)."""
+    from scipy.signal import sosfilt
+    op = Oustaloup(alpha, H, 2)
+    rng = np.random.default_rng(7)
+    e = np.cumsum(rng.normal(size=(4000, 2)), axis=0) * 1e-3 + 0.01
+    y = np.array([op.update(row)[0] for row in e])
+    zeros = np.zeros_like(op._b0)
+    sos = np.column_stack([op._b0, op._b1, zeros, np.ones_like(zeros), op._a1, zeros])
+    ref = op._gain * sosfilt(sos, e - e[0], axis=0)
+    assert np.max(np.abs(y - ref)) < 1e-10 * max(1.0, np.max(np.abs(ref)))

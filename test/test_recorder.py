@@ -61,3 +61,34 @@ def test_reading_broken_bags_gives_clear_errors(tmp_path):
     (junk / 'metadata.yaml').write_text('rosbag2_bagfile_information: [')
     with pytest.raises(BagError, match='cannot read'):
         read_bag(junk)
+
+
+def test_a_sigkilled_recording_is_recovered(ros_graph, tmp_path):
+    """SIGKILL leaves no metadata.yaml; recover_bag rebuilds a bag with all but the last second."""
+    import subprocess
+    import sys
+
+    from conftest import REPO
+    bag = tmp_path / 'bag'
+    truth = Inbox(ros_graph, PlantGroundTruth, '/delta/ground_truth')
+    rec = ros_graph.start_module('recorder', 'delta_ident.recorder_node', '--ros-args', '-p', f'output:={bag}')
+    ros_graph.wait_for_nodes('delta_recorder')
+    ros_graph.start_module('plant', 'delta_sim.plant_node')
+    ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
+    spin_until(ros_graph, lambda: all(f'first message on {t}' in rec.log_tail(100)
+                                      for t in ('/joint_states', '/delta/ground_truth', '/effort_controller/commands')),
+               timeout=60, what='the recorder to receive')
+    n0 = len(truth.messages)
+    # well past the first checkpoint (1 s of the recorder's wall clock)
+    spin_until(ros_graph, lambda: len(truth.messages) >= n0 + 2500, timeout=60, what='2500 steps')
+    rec.popen.send_signal(signal.SIGKILL)
+    rec.popen.wait(timeout=10)
+    with pytest.raises(BagError, match='recover_bag.py'):
+        read_bag(bag)
+    out = tmp_path / 'recovered'
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'recover_bag.py'), str(bag), str(out)],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0, res.stderr
+    gt = read_bag(out)['/delta/ground_truth']
+    assert len(gt.messages) >= 500
+    assert gt.stamp[0] == 0.0 and np.allclose(np.diff(gt.stamp), 1e-3)      # a gap-free prefix of the run

@@ -169,6 +169,118 @@ def fault_malformed_states() -> FaultResult:
                        'none' if ok else f'{valid - len(cmds)} answers missing', math.nan, ok)
 
 
+def fault_plant_commands_stop() -> FaultResult:
+    """Realtime plant: a commander answers every state, then falls silent; the watchdog must zero
+    the torque within watchdog_periods (3) plant periods of the first missed answer."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from delta_description.names import EFFORT_COMMANDS, JOINT_STATES, stack_qos
+
+    from .graph import wait_for_nodes, wait_for_topic
+    torque = [-0.3, -0.3, -0.3]
+    with graph('wdog') as (group, node, spin_until):
+        states = []                 # (stamp ns, effort, wall arrival)
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
+        answering = {'on': True, 'last_sent': None, 'last_answered_stamp': None}
+
+        def on_state(msg):
+            stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+            states.append((stamp, list(msg.effort), time.monotonic()))
+            if answering['on']:
+                pub.publish(Float64MultiArray(data=torque))
+                answering['last_sent'], answering['last_answered_stamp'] = time.monotonic(), stamp
+        node.create_subscription(JointState, JOINT_STATES, on_state, stack_qos(latched=False))
+        plant = _plant(group)
+        wait_for_nodes(node, ['delta_plant'])
+        wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
+        spin_until(lambda: sum(1 for _, e, _ in states if e == torque) >= 300, timeout=30)
+        answering['on'] = False
+        stop_stamp = answering['last_answered_stamp']
+        spin_until(lambda: any(st > stop_stamp and e == [0.0, 0.0, 0.0] for st, e, _ in states), timeout=10)
+        alive = plant.alive()
+        log = plant.log_tail(50)
+    period_ns = 1_000_000
+    zero = next(((st, w) for st, e, w in states if st > stop_stamp and e == [0.0, 0.0, 0.0]), None)
+    if zero is None:
+        return FaultResult('commands to the realtime plant stop', 'zero torque within 3 periods, a warning',
+                           'no zero-torque state seen', 'n/a', math.nan, False)
+    # the first state after the last answered one is the first left unanswered: the watchdog
+    # counts from there; its zero torque shows in the state that ends the zeroed period
+    first_missed = stop_stamp + period_ns
+    periods = (zero[0] - first_missed) // period_ns - 1
+    wall = zero[1] - answering['last_sent']
+    ok = alive and periods <= 3 and 'zero torque' in log
+    return FaultResult('commands to the realtime plant stop (1 kHz)',
+                       'zero torque within 3 plant periods of the first missed answer, a warning',
+                       f'zero torque applied {periods} period(s) after the first unanswered state; seen '
+                       f'{wall * 1e3:.1f} ms of wall time after the last command; warning logged: '
+                       f'{"zero torque" in log}', 'n/a', wall, ok)
+
+
+def fault_controller_inputs_stop() -> FaultResult:
+    """Realtime controller: the reference stream stops (zero effort after stale_periods), then the
+    states stop (one zero command after state_timeout_periods)."""
+    from sensor_msgs.msg import JointState
+    from std_msgs.msg import Float64MultiArray
+
+    from delta_description import load_robot
+    from delta_description.names import EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos
+    from delta_description.trajectories import sample_grid
+    from delta_msgs.msg import TrackingReference
+
+    from .graph import wait_for_nodes, wait_for_topic
+    robot = load_robot()
+    ref = sample_grid(robot, 'spiral1', 0.5)
+    with graph('stale') as (group, node, spin_until):
+        cmds = []
+        node.create_subscription(Float64MultiArray, EFFORT_COMMANDS,
+                                 lambda m: cmds.append((list(m.data), time.monotonic())), stack_qos())
+        ctrl = group.start_module('controller', 'delta_control.controller_node',
+                                  ['--ros-args', '-p', 'mode:=realtime'])
+        wait_for_nodes(node, ['delta_controller'])
+        pub_js = node.create_publisher(JointState, JOINT_STATES, stack_qos())
+        pub_ref = node.create_publisher(TrackingReference, REFERENCE, stack_qos())
+        for topic in (JOINT_STATES, REFERENCE, EFFORT_COMMANDS):
+            wait_for_topic(node, topic, publishers=1, subscribers=1)
+        refs_until = 200                          # references exist for stamps 0..199 only
+
+        for k in range(refs_until):
+            m = TrackingReference()
+            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+            m.joint_position, m.joint_velocity, m.joint_acceleration = ref.q[k], ref.qd[k], ref.qdd[k]
+            pub_ref.publish(m)
+        zero_from = None
+        for k in range(refs_until + 20):          # states go on 20 periods past the last reference
+            js = JointState(name=list(robot.joint_names), position=list(ref.q[min(k, len(ref) - 1)]),
+                            velocity=[0.0, 0.0, 0.0])
+            js.header.stamp.sec, js.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
+            n = len(cmds)
+            pub_js.publish(js)
+            spin_until(lambda: len(cmds) > n, timeout=5)
+            if k >= refs_until and zero_from is None and cmds and cmds[-1][0] == [0.0, 0.0, 0.0]:
+                zero_from = k
+        states_stopped = time.monotonic()
+        n = len(cmds)
+        spin_until(lambda: len(cmds) > n, timeout=5)  # the state timeout's one zero command
+        timeout_cmd = cmds[n] if len(cmds) > n else None
+        spin_until(lambda: False, timeout=0.3)
+        extra = len(cmds) - n
+        alive = ctrl.alive()
+    stale_periods = 3
+    late = None if zero_from is None else zero_from - (refs_until - 1)
+    wall = math.nan if timeout_cmd is None else timeout_cmd[1] - states_stopped
+    finite = all(all(math.isfinite(v) for v in c) for c, _ in cmds)
+    ok = (alive and finite and late is not None and late <= stale_periods + 1 and timeout_cmd is not None
+          and timeout_cmd[0] == [0.0, 0.0, 0.0] and extra == 1)
+    return FaultResult('the realtime controller\'s reference stops, then its states stop',
+                       f'zero effort once the newest reference is more than stale_periods ({stale_periods}) old; '
+                       'then one zero command after state_timeout_periods (100 ms)',
+                       f'zero effort {late} period(s) after the last reference; after the states stopped: '
+                       f'{extra} command(s), zero={timeout_cmd is not None and timeout_cmd[0] == [0.0] * 3}, '
+                       f'after {wall * 1e3:.0f} ms; all finite={finite}', 'n/a', wall, ok)
+
+
 def fault_parameter_abuse() -> FaultResult:
     """Unknown type, wrong types, negative gains, alpha outside (0, 1); 100 switches in a second mid-run."""
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
@@ -334,6 +446,62 @@ def fault_recorder_output() -> FaultResult:
                        f'exit codes {codes}; messages: {[l.splitlines()[-1] for l in logs]}', 'n/a', math.nan, ok)
 
 
+def fault_recorder_cannot_write() -> FaultResult:
+    """The recorder's disk fills up mid-run (a file-size limit of 3 MB stands in for a full disk),
+    or its output folder is read-only (as an unprivileged user: root ignores permissions)."""
+    import os
+    import shutil
+
+    from delta_ident.bags import BagError, read_bag, recover_bag
+    from delta_ident.recorder_node import EXIT_WRITE_FAILED
+
+    from .graph import wait_for_nodes
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix='delta_fault_disk_'))
+    with graph('disk') as (group, node, spin_until):
+        full = group.start('rec_full', ['prlimit', f'--fsize={3 * 2**20}', sys.executable, '-m',
+                                        'delta_ident.recorder_node', '--ros-args', '-p', f'output:={tmp / "full"}'])
+        wait_for_nodes(node, ['delta_recorder'])
+        group.start_module('plant', 'delta_sim.plant_node')
+        group.start('commander', [sys.executable, str(REPO / 'test' / 'nodes' / 'gravity_commander.py')])
+        spin_until(lambda: not full.alive(), timeout=120)
+        full_code, full_log = full.popen.poll(), full.log_tail(30)
+        try:
+            recovered = recover_bag(tmp / 'full', tmp / 'full_recovered')
+            gt = read_bag(tmp / 'full_recovered')['/delta/ground_truth']
+            prefix_ok = len(gt.messages) > 0 and gt.stamp[0] == 0.0 and bool(np.allclose(np.diff(gt.stamp), 1e-3))
+            kept = f'{sum(recovered.values())} messages recovered, ground truth a gap-free prefix: {prefix_ok}'
+        except (BagError, OSError, KeyError) as exc:
+            prefix_ok, kept = False, f'recovery failed: {exc}'
+        readonly = tmp / 'readonly'
+        readonly.mkdir(mode=0o555)
+        readonly.chmod(0o555)
+        prefix = []
+        if os.geteuid() == 0:
+            tmp.chmod(0o755)                 # the unprivileged user must reach its home and the folder
+            home = tmp / 'home'
+            home.mkdir()
+            home.chmod(0o777)
+            prefix = [shutil.which('setpriv') or 'setpriv', '--reuid=65534', '--regid=65534', '--clear-groups']
+        ro = group.start('rec_readonly', prefix + [sys.executable, '-m', 'delta_ident.recorder_node', '--ros-args',
+                                                   '-p', f'output:={readonly / "bag"}'],
+                         extra_env={'HOME': str(tmp / 'home'), 'ROS_LOG_DIR': str(tmp / 'home')} if prefix else None)
+        try:
+            ro_code = ro.popen.wait(timeout=60)
+        except Exception:  # noqa: BLE001
+            ro_code = None
+        ro_log = ro.log_tail(10)
+    shutil.rmtree(tmp, ignore_errors=True)
+    full_clear = 'cannot write to the bag' in full_log and 'Traceback' not in full_log
+    ro_clear = 'cannot create bag' in ro_log and 'Traceback' not in ro_log
+    ok = full_code == EXIT_WRITE_FAILED and full_clear and prefix_ok and ro_code not in (0, None) and ro_clear
+    line = lambda log, key: next((l for l in log.splitlines() if key in l), log.splitlines()[-1] if log else '')
+    return FaultResult('recorder: disk full mid-run (3 MB file-size limit) / read-only output folder',
+                       f'clear error, exit {EXIT_WRITE_FAILED} (full) / non-zero (read-only); what was written '
+                       'stays recoverable',
+                       f'full: exit {full_code}, "{line(full_log, "cannot write")[-120:]}"; read-only: exit {ro_code}, '
+                       f'"{line(ro_log, "cannot create")[-120:]}"', kept, math.nan, ok)
+
+
 def fault_diverging_plant() -> FaultResult:
     """Torques far above the limit with limiting off: the mechanism comes apart."""
     from std_msgs.msg import Float64MultiArray
@@ -364,6 +532,8 @@ def fault_diverging_plant() -> FaultResult:
 def all_faults():
     yield fault_malformed_commands
     yield fault_malformed_states
+    yield fault_plant_commands_stop
+    yield fault_controller_inputs_stop
     yield fault_parameter_abuse
     for target in ('delta_plant', 'delta_controller', 'delta_trajectory'):
         for sig in (signal.SIGKILL, signal.SIGTERM):
@@ -372,6 +542,7 @@ def all_faults():
     yield lambda: fault_process_signal('bringup', signal.SIGKILL)
     yield fault_bad_bags
     yield fault_recorder_output
+    yield fault_recorder_cannot_write
     yield fault_diverging_plant
 
 

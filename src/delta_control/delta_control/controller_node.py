@@ -259,9 +259,12 @@ class ControllerNode(Node):
             stale = True
         self.pending_state = None
         self.last_answered = t
-        while self.references:                 # forget what is older than this state
+        # forget what no later state can use: everything older than this state, except (realtime)
+        # the reference just used, which stays current for the next states until stale_periods
+        keep_from = t if self.mode == 'lockstep' or ref is None else stamp_ns(ref.header.stamp)
+        while self.references:
             oldest = next(iter(self.references))
-            if oldest >= t:
+            if oldest >= keep_from:
                 break
             del self.references[oldest]
         if stale:

@@ -121,8 +121,8 @@ class Oustaloup:
     s^alpha ~ K prod_k (s + w_z,k)/(s + w_p,k) on [wb, wh] rad/s (defaults
     1e-4..2e3 rad/s at 1 kHz, wh below 0.65 x Nyquist at slower rates; order
     N = 9, i.e. 19 sections). Each section is
-    discretised by Tustin with prewarping at its own corner frequency and
-    run in direct form; the cascade is applied to e - e(0).
+    discretised by Tustin with prewarping at its own corner frequency; the
+    cascade runs in modal form (one first-order state per pole) on e - e(0).
     """
 
     def __init__(self, alpha: float, period: float, width: int = 3, wb: float = 1e-4,
@@ -145,29 +145,24 @@ class Oustaloup:
         self._b1 = (zeros - c) / (c + poles)
         self._a1 = (poles - c) / (c + poles)
         self._gain = gain
-        self.reset()
 
-        # Transposed direct form II per section: y_k = b0_k x_k + s_k,
-        # s_k' = (b1_k - a1_k b0_k) x_k - a1_k s_k, with x_0 = u and x_k = y_{k-1}.
-        # Unrolled once here into y = P u + Q s (Q lower triangular), so a step
-        # is a few array operations instead of a Python loop over sections.
-        n_sec = self._b0.shape[0]
-        P = np.zeros(n_sec)
-        Q = np.zeros((n_sec, n_sec))
-        x_u, x_s = 1.0, np.zeros(n_sec)        # section input as a function of (u, s)
-        for k in range(n_sec):
-            P[k] = self._b0[k] * x_u
-            Q[k] = self._b0[k] * x_s
-            Q[k, k] += 1.0
-            x_u, x_s = P[k], Q[k].copy()
-        self._P, self._Q = P[:, None], Q
-        self._c1 = (self._b1 - self._a1 * self._b0)[:, None]
-        self._a1c = self._a1[:, None]
+        # The cascade in modal (partial-fraction) form: with distinct poles p_k = -a1_k,
+        #   H(q) = prod_k (b0_k + b1_k q^-1)/(1 + a1_k q^-1) = c0 + sum_k r_k / (1 - p_k q^-1),
+        #   c0 = prod_k b1_k/a1_k (q^-1 -> inf),  r_k = prod_j (b0_j + b1_j/p_k) / prod_{j!=k} (1 + a1_j/p_k),
+        # so a step is x = p x + u, y = c0 u + r.x: two array operations and a dot product
+        # instead of a section-by-section pass (Oustaloup's poles and zeros interlace, so the
+        # residues share a sign and nothing cancels; tested against scipy's sosfilt of the sections).
+        p = -self._a1
+        num = self._b0[None, :] + self._b1[None, :] / p[:, None]        # (k, j): b0_j + b1_j / p_k
+        den = 1.0 + self._a1[None, :] / p[:, None]
+        np.fill_diagonal(den, 1.0)
+        self._r = np.prod(num, axis=1) / np.prod(den, axis=1)
+        self._c0 = float(np.prod(self._b1 / self._a1))
+        self._p = p[:, None]
         self.reset()
 
     def reset(self) -> None:
-        self._s = np.zeros((self._b0.shape[0], self.width))
-        self._x = np.zeros_like(self._s)
+        self._x = np.zeros((self._b0.shape[0], self.width))
         self._e0 = None
         self._last = np.zeros(self.width)
         self._started = False
@@ -177,12 +172,10 @@ class Oustaloup:
         if self._e0 is None:
             self._e0 = e.copy()
         u = self._gain * (e - self._e0)
-        y = self._P * u + self._Q @ self._s            # every section's output, (sections, n)
-        x = self._x                                    # every section's input: u, then y shifted
-        x[0] = u
-        x[1:] = y[:-1]
-        self._s = self._c1 * x - self._a1c * self._s
-        out = y[-1]
+        x = self._p * self._x
+        x += u
+        self._x = x
+        out = self._c0 * u + self._r @ x
         dy = (out - self._last) / self.period if self._started else np.zeros(self.width)
         self._started = True
         self._last = out

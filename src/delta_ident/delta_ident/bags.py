@@ -44,6 +44,24 @@ class BagWriter:
     def add_topic(self, topic: str, msgtype: str) -> None:
         self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self.store)
 
+    def checkpoint(self) -> None:
+        """Put everything written so far on disk, so that a killed recorder loses at most what
+        came after (MCAP: close the pending chunk and flush; sqlite3: commit). The bag still
+        lacks metadata.yaml until :meth:`close`; :func:`recover_bag` rebuilds a bag from it.
+        (Reaches into rosbags' storage writers, whose version requirements.txt pins.)"""
+        storage = getattr(self._writer, 'storage', None)
+        try:
+            if self.storage == 'mcap':
+                if storage.chunk.bio.tell():
+                    storage.close_chunk()
+                storage.bio.flush()
+            else:
+                storage.conn.commit()
+        except OSError:
+            raise
+        except Exception as exc:  # noqa: BLE001
+            raise OSError(f'checkpoint failed: {exc}') from exc
+
     def write(self, topic: str, timestamp_ns: int, data: bytes) -> None:
         try:
             self._writer.write(self._connections[topic], timestamp_ns, bytes(data))
@@ -77,8 +95,9 @@ def read_bag(path, topics=None) -> dict[str, TopicData]:
     if not path.exists():
         raise BagError(f'{path}: no such bag')
     if path.is_dir() and not (path / 'metadata.yaml').exists():
-        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml); was the recording interrupted '
-                       'by SIGKILL? A recorder stopped by SIGINT/SIGTERM writes it')
+        hint = (f'; the recording did not end cleanly (SIGKILL?): scripts/recover_bag.py {path} NEW_BAG '
+                'rebuilds a bag from what was written' if _storage_files(path) else '')
+        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml){hint}')
     store = typestore()
     out: dict[str, TopicData] = {}
     try:
@@ -108,3 +127,123 @@ def require_topics(data: dict[str, TopicData], needed, path='bag') -> None:
     if missing:
         raise BagError(f'{path}: missing topics (or no messages on them): {", ".join(missing)}; '
                        f'present: {", ".join(sorted(data)) or "none"}')
+
+
+# -- recovery of a bag whose recorder was killed (no metadata.yaml) ------------------------
+
+MCAP_MAGIC = b'\x89MCAP0\r\n'
+
+
+def _storage_files(folder: pathlib.Path) -> list[pathlib.Path]:
+    return sorted(folder.glob('*.mcap')) + sorted(folder.glob('*.db3'))
+
+
+def _u16(b, o):
+    return int.from_bytes(b[o:o + 2], 'little'), o + 2
+
+
+def _u32(b, o):
+    return int.from_bytes(b[o:o + 4], 'little'), o + 4
+
+
+def _u64(b, o):
+    return int.from_bytes(b[o:o + 8], 'little'), o + 8
+
+
+def _string(b, o):
+    n, o = _u32(b, o)
+    return bytes(b[o:o + n]).decode(), o + n
+
+
+def _mcap_records(data, start, end, found):
+    """Walk MCAP records in data[start:end]; stop at the first incomplete one (a truncated file).
+    found: {'schemas': {id: name}, 'channels': {id: (topic, schema id)}, 'messages': [...]}."""
+    o = start
+    while o + 9 <= end:
+        op = data[o]
+        length, body = _u64(data, o + 1)
+        if body + length > end:
+            return False                   # truncated here
+        if op == 0x03:                     # Schema: id, name, encoding, data
+            sid, q = _u16(data, body)
+            name, q = _string(data, q)
+            found['schemas'][sid] = name
+        elif op == 0x04:                   # Channel: id, schema id, topic, encoding, metadata
+            cid, q = _u16(data, body)
+            sid, q = _u16(data, q)
+            topic, q = _string(data, q)
+            found['channels'][cid] = (topic, sid)
+        elif op == 0x05:                   # Message: channel, sequence, log time, publish time, data
+            cid, q = _u16(data, body)
+            log_time, _ = _u64(data, q + 4)
+            found['messages'].append((cid, log_time, bytes(data[q + 20:body + length])))
+        elif op == 0x06:                   # Chunk: start, end, size, crc, compression, records
+            q = body + 28
+            compression, q = _string(data, q)
+            size, q = _u64(data, q)
+            if compression:
+                raise BagError(f'chunk compression {compression!r} is not supported by recovery')
+            if not _mcap_records(data, q, q + size, found):
+                return False
+        o = body + length
+    return True
+
+
+def _salvage_mcap(path: pathlib.Path):
+    data = memoryview(path.read_bytes())
+    if bytes(data[:8]) != MCAP_MAGIC:
+        raise BagError(f'{path}: not an MCAP file')
+    found = {'schemas': {}, 'channels': {}, 'messages': []}
+    _mcap_records(data, 8, len(data), found)
+    types = {cid: found['schemas'].get(sid, '') for cid, (_, sid) in found['channels'].items()}
+    topics = {cid: topic for cid, (topic, _) in found['channels'].items()}
+    msgtypes = {topics[cid]: types[cid] for cid in topics}
+    records = [(topics[cid], t, d) for cid, t, d in found['messages'] if cid in topics]
+    return msgtypes, records
+
+
+def _salvage_sqlite3(path: pathlib.Path):
+    import sqlite3
+    try:
+        con = sqlite3.connect(f'file:{path}?mode=ro', uri=True)
+        try:
+            topics = {i: (name, kind) for i, name, kind in con.execute('SELECT id, name, type FROM topics')}
+            rows = con.execute('SELECT topic_id, timestamp, data FROM messages ORDER BY timestamp').fetchall()
+        finally:
+            con.close()
+    except sqlite3.Error as exc:
+        raise BagError(f'{path}: cannot read the database ({exc})') from exc
+    msgtypes = {name: kind for name, kind in topics.values()}
+    return msgtypes, [(topics[i][0], t, bytes(d)) for i, t, d in rows if i in topics]
+
+
+def salvage(folder) -> tuple[dict[str, str], list[tuple[str, int, bytes]]]:
+    """What a bag folder without metadata.yaml still holds: ({topic: msgtype}, [(topic, recv ns, CDR)]),
+    the messages in file order (MCAP: every complete record; sqlite3: every committed row)."""
+    folder = pathlib.Path(folder)
+    files = _storage_files(folder) if folder.is_dir() else []
+    if not files:
+        raise BagError(f'{folder}: no .mcap or .db3 file to recover from')
+    msgtypes, records = {}, []
+    for f in files:
+        kinds, recs = _salvage_mcap(f) if f.suffix == '.mcap' else _salvage_sqlite3(f)
+        msgtypes.update(kinds)
+        records.extend(recs)
+    return msgtypes, records
+
+
+def recover_bag(folder, out, storage: str = 'mcap') -> dict[str, int]:
+    """Write a complete bag at ``out`` from what ``folder`` holds; return the messages per topic."""
+    msgtypes, records = salvage(folder)
+    writer = BagWriter(pathlib.Path(out), storage)
+    counts = {}
+    try:
+        for topic, kind in msgtypes.items():
+            writer.add_topic(topic, kind)
+            counts[topic] = 0
+        for topic, t, data in records:
+            writer.write(topic, t, data)
+            counts[topic] += 1
+    finally:
+        writer.close()
+    return counts

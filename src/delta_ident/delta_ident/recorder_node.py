@@ -9,7 +9,10 @@ host's clock (ns), as ``ros2 bag record`` does.
 
 SIGINT and SIGTERM end the recording: what the middleware still holds is
 taken first, then the bag is closed properly (metadata written), so an
-interrupted recording is complete and readable. An output folder that
+interrupted recording is complete and readable. Every CHECKPOINT_S the
+messages so far are put on disk; after SIGKILL the folder lacks
+metadata.yaml and ``scripts/recover_bag.py`` rebuilds a bag from it (at most
+the last CHECKPOINT_S of messages lost). An output folder that
 exists, cannot be created or becomes unwritable is a clear error and a
 non-zero exit; what was written before stays readable where the storage
 allows (MCAP chunks already flushed, sqlite3 committed rows).
@@ -29,6 +32,7 @@ from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES, stack_qos
 from .bags import BagWriter
 
 EXIT_WRITE_FAILED = 4
+CHECKPOINT_S = 1.0          # how often what was recorded is put on disk (s)
 
 
 class RecorderNode(Node):
@@ -56,7 +60,20 @@ class RecorderNode(Node):
             self.create_subscription(_ros_type(msgtype), topic,
                                      lambda data, info, t=topic: self._write(t, data, info['source_timestamp']),
                                      stack_qos(latched=topic != CLOCK), raw=True)   # /clock is volatile
+        # a killed recorder (SIGKILL, power loss) loses at most the last CHECKPOINT_S of messages:
+        # scripts/recover_bag.py rebuilds a bag from what is on disk
+        self.create_timer(CHECKPOINT_S, self._checkpoint)
         self.get_logger().info(f'recording {len(topics)} topics into {output} ({self.writer.storage})')
+
+    def _checkpoint(self) -> None:
+        if self.failed:
+            return
+        try:
+            self.writer.checkpoint()
+        except OSError as exc:
+            self.failed = f'cannot write to the bag: {exc}'
+            self.get_logger().error(self.failed)
+            raise SystemExit(EXIT_WRITE_FAILED)
 
     def _write(self, topic: str, data: bytes, sent_ns: int) -> None:
         if self.failed:

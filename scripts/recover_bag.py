@@ -1,0 +1,35 @@
+#!/usr/bin/env python3
+"""Rebuild a complete bag from the folder of a recording that did not end cleanly.
+
+    scripts/recover_bag.py BAG_FOLDER NEW_BAG [--storage mcap|sqlite3]
+
+A recorder killed by SIGKILL (or a power loss) leaves its folder without
+metadata.yaml; delta_recorder puts what it recorded on disk every second, so
+the folder still holds all but the last second. This reads every complete
+MCAP record (or committed sqlite3 row) and writes them into NEW_BAG, which
+every tool of the stack then reads. BAG_FOLDER is not changed.
+"""
+import argparse
+import sys
+
+from delta_ident.bags import BagError, recover_bag
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('bag')
+    ap.add_argument('out')
+    ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    args = ap.parse_args(argv)
+    try:
+        counts = recover_bag(args.bag, args.out, args.storage)
+    except (BagError, OSError) as exc:
+        print(f'recover_bag: {exc}', file=sys.stderr)
+        return 2
+    total = sum(counts.values())
+    print(f'recover_bag: {total} messages into {args.out}: ' + ', '.join(f'{t} {n}' for t, n in counts.items()))
+    return 0 if total else 2
+
+
+if __name__ == '__main__':
+    sys.exit(main())
