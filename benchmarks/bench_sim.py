@@ -23,6 +23,11 @@ def run():
     plant.close()
     rows = [dict(name='plant period (apply, step, read)', value=step * 1e6, unit='us', target='<= 50 us',
                  ok=step <= 50e-6)]
+    # warm-up: loads (or, after a change, compiles) the controller's numba kernel, once per process
+    t0 = time.perf_counter()
+    run_offline('fosmc', '1', 'nominal', 0.01)
+    rows.append(dict(name='first tick of a process (kernel load or compile)', value=time.perf_counter() - t0,
+                     unit='s', target='', ok=None))
     for traj in ('1', '2', '3'):
         t0 = time.perf_counter()
         run_offline('fosmc', traj, 'nominal', 10.0)

@@ -225,23 +225,25 @@ def fault_controller_inputs_stop() -> FaultResult:
     from std_msgs.msg import Float64MultiArray
 
     from delta_description import load_robot
-    from delta_description.names import EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos
+    from delta_description.names import CONTROLLER_STATE, EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos
     from delta_description.trajectories import sample_grid
-    from delta_msgs.msg import TrackingReference
+    from delta_msgs.msg import ControllerState, TrackingReference
 
     from .graph import wait_for_nodes, wait_for_topic
     robot = load_robot()
     ref = sample_grid(robot, 'spiral1', 0.5)
     with graph('stale') as (group, node, spin_until):
-        cmds = []
+        cmds, answered = [], {}             # commands (data, wall time); ControllerState effort by stamp
         node.create_subscription(Float64MultiArray, EFFORT_COMMANDS,
                                  lambda m: cmds.append((list(m.data), time.monotonic())), stack_qos())
+        node.create_subscription(ControllerState, CONTROLLER_STATE, lambda m: answered.__setitem__(
+            m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec, list(m.effort)), stack_qos())
         ctrl = group.start_module('controller', 'delta_control.controller_node',
                                   ['--ros-args', '-p', 'mode:=realtime'])
         wait_for_nodes(node, ['delta_controller'])
         pub_js = node.create_publisher(JointState, JOINT_STATES, stack_qos())
         pub_ref = node.create_publisher(TrackingReference, REFERENCE, stack_qos())
-        for topic in (JOINT_STATES, REFERENCE, EFFORT_COMMANDS):
+        for topic in (JOINT_STATES, REFERENCE, EFFORT_COMMANDS, CONTROLLER_STATE):
             wait_for_topic(node, topic, publishers=1, subscribers=1)
         refs_until = 200                          # references exist for stamps 0..199 only
 
@@ -255,11 +257,11 @@ def fault_controller_inputs_stop() -> FaultResult:
             js = JointState(name=list(robot.joint_names), position=list(ref.q[min(k, len(ref) - 1)]),
                             velocity=[0.0, 0.0, 0.0])
             js.header.stamp.sec, js.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
-            n = len(cmds)
             pub_js.publish(js)
-            spin_until(lambda: len(cmds) > n, timeout=5)
-            if k >= refs_until and zero_from is None and cmds and cmds[-1][0] == [0.0, 0.0, 0.0]:
+            spin_until(lambda: k * 1_000_000 in answered, timeout=5)     # its answer, by stamp
+            if k >= refs_until and zero_from is None and answered.get(k * 1_000_000) == [0.0, 0.0, 0.0]:
                 zero_from = k
+        spin_until(lambda: False, timeout=0.05)   # late commands of the last states
         states_stopped = time.monotonic()
         n = len(cmds)
         spin_until(lambda: len(cmds) > n, timeout=5)  # the state timeout's one zero command
@@ -299,7 +301,7 @@ def fault_parameter_abuse() -> FaultResult:
     with graph('param') as (group, node, spin_until):
         states = []
         node.create_subscription(ControllerState, CONTROLLER_STATE, states.append, stack_qos())
-        args = parse_args(['--duration', '3'])
+        args = parse_args(['--duration', '30'])    # long enough to outlast the abuse at any speed
         for name, argv in node_commands(args, 1e-3).items():
             group.start(name, argv)
         wait_for_nodes(node, ['delta_plant', 'delta_controller', 'delta_trajectory'])

@@ -15,6 +15,7 @@ import numpy as np
 from delta_description import DeltaRobot
 from delta_description.names import CONTROLLER_TYPES
 
+from . import kernel
 from .laws import GainError, LawOutput, TrackingMemory, make_law
 from .models import JointSpaceModel, make_model
 
@@ -53,6 +54,7 @@ class ControllerCore:
     def __init__(self, robot: DeltaRobot, period: float = 1e-3, controller_type: str = 'fosmc',
                  gains: dict | None = None, model: JointSpaceModel | None = None,
                  operator: str = 'oustaloup'):
+        kernel.warm_up()
         self.robot = robot
         self.period = float(period)
         self.model = model if model is not None else make_model(robot)

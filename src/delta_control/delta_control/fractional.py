@@ -159,26 +159,28 @@ class Oustaloup:
         self._r = np.prod(num, axis=1) / np.prod(den, axis=1)
         self._c0 = float(np.prod(self._b1 / self._a1))
         self._p = p[:, None]
+        self._p_flat = p
         self.reset()
 
     def reset(self) -> None:
-        self._x = np.zeros((self._b0.shape[0], self.width))
-        self._e0 = None
-        self._last = np.zeros(self.width)
-        self._started = False
+        # all state in arrays, updated in place: delta_control.kernel runs the same update compiled
+        self._x = np.zeros((self._b0.shape[0], self.width))   # one state per pole and channel
+        self._e0 = np.zeros(self.width)                       # e at the first update (Caputo)
+        self._last = np.zeros(self.width)                     # the previous output
+        self._steps = np.zeros(1, dtype=np.int64)             # updates so far
 
     def update(self, e) -> tuple[np.ndarray, np.ndarray]:
         e = np.asarray(e, dtype=float)
-        if self._e0 is None:
-            self._e0 = e.copy()
+        if self._steps[0] == 0:
+            self._e0[:] = e
         u = self._gain * (e - self._e0)
-        x = self._p * self._x
+        x = self._x
+        x *= self._p
         x += u
-        self._x = x
         out = self._c0 * u + self._r @ x
-        dy = (out - self._last) / self.period if self._started else np.zeros(self.width)
-        self._started = True
-        self._last = out
+        dy = (out - self._last) / self.period if self._steps[0] > 0 else np.zeros(self.width)
+        self._steps[0] += 1
+        self._last[:] = out
         return out, dy
 
 

@@ -41,8 +41,11 @@ import math
 
 import numpy as np
 
-from .fractional import make_operator
-from .models import JointSpaceModel
+from delta_description.dynamics import raise_terms_error
+
+from . import kernel
+from .fractional import Oustaloup, make_operator
+from .models import JointSpaceModel, LumpedModel
 
 SWITCHING = ('sign', 'sat', 'tanh')
 
@@ -121,12 +124,23 @@ class ComputedTorqueLaw:
         self.effort_limit = float(effort_limit)
 
     def step(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
-        """One control tick. Inputs are (3,) arrays; the memory is updated in place."""
+        """One control tick. Inputs are (3,) arrays; the memory is updated in place.
+
+        Runs the compiled tick (delta_control.kernel) for the lumped model with an Oustaloup
+        memory, else :meth:`step_reference`; the two agree to 1e-12 (test_kernel.py).
+        """
+        if self._kernel_model is not None and isinstance(memory.op, Oustaloup):
+            return self._step_compiled(memory, q, qd, q_d, qd_d, qdd_d)
+        return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d)
+
+    def step_reference(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
+        """The tick in plain Python: the definition the compiled tick is tested against."""
+        self._check_memory(memory)
         q, qd = np.asarray(q, float), np.asarray(qd, float)
         e = q - np.asarray(q_d, float)
         edot = qd - np.asarray(qd_d, float)
+        M, C, G = self.model.mcg(q, qd)          # first: a pose the model rejects leaves the memory as it was
         memory.update(e)
-        M, C, G = self.model.mcg(q, qd)
         # the arithmetic on 3-vectors is done in plain floats: at 1 kHz numpy's per-call
         # overhead on 3-element arrays would cost more than the arithmetic itself
         tau_raw, s, frac = self._torque(memory, M, C, G, qd.tolist(), e.tolist(), edot.tolist(),
@@ -135,6 +149,35 @@ class ComputedTorqueLaw:
         tau = [min(max(t, -lim), lim) for t in tau_raw]
         return LawOutput(np.array(tau), np.array(tau_raw), np.array([abs(t) > lim for t in tau_raw]),
                          e, edot, np.array(s), np.array(frac))
+
+    # -- the compiled tick ------------------------------------------------------------
+    _kernel_model = None        # (geometry, params) arrays when the model is the lumped one
+
+    def _prepare_kernel(self, gain_rows) -> None:
+        if isinstance(self.model, LumpedModel):
+            self._kernel_model = kernel.model_arrays(self.model.dynamics)
+            self._kernel_gains = np.array(gain_rows, dtype=float)
+
+    def _step_compiled(self, memory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
+        self._check_memory(memory)
+        op = memory.op
+        q = np.asarray(q, float)
+        out = np.empty((kernel.OUT_ROWS, 3))
+        geometry, params = self._kernel_model
+        status = kernel.tick(geometry, params, kernel.LAW_IDS[self.name], self._kernel_gains,
+                             kernel.SWITCH_IDS[getattr(self, 'switching', 'sat')], getattr(self, 'boundary', 1.0),
+                             self.effort_limit, q, np.asarray(qd, float), np.asarray(q_d, float),
+                             np.asarray(qd_d, float), np.asarray(qdd_d, float), op._x, op._e0, op._last, op._steps,
+                             op._p_flat, op._r, op._c0, op._gain, op.period, out)
+        if status:
+            raise_terms_error(status, out[0, 0], q)
+        memory.frac, memory.dfrac = out[kernel.MEM_FRAC], out[kernel.MEM_DFRAC]
+        memory.ticks += 1
+        return LawOutput(out[kernel.TAU], out[kernel.TAU_RAW], out[kernel.SATURATED] > 0.5, out[kernel.E],
+                         out[kernel.EDOT], out[kernel.S], out[kernel.FRAC])
+
+    def _check_memory(self, memory) -> None:
+        """Raise GainError if the memory does not suit this law (FOSMC: the same alpha)."""
 
     def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
         """(tau_raw, s, frac) as lists of 3 floats; M, C indexable [i][j], G [i]."""
@@ -167,6 +210,7 @@ class PDLaw(ComputedTorqueLaw):
         self.kp = _vec(kp, 'kp')
         self.kd = _vec(kd, 'kd', positive=True)
         self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
+        self._prepare_kernel([self.kp, self.kd, np.zeros(3)])
 
     def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
         kp, kd = self._kp, self._kd
@@ -196,6 +240,7 @@ class SMCLaw(ComputedTorqueLaw):
             raise GainError(f'boundary must be > 0 rad/s, got {boundary}')
         self.switching, self.boundary = switching, float(boundary)
         self._lam, self._ks, self._eta = self.lam.tolist(), self.ks.tolist(), self.eta.tolist()
+        self._prepare_kernel([self.lam, self.ks, self.eta])
 
     def _surface(self, memory):
         """(D^alpha e, D^(alpha+1) e) as lists: zero for the integer-order law."""
@@ -233,9 +278,12 @@ class FOSMCLaw(SMCLaw):
     def kp(self):
         return self.lam
 
-    def _surface(self, memory):
+    def _check_memory(self, memory) -> None:
         if memory.alpha != self.alpha:
             raise GainError(f'memory has alpha = {memory.alpha}, law has {self.alpha}: call memory.set_alpha')
+
+    def _surface(self, memory):
+        self._check_memory(memory)
         return memory.frac.tolist(), memory.dfrac.tolist()
 
 

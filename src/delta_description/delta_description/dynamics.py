@@ -245,18 +245,52 @@ def _inv3(m):
 
 
 def _terms(model: DeltaDynamics, q, qd) -> ModelTerms:
-    # Written out by hand in plain floats: for one sample this is ~5x faster
-    # than numpy on 3x3 arrays (see scripts/bench.py). Same construction as
-    # kinematics.fkine / jacob / jacob_dot, tested against them.
-    robot = model.robot
-    P = model.params
-    a, b, c = robot.upper_arm_length, robot.lower_arm_length, robot.c
-    sin, cos, sqrt = math.sin, math.cos, math.sqrt
+    robot, P = model.robot, model.params
     q0, q1, q2 = float(q[0]), float(q[1]), float(q[2])
     w0, w1, w2 = float(qd[0]), float(qd[1]), float(qd[2])
     if not math.isfinite(q0 + q1 + q2 + w0 + w1 + w2):
         raise ValueError(f'q and qd must be finite, got q={list(q)}, qd={list(qd)}')
     (u0x, u0y, _), (u1x, u1y, _), (u2x, u2y, _) = model._u
+    status, chain, p, pd, J, Jd, M, C, G, F = terms_core(
+        robot.upper_arm_length, robot.lower_arm_length, robot.c, u0x, u0y, u1x, u1y, u2x, u2y,
+        P.arm_inertia, P.platform_mass, P.gravity_moment, P.platform_mass * P.gravity,
+        P.viscous, P.coulomb, q0, q1, q2, w0, w1, w2)
+    if status:
+        raise_terms_error(status, chain, (q0, q1, q2))
+    return ModelTerms(p, pd, (J[0:3], J[3:6], J[6:9]), (Jd[0:3], Jd[3:6], Jd[6:9]),
+                      (M[0:3], M[3:6], M[6:9]), (C[0:3], C[3:6], C[6:9]), G, F)
+
+
+TERMS_OK, TERMS_ELBOWS_ON_A_LINE, TERMS_NO_CLOSURE, TERMS_SERIAL_SINGULAR, TERMS_PARALLEL_SINGULAR = range(5)
+
+
+def raise_terms_error(status: int, detail: float, q) -> None:
+    """The exception of a :func:`terms_core` status (detail: the chain for a serial singularity)."""
+    q = [float(v) for v in q]
+    if status == TERMS_ELBOWS_ON_A_LINE:
+        raise SingularityError(f'joint angles {q} rad put the three elbows on a line', point=tuple(q))
+    if status == TERMS_NO_CLOSURE:
+        raise WorkspaceError(f'joint angles {q} rad cannot close the loops', point=tuple(q))
+    if status == TERMS_SERIAL_SINGULAR:
+        chain = int(detail)
+        raise SingularityError(f'joint angles {q} rad: chain {chain} is at a serial singularity',
+                               point=tuple(q), chain=chain)
+    raise SingularityError(f'joint angles {q} rad: parallel singularity', point=tuple(q))
+
+
+def terms_core(a, b, c, u0x, u0y, u1x, u1y, u2x, u2y, Ia, mt, gm, mg, fv, fc, q0, q1, q2, w0, w1, w2):
+    """:meth:`DeltaDynamics.terms` in plain floats and nothing else, so that numba can compile the
+    same source (delta_control.kernel). Returns (status, chain, p, pd, J, Jdot, M, C, G, F):
+    status 0 = ok, else a TERMS_* code (chain: 1-3 for a serial singularity); p, pd, G, F
+    tuples of 3 floats; J, Jdot, M, C tuples of 9 (by rows). On an error the tuples are zeros.
+
+    Written out by hand: for one sample this is ~5x faster than numpy on 3x3 arrays
+    (see scripts/bench.py). Same construction as kinematics.fkine / jacob / jacob_dot,
+    tested against them.
+    """
+    sin, cos, sqrt = math.sin, math.cos, math.sqrt
+    Z3 = (0.0, 0.0, 0.0)
+    Z9 = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
     s0, s1, s2 = sin(q0), sin(q1), sin(q2)
     k0, k1, k2 = cos(q0), cos(q1), cos(q2)
     r0, r1, r2 = c + a * k0, c + a * k1, c + a * k2
@@ -273,15 +307,14 @@ def _terms(model: DeltaDynamics, q, qd) -> ModelTerms:
     fx, fy, fz = tx - ii * ex, ty - ii * ey_, tz - ii * ez_
     jj = sqrt(fx * fx + fy * fy + fz * fz)
     if jj < 1e-9:
-        raise SingularityError(f'joint angles {[q0, q1, q2]} rad put the three elbows on a line',
-                               point=(q0, q1, q2))
+        return TERMS_ELBOWS_ON_A_LINE, 0.0, Z3, Z3, Z9, Z9, Z9, Z9, Z3, Z3
     fx, fy, fz = fx / jj, fy / jj, fz / jj
     gx, gy, gz = ey_ * fz - ez_ * fy, ez_ * fx - ex * fz, ex * fy - ey_ * fx
     xs = 0.5 * dd
     ys = (ii * ii + jj * jj - 2.0 * ii * xs) / (2.0 * jj)
     h2 = b * b - xs * xs - ys * ys
     if h2 <= 0.0:
-        raise WorkspaceError(f'joint angles {[q0, q1, q2]} rad cannot close the loops', point=(q0, q1, q2))
+        return TERMS_NO_CLOSURE, 0.0, Z3, Z3, Z9, Z9, Z9, Z9, Z3, Z3
     h = -sqrt(h2) if gz > 0.0 else sqrt(h2)
     px = c0x + xs * ex + ys * fx + h * gx
     py = c0y + xs * ey_ + ys * fy + h * gy
@@ -302,12 +335,13 @@ def _terms(model: DeltaDynamics, q, qd) -> ModelTerms:
     A20, A21, A22 = d1x * d2y - d1y * d2x, d0y * d2x - d0x * d2y, d0x * d1y - d0y * d1x
     det = d0x * A00 + d0y * A10 + d0z * A20
     ab = a * b
-    if abs(B0) < SINGULAR_TOL * ab or abs(B1) < SINGULAR_TOL * ab or abs(B2) < SINGULAR_TOL * ab:
-        chain = 1 + [abs(B0), abs(B1), abs(B2)].index(min(abs(B0), abs(B1), abs(B2)))
-        raise SingularityError(f'joint angles {[q0, q1, q2]} rad: chain {chain} is at a serial singularity',
-                               point=(q0, q1, q2), chain=chain)
+    tol = SINGULAR_TOL * ab
+    if abs(B0) < tol or abs(B1) < tol or abs(B2) < tol:
+        m = min(abs(B0), abs(B1), abs(B2))
+        chain = 1.0 if abs(B0) == m else (2.0 if abs(B1) == m else 3.0)
+        return TERMS_SERIAL_SINGULAR, chain, Z3, Z3, Z9, Z9, Z9, Z9, Z3, Z3
     if abs(det) < SINGULAR_TOL * b ** 3:
-        raise SingularityError(f'joint angles {[q0, q1, q2]} rad: parallel singularity', point=(q0, q1, q2))
+        return TERMS_PARALLEL_SINGULAR, 0.0, Z3, Z3, Z9, Z9, Z9, Z9, Z3, Z3
     inv = 1.0 / det
     A00, A01, A02, A10, A11, A12, A20, A21, A22 = (A00 * inv, A01 * inv, A02 * inv, A10 * inv, A11 * inv,
                                                    A12 * inv, A20 * inv, A21 * inv, A22 * inv)
@@ -337,23 +371,27 @@ def _terms(model: DeltaDynamics, q, qd) -> ModelTerms:
     D00, D01, D02 = A00 * R00 + A01 * R10 + A02 * R20, A00 * R01 + A01 * R11 + A02 * R21, A00 * R02 + A01 * R12 + A02 * R22
     D10, D11, D12 = A10 * R00 + A11 * R10 + A12 * R20, A10 * R01 + A11 * R11 + A12 * R21, A10 * R02 + A11 * R12 + A12 * R22
     D20, D21, D22 = A20 * R00 + A21 * R10 + A22 * R20, A20 * R01 + A21 * R11 + A22 * R21, A20 * R02 + A21 * R12 + A22 * R22
-    mt, Ia = P.platform_mass, P.arm_inertia
     M01 = mt * (J00 * J01 + J10 * J11 + J20 * J21)
     M02 = mt * (J00 * J02 + J10 * J12 + J20 * J22)
     M12 = mt * (J01 * J02 + J11 * J12 + J21 * J22)
-    M = ((Ia + mt * (J00 * J00 + J10 * J10 + J20 * J20), M01, M02),
-         (M01, Ia + mt * (J01 * J01 + J11 * J11 + J21 * J21), M12),
-         (M02, M12, Ia + mt * (J02 * J02 + J12 * J12 + J22 * J22)))
-    C = ((mt * (J00 * D00 + J10 * D10 + J20 * D20), mt * (J00 * D01 + J10 * D11 + J20 * D21),
-          mt * (J00 * D02 + J10 * D12 + J20 * D22)),
-         (mt * (J01 * D00 + J11 * D10 + J21 * D20), mt * (J01 * D01 + J11 * D11 + J21 * D21),
-          mt * (J01 * D02 + J11 * D12 + J21 * D22)),
-         (mt * (J02 * D00 + J12 * D10 + J22 * D20), mt * (J02 * D01 + J12 * D11 + J22 * D21),
-          mt * (J02 * D02 + J12 * D12 + J22 * D22)))
-    gm, mg = P.gravity_moment, P.platform_mass * P.gravity
-    G = (-gm * k0 + mg * J20, -gm * k1 + mg * J21, -gm * k2 + mg * J22)
-    fv, fc = P.viscous, P.coulomb
-    F = (fv * w0 + (math.copysign(fc, w0) if w0 else 0.0), fv * w1 + (math.copysign(fc, w1) if w1 else 0.0),
-         fv * w2 + (math.copysign(fc, w2) if w2 else 0.0))
-    return ModelTerms((px, py, pz), (vx, vy, vz), ((J00, J01, J02), (J10, J11, J12), (J20, J21, J22)),
-                      ((D00, D01, D02), (D10, D11, D12), (D20, D21, D22)), M, C, G, F)
+    M00 = Ia + mt * (J00 * J00 + J10 * J10 + J20 * J20)
+    M11 = Ia + mt * (J01 * J01 + J11 * J11 + J21 * J21)
+    M22 = Ia + mt * (J02 * J02 + J12 * J12 + J22 * J22)
+    C00 = mt * (J00 * D00 + J10 * D10 + J20 * D20)
+    C01 = mt * (J00 * D01 + J10 * D11 + J20 * D21)
+    C02 = mt * (J00 * D02 + J10 * D12 + J20 * D22)
+    C10 = mt * (J01 * D00 + J11 * D10 + J21 * D20)
+    C11 = mt * (J01 * D01 + J11 * D11 + J21 * D21)
+    C12 = mt * (J01 * D02 + J11 * D12 + J21 * D22)
+    C20 = mt * (J02 * D00 + J12 * D10 + J22 * D20)
+    C21 = mt * (J02 * D01 + J12 * D11 + J22 * D21)
+    C22 = mt * (J02 * D02 + J12 * D12 + J22 * D22)
+    F0 = fv * w0 + (math.copysign(fc, w0) if w0 else 0.0)
+    F1 = fv * w1 + (math.copysign(fc, w1) if w1 else 0.0)
+    F2 = fv * w2 + (math.copysign(fc, w2) if w2 else 0.0)
+    return (TERMS_OK, 0.0, (px, py, pz), (vx, vy, vz),
+            (J00, J01, J02, J10, J11, J12, J20, J21, J22),
+            (D00, D01, D02, D10, D11, D12, D20, D21, D22),
+            (M00, M01, M02, M01, M11, M12, M02, M12, M22),
+            (C00, C01, C02, C10, C11, C12, C20, C21, C22),
+            (-gm * k0 + mg * J20, -gm * k1 + mg * J21, -gm * k2 + mg * J22), (F0, F1, F2))
