@@ -131,3 +131,18 @@ def test_analyze_bag_refuses_a_broken_bag(tmp_path):
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'analyze_bag.py'), str(tmp_path)],
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2 and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
+
+
+def test_a_realtime_run_completes_with_metrics(tmp_path):
+    """Wall-clock paced at 500 Hz: the run ends on time and reports the tracking (a state the
+    controller did not answer in time is a deadline miss, not a missing sample)."""
+    out, stats = tmp_path / 'metrics.json', tmp_path / 'rt.json'
+    res = subprocess.run(BRINGUP + ['--realtime', '--period', '0.002', '--duration', '2', '--metrics-json', str(out),
+                                    '--realtime-stats', str(stats), '--log-dir', str(tmp_path)],
+                         capture_output=True, text=True, timeout=180)
+    assert res.returncode == 0, res.stderr[-3000:]
+    m = json.loads(out.read_text())
+    assert m['mode'] == 'realtime' and 0 < m['global_norm'] < 0.05          # SI: below 50 mm-scale error
+    s = json.loads(stats.read_text())
+    assert s['ticks'] >= 1000 and 0 <= s['deadline_misses'] < s['ticks']
+    assert 0 < s['latency_p50_s'] < 0.1

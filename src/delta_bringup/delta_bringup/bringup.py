@@ -76,11 +76,16 @@ class Collector:
     give the run's pace, however late this observer received the samples.
     """
 
-    def __init__(self, node, period: float, duration: float):
+    def __init__(self, node, period: float, duration: float, realtime: bool = False):
         from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
         self.types = {'truth': PlantGroundTruth, 'ref': TrackingReference, 'ctrl': ControllerState}
         self.period_ns = int(round(period * 1e9))
         self.n = int(round(duration / period))       # samples 0..n-1
+        # realtime: a state the controller did not answer in time has no controller state (the
+        # plant applied the previous command, or zero); the torque of sample k is then the one the
+        # plant reports as applied in the step after it (truth k+1), and truth runs to n
+        self.realtime = realtime
+        self.needed = {'truth': self.n + 1, 'ref': self.n} if realtime else {name: self.n for name in self.types}
         self.raw = {name: {} for name in self.types}
         self.truth_sent_ns = {}     # k -> source timestamp of the ground-truth sample (ns, wall clock)
         qos = stack_qos()     # transient local: the run from its first sample, however late we joined
@@ -95,7 +100,7 @@ class Collector:
         sec = int.from_bytes(data[4:8], 'little', signed=True)
         nsec = int.from_bytes(data[8:12], 'little')
         k, rem = divmod(sec * 1_000_000_000 + nsec, self.period_ns)
-        if rem == 0 and 0 <= k < self.n:
+        if rem == 0 and 0 <= k < self.n + 1:
             store[k] = data
             if sent is not None:
                 sent[k] = info['source_timestamp']
@@ -108,41 +113,52 @@ class Collector:
         span = (self.truth_sent_ns[last] - self.truth_sent_ns[first]) * 1e-9
         return (last - first) / span if span > 0 else float('nan')
 
-    @property
-    def ctrl(self):
-        return self.raw['ctrl']
+    def count(self) -> int:
+        """Samples received so far on the topic that paces the run."""
+        return len(self.raw['truth' if self.realtime else 'ctrl'])
 
     def done(self) -> bool:
-        return all(len(store) == self.n for store in self.raw.values())
+        return all(sum(1 for k in self.raw[name] if k < n) == n for name, n in self.needed.items())
 
     def missing(self) -> str:
         parts = []
-        for name, store in self.raw.items():
-            lost = [k for k in range(self.n) if k not in store]
+        for name, n in self.needed.items():
+            store = self.raw[name]
+            lost = [k for k in range(n) if k not in store]
             if lost:
                 parts.append(f'{name}: {len(lost)} sample(s) missing, first at t = {lost[0] * self.period_ns * 1e-9:.3f} s')
         return '; '.join(parts)
 
     def progress(self) -> float:
-        return len(self.raw['ctrl']) / self.n
+        return min(1.0, self.count() / self.n)
 
     def metrics(self):
         from rclpy.serialization import deserialize_message
+        get = lambda name, ks: [deserialize_message(self.raw[name][k], self.types[name]) for k in ks]
+        if self.realtime:
+            ks = [k for k in range(self.n) if k in self.raw['ref'] and k in self.raw['truth']
+                  and k + 1 in self.raw['truth']]
+            if not ks:
+                raise RuntimeError('no complete samples were received')
+            tau = np.array([m.applied_effort for m in get('truth', [k + 1 for k in ks])])
+            return metrics_from_messages(get('truth', ks), get('ref', ks), tau=tau), len(ks)
         ks = [k for k in range(self.n) if all(k in store for store in self.raw.values())]
         if not ks:
             raise RuntimeError('no complete samples were received')
-        msgs = {name: [deserialize_message(self.raw[name][k], self.types[name]) for k in ks] for name in self.raw}
-        return metrics_from_messages(msgs['truth'], msgs['ref'], msgs['ctrl']), len(ks)
+        return metrics_from_messages(get('truth', ks), get('ref', ks), get('ctrl', ks)), len(ks)
 
 
-def metrics_from_messages(truth, ref, ctrl):
+def metrics_from_messages(truth, ref, ctrl=None, tau=None):
     """Eq. 32-35 from aligned lists of ground-truth, reference and controller-state messages
-    (rclpy or rosbags message objects alike: only field names are used)."""
+    (rclpy or rosbags message objects alike: only field names are used); the torque from the
+    controller states' effort, or ``tau`` (N, 3) when given."""
     g = lambda msgs, field: np.array([np.asarray(getattr(m, field), dtype=float) for m in msgs])
+    if tau is None:
+        tau = g(ctrl, 'effort')
     return tracking_metrics(g(truth, 'joint_position'), g(truth, 'joint_velocity'),
                             g(ref, 'joint_position'), g(ref, 'joint_velocity'),
                             g(truth, 'ee_position'), g(truth, 'ee_velocity'),
-                            g(ref, 'ee_position'), g(ref, 'ee_velocity'), g(ctrl, 'effort'))
+                            g(ref, 'ee_position'), g(ref, 'ee_velocity'), tau)
 
 
 def node_commands(args, period: float) -> dict[str, list[str]]:
@@ -189,7 +205,7 @@ def run(args) -> int:
         status = 0
         metrics = None
         try:
-            collector = Collector(node, period, args.duration)
+            collector = Collector(node, period, args.duration, realtime=args.realtime)
             cmds = node_commands(args, period)
             for name, argv in cmds.items():
                 group.start(name, argv)
@@ -219,8 +235,8 @@ def run(args) -> int:
                     time.sleep(OBSERVE_PERIOD_S)
                     spinner.spin_once(timeout_sec=0)
                     dead = failure()
-                    if len(collector.ctrl) != seen:
-                        seen, last_progress = len(collector.ctrl), time.monotonic()
+                    if collector.count() != seen:
+                        seen, last_progress = collector.count(), time.monotonic()
                     stalled = time.monotonic() - last_progress > args.stall_timeout
                     if dead is not None or stop['signal'] or time.monotonic() > deadline or stalled:
                         break

@@ -132,7 +132,12 @@ class ControllerNode(Node):
         self._no_stamp = self._st.reference_stamp     # zero: no reference was used
         self.pub_cmd = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
         self.pub_state = self.create_publisher(ControllerState, CONTROLLER_STATE, stack_qos())
-        self.create_subscription(JointState, JOINT_STATES, self._on_state, stack_qos(latched=False))
+        # realtime: only the newest state is worth an answer; after this process was descheduled a
+        # queue of older ones would make every later answer late (a skipped state is a deadline miss)
+        state_qos = stack_qos(latched=False)
+        if self.mode == 'realtime':
+            state_qos.depth = 1
+        self.create_subscription(JointState, JOINT_STATES, self._on_state, state_qos)
         # the reference stream is taken from its start, also when this node started late
         self.create_subscription(TrackingReference, REFERENCE, self._on_reference, stack_qos())
         if self.mode == 'realtime':
