@@ -82,38 +82,30 @@ def tick(geometry, params, law, gains, switching, boundary, effort_limit,
     for i in range(3):
         out[E, i] = q[i] - q_d[i]
         out[EDOT, i] = qd[i] - qd_d[i]
+    # the law: tau = M a + C v + G + F - Ks s - eta sw(s), with (a, v) and the surface per law
     a = np.empty(3)
-    cv = np.empty(3)
-    if law == 0:                                        # computed-torque PD
-        for i in range(3):
+    v = np.empty(3)
+    for i in range(3):
+        if law == 0:                                    # computed-torque PD
             a[i] = qdd_d[i] - gains[1, i] * out[EDOT, i] - gains[0, i] * out[E, i]
-        for i in range(3):
-            acc_a = 0.0
-            acc_c = 0.0
-            for j in range(3):
-                acc_a += Mf[3 * i + j] * a[j]
-                acc_c += Cf[3 * i + j] * qd[j]
-            out[TAU_RAW, i] = acc_a + acc_c + Gf[i]
+            v[i] = qd[i]
             out[S, i] = out[EDOT, i] + gains[0, i] / gains[1, i] * out[E, i]
             out[FRAC, i] = 0.0
-    else:                                               # SMC, or FOSMC with the fractional terms
-        vr = np.empty(3)
-        for i in range(3):
+        else:                                           # SMC, or FOSMC with the fractional terms
             frac = out[MEM_FRAC, i] if law == 2 else 0.0
             dfrac = out[MEM_DFRAC, i] if law == 2 else 0.0
             out[S, i] = out[EDOT, i] + frac + gains[0, i] * out[E, i]
-            vr[i] = qd_d[i] - frac - gains[0, i] * out[E, i]
+            v[i] = qd_d[i] - frac - gains[0, i] * out[E, i]
             a[i] = qdd_d[i] - dfrac - gains[0, i] * out[EDOT, i]
             out[FRAC, i] = frac
-        for i in range(3):
-            acc_a = 0.0
-            acc_c = 0.0
-            for j in range(3):
-                acc_a += Mf[3 * i + j] * a[j]
-                acc_c += Cf[3 * i + j] * vr[j]
+    for i in range(3):
+        acc = Gf[i]
+        for j in range(3):
+            acc += Mf[3 * i + j] * a[j] + Cf[3 * i + j] * v[j]
+        if law != 0:
             si = out[S, i]
-            out[TAU_RAW, i] = (acc_a + acc_c + Gf[i] - gains[1, i] * si
-                               - gains[2, i] * _switch(si, switching, boundary))
+            acc -= gains[1, i] * si + gains[2, i] * _switch(si, switching, boundary)
+        out[TAU_RAW, i] = acc
     for i in range(3):
         t = out[TAU_RAW, i]
         out[TAU, i] = min(max(t, -effort_limit), effort_limit)
