@@ -3,9 +3,11 @@
 
     scripts/analyze_bag.py BAG [--metrics-json FILE] [--figures DIR] [--period 0.001]
 
-Samples are aligned by stamp on the control grid: ground truth, reference
-and controller state at t_k = k * period, for every k where all three were
-recorded (bringup uses the same rule, so the numbers match a bringup run).
+Samples are aligned by stamp on the control grid: ground truth and reference
+at t_k = k * period, for every k where both were recorded and the next ground
+truth too (its applied torque is the torque of sample k). bringup uses the
+same rule, so the numbers match a bringup run; the controller states name
+the controller and feed the figures.
 """
 import argparse
 import json
@@ -30,7 +32,7 @@ def aligned(data, period):
             if abs(k * period - stamp) < 1e-9 and k not in by_k:
                 by_k[k] = msg
         index[name] = by_k
-    ks = sorted(set(index['truth']) & set(index['ref']) & set(index['ctrl']))
+    ks = sorted(k for k in set(index['truth']) & set(index['ref']) if k + 1 in index['truth'])
     # the reference's last grid point is the end of the run, not a sample of it (as in bringup)
     last = max(index['ref']) if index['ref'] else None
     return [k for k in ks if k != last], index
@@ -54,11 +56,14 @@ def main(argv=None) -> int:
     if args.duration is not None:
         ks = [k for k in ks if k * args.period < args.duration - 1e-12]
     if not ks:
-        print(f'analyze_bag: {args.bag}: no sample has ground truth, reference and controller state', file=sys.stderr)
+        print(f'analyze_bag: {args.bag}: no sample has ground truth (and the next one) and reference', file=sys.stderr)
         return 2
-    truth, ref, ctrl = ([idx[n][k] for k in ks] for n in ('truth', 'ref', 'ctrl'))
-    m = metrics_from_messages(truth, ref, ctrl)
-    controller = ctrl[-1].controller_type
+    truth, ref = ([idx[n][k] for k in ks] for n in ('truth', 'ref'))
+    tau = np.array([np.asarray(idx['truth'][k + 1].applied_effort, dtype=float) for k in ks])
+    m = metrics_from_messages(truth, ref, tau)
+    ctrl = [idx['ctrl'][k] for k in ks if k in idx['ctrl']]
+    t_ctrl = np.array([k for k in ks if k in idx['ctrl']]) * args.period
+    controller = ctrl[-1].controller_type if ctrl else "unknown controller"
     trajectory = ref[0].trajectory_name
     print(format_table(m, f'{args.bag}: {controller} on {trajectory}, {len(ks)} samples'))
     if args.metrics_json:
@@ -76,8 +81,8 @@ def main(argv=None) -> int:
         pd = np.array([np.asarray(x.ee_position) for x in ref]) * 1e3
         fig, axes = plt.subplots(1, 3, figsize=(14, 4))
         axes[0].plot(t, p[:, 0] - pd[:, 0]), axes[0].set_ylabel('x error (mm)')
-        axes[1].plot(t, [x.error[0] for x in ctrl]), axes[1].set_ylabel('joint 1 error (rad)')
-        axes[2].plot(t, [x.effort[0] for x in ctrl]), axes[2].set_ylabel('joint 1 torque (N m)')
+        axes[1].plot(t_ctrl, [x.error[0] for x in ctrl]), axes[1].set_ylabel('joint 1 error (rad)')
+        axes[2].plot(t, tau[:, 0]), axes[2].set_ylabel('joint 1 torque applied (N m)')
         for ax in axes:
             ax.set_xlabel('t (s)'), ax.grid(True, alpha=0.3)
         fig.suptitle(f'{controller} on {trajectory} (from {pathlib.Path(args.bag).name})')

@@ -21,7 +21,7 @@ import time
 import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
-from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, GROUND_TRUTH,
+from delta_description.names import (CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
                                      PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
                                      QOS_DEPTH, stack_qos)
 from delta_description.trajectories import resolve_name
@@ -66,41 +66,46 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 
 class Collector:
-    """Follows the run: ground truth, reference and controller state, by stamp (ns).
+    """Follows the run: ground truth and reference, by stamp (ns).
 
+    The torque of sample k is the one the plant reports as applied in the step
+    after it (ground truth k + 1): in lockstep exactly the controller's
+    (saturated) output for state k, in realtime what the robot really got
+    (the previous command when an answer was late, the watchdog's zero). So
+    bringup needs no controller state, and the controller's ControllerState
+    writer has no reader to wake in every period unless a recorder runs.
     Subscriptions are raw (serialized bytes) so that following the run costs
-    little CPU while the lockstep loop runs; messages are decoded at the end.
-    The stamp is read from the CDR bytes directly (header.stamp is the first
-    field of all three types: 4-byte encapsulation, then int32 sec, uint32 nanosec).
-    The plant's publication times (the middleware's source timestamps, wall clock)
-    give the run's pace, however late this observer received the samples.
+    little CPU; messages are decoded at the end. The stamp is read from the
+    CDR bytes directly (header.stamp is the first field of both types: 4-byte
+    encapsulation, then int32 sec, uint32 nanosec). The plant's publication
+    times (the middleware's source timestamps, wall clock) give the run's
+    pace, however late this observer received the samples.
     """
 
-    def __init__(self, node, period: float, duration: float, realtime: bool = False):
-        from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
-        self.types = {'truth': PlantGroundTruth, 'ref': TrackingReference, 'ctrl': ControllerState}
+    def __init__(self, node, period: float, duration: float):
+        from delta_msgs.msg import PlantGroundTruth, TrackingReference
+        self.types = {'truth': PlantGroundTruth, 'ref': TrackingReference}
         self.period_ns = int(round(period * 1e9))
-        self.n = int(round(duration / period))       # samples 0..n-1
-        # realtime: a state the controller did not answer in time has no controller state (the
-        # plant applied the previous command, or zero); the torque of sample k is then the one the
-        # plant reports as applied in the step after it (truth k+1), and truth runs to n
-        self.realtime = realtime
-        self.needed = {'truth': self.n + 1, 'ref': self.n} if realtime else {name: self.n for name in self.types}
+        self.n = int(round(duration / period))       # samples 0..n-1 (truth to n: the last torque)
+        self.needed = {'truth': self.n + 1, 'ref': self.n}
         self.raw = {name: {} for name in self.types}
+        self._have = {name: 0 for name in self.types}     # distinct samples below needed[name]
         self.truth_sent_ns = {}     # k -> source timestamp of the ground-truth sample (ns, wall clock)
         qos = stack_qos()     # transient local: the run from its first sample, however late we joined
-        for name, topic in (('truth', GROUND_TRUTH), ('ref', REFERENCE), ('ctrl', CONTROLLER_STATE)):
+        for name, topic in (('truth', GROUND_TRUTH), ('ref', REFERENCE)):
             node.create_subscription(
                 self.types[name], topic,
-                lambda b, info, store=self.raw[name], sent=self.truth_sent_ns if name == 'truth' else None:
-                    self._put(store, b, info, sent),
+                lambda b, info, name=name, store=self.raw[name], sent=self.truth_sent_ns if name == 'truth' else None:
+                    self._put(name, store, b, info, sent),
                 qos, raw=True)
 
-    def _put(self, store, data: bytes, info, sent) -> None:
+    def _put(self, name, store, data: bytes, info, sent) -> None:
         sec = int.from_bytes(data[4:8], 'little', signed=True)
         nsec = int.from_bytes(data[8:12], 'little')
         k, rem = divmod(sec * 1_000_000_000 + nsec, self.period_ns)
-        if rem == 0 and 0 <= k < self.n + 1:
+        if rem == 0 and 0 <= k <= self.n:
+            if k not in store and k < self.needed[name]:
+                self._have[name] += 1
             store[k] = data
             if sent is not None:
                 sent[k] = info['source_timestamp']
@@ -114,11 +119,11 @@ class Collector:
         return (last - first) / span if span > 0 else float('nan')
 
     def count(self) -> int:
-        """Samples received so far on the topic that paces the run."""
-        return len(self.raw['truth' if self.realtime else 'ctrl'])
+        """Ground-truth samples received so far (the run's progress)."""
+        return len(self.raw['truth'])
 
     def done(self) -> bool:
-        return all(sum(1 for k in self.raw[name] if k < n) == n for name, n in self.needed.items())
+        return all(self._have[name] == n for name, n in self.needed.items())     # O(1): polled often
 
     def missing(self) -> str:
         parts = []
@@ -135,26 +140,17 @@ class Collector:
     def metrics(self):
         from rclpy.serialization import deserialize_message
         get = lambda name, ks: [deserialize_message(self.raw[name][k], self.types[name]) for k in ks]
-        if self.realtime:
-            ks = [k for k in range(self.n) if k in self.raw['ref'] and k in self.raw['truth']
-                  and k + 1 in self.raw['truth']]
-            if not ks:
-                raise RuntimeError('no complete samples were received')
-            tau = np.array([m.applied_effort for m in get('truth', [k + 1 for k in ks])])
-            return metrics_from_messages(get('truth', ks), get('ref', ks), tau=tau), len(ks)
-        ks = [k for k in range(self.n) if all(k in store for store in self.raw.values())]
+        ks = [k for k in range(self.n) if k in self.raw['ref'] and k in self.raw['truth'] and k + 1 in self.raw['truth']]
         if not ks:
             raise RuntimeError('no complete samples were received')
-        return metrics_from_messages(get('truth', ks), get('ref', ks), get('ctrl', ks)), len(ks)
+        tau = np.array([m.applied_effort for m in get('truth', [k + 1 for k in ks])])
+        return metrics_from_messages(get('truth', ks), get('ref', ks), tau), len(ks)
 
 
-def metrics_from_messages(truth, ref, ctrl=None, tau=None):
-    """Eq. 32-35 from aligned lists of ground-truth, reference and controller-state messages
-    (rclpy or rosbags message objects alike: only field names are used); the torque from the
-    controller states' effort, or ``tau`` (N, 3) when given."""
+def metrics_from_messages(truth, ref, tau):
+    """Eq. 32-35 from aligned lists of ground-truth and reference messages (rclpy or rosbags
+    message objects alike: only field names are used) and the torque of each sample (N, 3)."""
     g = lambda msgs, field: np.array([np.asarray(getattr(m, field), dtype=float) for m in msgs])
-    if tau is None:
-        tau = g(ctrl, 'effort')
     return tracking_metrics(g(truth, 'joint_position'), g(truth, 'joint_velocity'),
                             g(ref, 'joint_position'), g(ref, 'joint_velocity'),
                             g(truth, 'ee_position'), g(truth, 'ee_velocity'),
@@ -205,7 +201,7 @@ def run(args) -> int:
         status = 0
         metrics = None
         try:
-            collector = Collector(node, period, args.duration, realtime=args.realtime)
+            collector = Collector(node, period, args.duration)
             cmds = node_commands(args, period)
             for name, argv in cmds.items():
                 group.start(name, argv)

@@ -102,6 +102,18 @@ class FastSpinner:
 
     def spin_once(self, timeout_sec: float) -> None:
         """Wait up to ``timeout_sec`` for work, do all that is ready; ExternalShutdownException at shutdown."""
+        try:
+            self._spin_once(timeout_sec)
+        except (ExternalShutdownException, SystemExit, KeyboardInterrupt):
+            raise
+        except Exception:
+            # a shutdown (SIGINT) that lands while the middleware is mid-call surfaces as whatever
+            # the binding raises (seen: RuntimeError 'Unable to convert call argument'): it is a shutdown
+            if not self.context.ok():
+                raise ExternalShutdownException() from None
+            raise
+
+    def _spin_once(self, timeout_sec: float) -> None:
         context = self.context
         if not context.ok():
             raise ExternalShutdownException()
