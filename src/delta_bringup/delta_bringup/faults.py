@@ -182,39 +182,42 @@ def fault_plant_commands_stop() -> FaultResult:
     with graph('wdog') as (group, node, spin_until):
         states = []                 # (stamp ns, effort, wall arrival)
         pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
-        answering = {'on': True, 'last_sent': None, 'last_answered_stamp': None}
+        last = [-0.31, -0.31, -0.31]           # the last command differs: its periods can be counted
+        answering = {'on': True, 'last_sent': None}
 
         def on_state(msg):
             stamp = msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
             states.append((stamp, list(msg.effort), time.monotonic()))
             if answering['on']:
                 pub.publish(Float64MultiArray(data=torque))
-                answering['last_sent'], answering['last_answered_stamp'] = time.monotonic(), stamp
         node.create_subscription(JointState, JOINT_STATES, on_state, stack_qos(latched=False))
         plant = _plant(group)
         wait_for_nodes(node, ['delta_plant'])
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
         spin_until(lambda: sum(1 for _, e, _ in states if e == torque) >= 300, timeout=30)
         answering['on'] = False
-        stop_stamp = answering['last_answered_stamp']
-        spin_until(lambda: any(st > stop_stamp and e == [0.0, 0.0, 0.0] for st, e, _ in states), timeout=10)
+        pub.publish(Float64MultiArray(data=last))
+        answering['last_sent'] = time.monotonic()
+        spin_until(lambda: any(e == last for _, e, _ in states) and states[-1][1] == [0.0, 0.0, 0.0], timeout=10)
         alive = plant.alive()
         log = plant.log_tail(50)
-    period_ns = 1_000_000
-    zero = next(((st, w) for st, e, w in states if st > stop_stamp and e == [0.0, 0.0, 0.0]), None)
+    # in plant periods, whatever the scheduling: how many steps applied the last command before
+    # the watchdog's zero took over (states carry the torque applied in the step that led to them)
+    applied_last = [i for i, (_, e, _) in enumerate(states) if e == last]
+    zero = next(((i, w) for i, (_, e, w) in enumerate(states)
+                 if applied_last and i > applied_last[-1] and e == [0.0, 0.0, 0.0]), None)
     if zero is None:
         return FaultResult('commands to the realtime plant stop', 'zero torque within 3 periods, a warning',
-                           'no zero-torque state seen', 'n/a', math.nan, False)
-    # the first state after the last answered one is the first left unanswered: the watchdog
-    # counts from there; its zero torque shows in the state that ends the zeroed period
-    first_missed = stop_stamp + period_ns
-    periods = (zero[0] - first_missed) // period_ns - 1
+                           'no zero-torque state after the last command', 'n/a', math.nan, False)
+    periods = len(applied_last)
+    contiguous = applied_last == list(range(applied_last[0], applied_last[0] + periods)) and zero[0] == applied_last[-1] + 1
     wall = zero[1] - answering['last_sent']
-    ok = alive and periods <= 3 and 'zero torque' in log
+    ok = alive and periods <= 3 and contiguous and 'zero torque' in log
     return FaultResult('commands to the realtime plant stop (1 kHz)',
-                       'zero torque within 3 plant periods of the first missed answer, a warning',
-                       f'zero torque applied {periods} period(s) after the first unanswered state; seen '
-                       f'{wall * 1e3:.1f} ms of wall time after the last command; warning logged: '
+                       'the last command applies for at most watchdog_periods (3) plant periods, then zero torque; '
+                       'a warning',
+                       f'last command applied for {periods} period(s), then zero torque; the zero seen '
+                       f'{wall * 1e3:.1f} ms of wall time after the last command was sent; warning logged: '
                        f'{"zero torque" in log}', 'n/a', wall, ok)
 
 
