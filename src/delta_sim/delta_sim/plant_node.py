@@ -201,21 +201,23 @@ class PlantNode(Node):
         t_ns = plant.steps * self.period_ns
         sec, nanosec = divmod(t_ns, 1_000_000_000)
         qm, qdm = self.sensor.measure(plant.q, plant.qd)
-        js, gt = self._js, self._gt
+        js = self._js
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
         js.position, js.velocity, js.effort = qm.tolist(), qdm.tolist(), plant.applied.tolist()
-        p, pd, _ = plant.platform_state()
-        gt.header.stamp.sec, gt.header.stamp.nanosec = sec, nanosec
-        gt.joint_position, gt.joint_velocity = plant.q.tolist(), plant.qd.tolist()
-        gt.ee_position, gt.ee_velocity = p.tolist(), pd.tolist()
-        gt.disturbance_torque, gt.applied_effort = plant.disturbance.tolist(), plant.applied.tolist()
-        gt.loop_closure_error = float(self.loop_error)
         self.pub_state.publish(js)        # first: the controller's input is on the critical path
         if self._measure:
             self._unanswered[t_ns] = time.monotonic()
             self._last_stamp = t_ns
         if plant.steps % self.clock_every == 0:
             self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+        # the ground truth is built while the controller computes its answer
+        gt = self._gt
+        p, pd, _ = plant.platform_state()
+        gt.header.stamp.sec, gt.header.stamp.nanosec = sec, nanosec
+        gt.joint_position, gt.joint_velocity = plant.q.tolist(), plant.qd.tolist()
+        gt.ee_position, gt.ee_velocity = p.tolist(), pd.tolist()
+        gt.disturbance_torque, gt.applied_effort = plant.disturbance.tolist(), plant.applied.tolist()
+        gt.loop_closure_error = float(self.loop_error)
         self.pub_truth.publish(gt)
         self._last_state = js
         self.waiting_since = time.monotonic()
