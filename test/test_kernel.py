@@ -60,7 +60,7 @@ def _compare(law, seed, effort_limit_hit=None):
 ])
 def test_compiled_tick_equals_the_reference(kind, gains):
     law = make_law(kind, MODEL, ROBOT.effort_limit, **gains)
-    assert law._kernel_model is not None                  # the lumped model runs compiled
+    assert law._kernel_args is not None                   # the lumped model runs compiled
     assert _compare(law, seed=3) < 1e-11
 
 

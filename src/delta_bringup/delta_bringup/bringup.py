@@ -23,7 +23,7 @@ import numpy as np
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.names import (CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
                                      PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
-                                     QOS_DEPTH, stack_qos)
+                                     QOS_DEPTH, header_stamp_ns, stack_qos)
 from delta_description.trajectories import resolve_name
 
 from .processes import ProcessGroup, reserve_domain_id, use_middleware_defaults
@@ -75,9 +75,8 @@ class Collector:
     bringup needs no controller state, and the controller's ControllerState
     writer has no reader to wake in every period unless a recorder runs.
     Subscriptions are raw (serialized bytes) so that following the run costs
-    little CPU; messages are decoded at the end. The stamp is read from the
-    CDR bytes directly (header.stamp is the first field of both types: 4-byte
-    encapsulation, then int32 sec, uint32 nanosec). The plant's publication
+    little CPU; messages are decoded at the end, sorted meanwhile by the stamp
+    read from their bytes (``names.header_stamp_ns``). The plant's publication
     times (the middleware's source timestamps, wall clock) give the run's
     pace, however late this observer received the samples.
     """
@@ -95,20 +94,17 @@ class Collector:
         for name, topic in (('truth', GROUND_TRUTH), ('ref', REFERENCE)):
             node.create_subscription(
                 self.types[name], topic,
-                lambda b, info, name=name, store=self.raw[name], sent=self.truth_sent_ns if name == 'truth' else None:
-                    self._put(name, store, b, info, sent),
-                qos, raw=True)
+                lambda b, info, name=name: self._put(name, b, info), qos, raw=True)
 
-    def _put(self, name, store, data: bytes, info, sent) -> None:
-        sec = int.from_bytes(data[4:8], 'little', signed=True)
-        nsec = int.from_bytes(data[8:12], 'little')
-        k, rem = divmod(sec * 1_000_000_000 + nsec, self.period_ns)
+    def _put(self, name: str, data: bytes, info) -> None:
+        k, rem = divmod(header_stamp_ns(data), self.period_ns)
         if rem == 0 and 0 <= k <= self.n:
+            store = self.raw[name]
             if k not in store and k < self.needed[name]:
                 self._have[name] += 1
             store[k] = data
-            if sent is not None:
-                sent[k] = info['source_timestamp']
+            if name == 'truth':
+                self.truth_sent_ns[k] = info['source_timestamp']
 
     def steps_per_second(self) -> float:
         """Samples the plant published per second of wall clock (from its publication times)."""

@@ -169,6 +169,12 @@ class Oustaloup:
         self._last = np.zeros(self.width)                     # the previous output
         self._steps = np.zeros(1, dtype=np.int64)             # updates so far
 
+    def modal_state(self) -> tuple:
+        """The arrays and constants :func:`delta_control.kernel.tick` updates in place:
+        (states, e(0), last output, steps, poles, residues, c0, gain, period)."""
+        return (self._x, self._e0, self._last, self._steps, self._p_flat, self._r, self._c0, self._gain,
+                self.period)
+
     def update(self, e) -> tuple[np.ndarray, np.ndarray]:
         e = np.asarray(e, dtype=float)
         if self._steps[0] == 0:

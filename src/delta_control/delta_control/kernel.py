@@ -138,6 +138,6 @@ def warm_up() -> None:
     op = Oustaloup(0.5, 1e-3, 3)
     q = np.array([0.3, 0.3, 0.3])
     z = np.zeros(3)
-    tick(geometry, params, 2, np.ones((3, 3)), 1, 0.02, 10.0, q, z, q, z, z, op._x, op._e0, op._last, op._steps,
-         op._p_flat, op._r, op._c0, op._gain, op.period, np.empty((OUT_ROWS, 3)))
+    tick(geometry, params, 2, np.ones((3, 3)), 1, 0.02, 10.0, q, z, q, z, z, *op.modal_state(),
+         np.empty((OUT_ROWS, 3)))
     _warm = True

@@ -127,9 +127,9 @@ class ComputedTorqueLaw:
         """One control tick. Inputs are (3,) arrays; the memory is updated in place.
 
         Runs the compiled tick (delta_control.kernel) for the lumped model with an Oustaloup
-        memory, else :meth:`step_reference`; the two agree to 1e-12 (test_kernel.py).
+        memory, else :meth:`step_reference`; the two agree to 1e-11 (test_kernel.py).
         """
-        if self._kernel_model is not None and isinstance(memory.op, Oustaloup):
+        if self._kernel_args is not None and isinstance(memory.op, Oustaloup):
             return self._step_compiled(memory, q, qd, q_d, qd_d, qdd_d)
         return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d)
 
@@ -151,24 +151,21 @@ class ComputedTorqueLaw:
                          e, edot, np.array(s), np.array(frac))
 
     # -- the compiled tick ------------------------------------------------------------
-    _kernel_model = None        # (geometry, params) arrays when the model is the lumped one
+    _kernel_args = None         # the law's constant arguments of kernel.tick, for the lumped model
 
-    def _prepare_kernel(self, gain_rows) -> None:
+    def _prepare_kernel(self, gain_rows, switching: str = 'sat', boundary: float = 1.0) -> None:
+        """Called once by each law's constructor (laws are immutable: new gains, new law)."""
         if isinstance(self.model, LumpedModel):
-            self._kernel_model = kernel.model_arrays(self.model.dynamics)
-            self._kernel_gains = np.array(gain_rows, dtype=float)
+            geometry, params = kernel.model_arrays(self.model.dynamics)
+            self._kernel_args = (geometry, params, kernel.LAW_IDS[self.name], np.array(gain_rows, dtype=float),
+                                 kernel.SWITCH_IDS[switching], float(boundary), self.effort_limit)
 
     def _step_compiled(self, memory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
         self._check_memory(memory)
-        op = memory.op
         q = np.asarray(q, float)
         out = np.empty((kernel.OUT_ROWS, 3))
-        geometry, params = self._kernel_model
-        status = kernel.tick(geometry, params, kernel.LAW_IDS[self.name], self._kernel_gains,
-                             kernel.SWITCH_IDS[getattr(self, 'switching', 'sat')], getattr(self, 'boundary', 1.0),
-                             self.effort_limit, q, np.asarray(qd, float), np.asarray(q_d, float),
-                             np.asarray(qd_d, float), np.asarray(qdd_d, float), op._x, op._e0, op._last, op._steps,
-                             op._p_flat, op._r, op._c0, op._gain, op.period, out)
+        status = kernel.tick(*self._kernel_args, q, np.asarray(qd, float), np.asarray(q_d, float),
+                             np.asarray(qd_d, float), np.asarray(qdd_d, float), *memory.op.modal_state(), out)
         if status:
             raise_terms_error(status, out[0, 0], q)
         memory.frac, memory.dfrac = out[kernel.MEM_FRAC], out[kernel.MEM_DFRAC]
@@ -240,7 +237,7 @@ class SMCLaw(ComputedTorqueLaw):
             raise GainError(f'boundary must be > 0 rad/s, got {boundary}')
         self.switching, self.boundary = switching, float(boundary)
         self._lam, self._ks, self._eta = self.lam.tolist(), self.ks.tolist(), self.eta.tolist()
-        self._prepare_kernel([self.lam, self.ks, self.eta])
+        self._prepare_kernel([self.lam, self.ks, self.eta], self.switching, self.boundary)
 
     def _surface(self, memory):
         """(D^alpha e, D^(alpha+1) e) as lists: zero for the integer-order law."""
@@ -283,8 +280,7 @@ class FOSMCLaw(SMCLaw):
             raise GainError(f'memory has alpha = {memory.alpha}, law has {self.alpha}: call memory.set_alpha')
 
     def _surface(self, memory):
-        self._check_memory(memory)
-        return memory.frac.tolist(), memory.dfrac.tolist()
+        return memory.frac.tolist(), memory.dfrac.tolist()     # (alpha checked by step_reference)
 
 
 LAWS = {'pd': PDLaw, 'smc': SMCLaw, 'fosmc': FOSMCLaw}

@@ -37,6 +37,14 @@ SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
 QOS_DEPTH = 10000
 
 
+def header_stamp_ns(cdr: bytes) -> int:
+    """header.stamp (ns) of a serialized message whose first field is a std_msgs/Header (every
+    stamped type of the stack): 4-byte CDR encapsulation, then int32 sec and uint32 nanosec,
+    little-endian. Lets raw subscribers sort messages without deserializing them."""
+    return (int.from_bytes(cdr[4:8], 'little', signed=True) * 1_000_000_000
+            + int.from_bytes(cdr[8:12], 'little'))
+
+
 def stack_qos(latched: bool = True):
     """The QoS of the stack's topics: reliable, keep-last QOS_DEPTH and, for publishers
     (``latched``), transient-local, so that an observer that joins late (bringup, the

@@ -66,25 +66,23 @@ class RecorderNode(Node):
         self.get_logger().info(f'recording {len(topics)} topics into {output} ({self.writer.storage})')
 
     def _checkpoint(self) -> None:
-        if self.failed:
-            return
-        try:
-            self.writer.checkpoint()
-        except OSError as exc:
-            self.failed = f'cannot write to the bag: {exc}'
-            self.get_logger().error(self.failed)
-            raise SystemExit(EXIT_WRITE_FAILED)
+        if not self.failed:
+            self._guarded(self.writer.checkpoint)
 
     def _write(self, topic: str, data: bytes, sent_ns: int) -> None:
         if self.failed:
             return
+        self._guarded(self.writer.write, topic, self.get_clock().now().nanoseconds, data)
+        self.counts[topic] += 1
+        if self.stop_wall_ns is not None and sent_ns <= self.stop_wall_ns:
+            self.taken_from_before_stop += 1
+        if self.counts[topic] == 1:
+            self.get_logger().info(f'first message on {topic}')
+
+    def _guarded(self, write, *args) -> None:
+        """Run a write to the bag; an OSError (disk full, folder gone) ends the node, exit 4."""
         try:
-            self.writer.write(topic, self.get_clock().now().nanoseconds, data)
-            self.counts[topic] += 1
-            if self.stop_wall_ns is not None and sent_ns <= self.stop_wall_ns:
-                self.taken_from_before_stop += 1
-            if self.counts[topic] == 1:
-                self.get_logger().info(f'first message on {topic}')
+            write(*args)
         except OSError as exc:
             self.failed = f'cannot write to the bag: {exc}'
             self.get_logger().error(self.failed)

@@ -50,7 +50,7 @@ from std_msgs.msg import Float64MultiArray
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
 from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE,
-                                     SCENARIOS, stack_qos)
+                                     SCENARIOS, header_stamp_ns, stack_qos)
 from delta_description.trajectories import resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruth
 
@@ -263,10 +263,7 @@ class PlantNode(Node):
         self._advance(self.command if fresh else np.zeros(3))
 
     def _on_answer_seen(self, data: bytes) -> None:
-        # header.stamp from the CDR bytes (4-byte encapsulation, int32 sec, uint32 nanosec)
-        stamp = int.from_bytes(data[4:8], 'little', signed=True) * 1_000_000_000 + \
-            int.from_bytes(data[8:12], 'little')
-        published = self._unanswered.pop(stamp, None)
+        published = self._unanswered.pop(header_stamp_ns(data), None)
         if published is not None:
             self._record_latency(time.monotonic() - published)
 
