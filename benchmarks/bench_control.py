@@ -20,8 +20,11 @@ def run():
     q = ikine(robot, [0.01, 0.02, -0.29])
     qd, qr, qdr, qddr = np.array([0.1, -0.2, 0.3]), q + 1e-3, np.zeros(3), np.zeros(3)
     tick = median_seconds(lambda: law.step(memory, q, qd, qr, qdr, qddr))
-    rows = [dict(name='FOSMC tick (model + Oustaloup + law)', value=tick * 1e6, unit='us',
-                 target='<= 50 us', ok=tick <= 50e-6)]
+    reference = median_seconds(lambda: law.step_reference(memory, q, qd, qr, qdr, qddr))
+    rows = [dict(name='FOSMC tick (model + Oustaloup + law), compiled', value=tick * 1e6, unit='us',
+                 target='<= 50 us', ok=tick <= 50e-6),
+            dict(name='FOSMC tick, plain-Python reference (step_reference)', value=reference * 1e6, unit='us',
+                 target=f'ratio {reference / tick:.1f}x slower', ok=None)]
     for kind, label in [('oustaloup', 'Oustaloup N=9, 3 joints'), ('gl_short', 'GL short memory 1000'),
                         ('gl', 'GL full memory, after 10,000 steps')]:
         op = make_operator(kind, 0.2327, 1e-3, 3)

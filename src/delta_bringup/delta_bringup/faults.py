@@ -261,11 +261,11 @@ def fault_controller_inputs_stop() -> FaultResult:
                             velocity=[0.0, 0.0, 0.0])
             js.header.stamp.sec, js.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
             pub_js.publish(js)
+            states_stopped = time.monotonic()         # (after the loop: when the last state went out)
             spin_until(lambda: k * 1_000_000 in answered, timeout=5)     # its answer, by stamp
             if k >= refs_until and zero_from is None and answered.get(k * 1_000_000) == [0.0, 0.0, 0.0]:
                 zero_from = k
         spin_until(lambda: False, timeout=0.05)   # late commands of the last states
-        states_stopped = time.monotonic()
         n = len(cmds)
         spin_until(lambda: len(cmds) > n, timeout=5)  # the state timeout's one zero command
         timeout_cmd = cmds[n] if len(cmds) > n else None
