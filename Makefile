@@ -55,6 +55,8 @@ $(STAMP_REQ): requirements.txt $(STAMP_VENV)
 $(STAMP_MSGS): $(MSG_INPUTS) $(STAMP_REQ)
 	@echo "[env] building delta_msgs (ament_cmake + rosidl) into $(VENV)"
 	@command -v cmake >/dev/null || { echo "cmake not found: apt-get install cmake g++" >&2; exit 1; }
+	@# uninstall the previous build first, so that a message that was renamed or removed is gone
+	if [ -f $(BUILD)/delta_msgs/install_manifest.txt ]; then xargs rm -f < $(BUILD)/delta_msgs/install_manifest.txt; fi
 	rm -rf $(BUILD)/delta_msgs && mkdir -p $(BUILD)
 	PATH="$(abspath $(VENV))/bin:$$PATH" cmake -S $(MSG_PKG) -B $(BUILD)/delta_msgs \
 	  -DCMAKE_PREFIX_PATH="$(abspath $(VENV))" -DCMAKE_INSTALL_PREFIX="$(abspath $(VENV))" \
@@ -66,7 +68,7 @@ $(STAMP_MSGS): $(MSG_INPUTS) $(STAMP_REQ)
 	  || { tail -50 $(BUILD)/delta_msgs.build.log >&2; echo "delta_msgs: build FAILED" >&2; exit 1; }
 	cmake --install $(BUILD)/delta_msgs > $(BUILD)/delta_msgs.install.log 2>&1 \
 	  || { tail -50 $(BUILD)/delta_msgs.install.log >&2; echo "delta_msgs: install FAILED" >&2; exit 1; }
-	$(PY) -c "import delta_msgs.msg as m; m.TrackingReference(); m.ControllerState(); m.PlantGroundTruth()"
+	$(PY) -c "import delta_msgs.msg as m; m.TrackingReferenceChunk(); m.ControllerState(); m.PlantGroundTruthChunk()"
 	touch $@
 
 $(STAMP_PKGS): $(PY_PKG_INPUTS) $(STAMP_MSGS)

@@ -3,11 +3,11 @@
 
     scripts/analyze_bag.py BAG [--metrics-json FILE] [--figures DIR] [--period 0.001]
 
-Samples are aligned by stamp on the control grid: ground truth and reference
-at t_k = k * period, for every k where both were recorded and the next ground
-truth too (its applied torque is the torque of sample k). bringup uses the
-same rule, so the numbers match a bringup run; the controller states name
-the controller and feed the figures.
+Samples are aligned on the control grid: ground truth and reference (both
+recorded as chunks) at t_k = k * period, for every k where both were recorded
+and the next ground truth too (its applied torque is the torque of sample k).
+bringup uses the same rule (``metrics_from_series``), so the numbers match a
+bringup run; the controller states name the controller and feed the figures.
 """
 import argparse
 import json
@@ -16,26 +16,11 @@ import sys
 
 import numpy as np
 
-from delta_bringup.bringup import metrics_from_messages
+from delta_bringup.bringup import metrics_from_series
 from delta_control.metrics import format_table
+from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, stamp_ns
 from delta_description.names import CONTROLLER_STATE, GROUND_TRUTH, REFERENCE
-from delta_ident.bags import BagError, read_bag, require_topics
-
-
-def aligned(data, period):
-    index = {}
-    for name, topic in (('truth', GROUND_TRUTH), ('ref', REFERENCE), ('ctrl', CONTROLLER_STATE)):
-        td = data[topic]
-        by_k = {}
-        for stamp, msg in zip(td.stamp, td.messages):
-            k = round(stamp / period)
-            if abs(k * period - stamp) < 1e-9 and k not in by_k:
-                by_k[k] = msg
-        index[name] = by_k
-    ks = sorted(k for k in set(index['truth']) & set(index['ref']) if k + 1 in index['truth'])
-    # the reference's last grid point is the end of the run, not a sample of it (as in bringup)
-    last = max(index['ref']) if index['ref'] else None
-    return [k for k in ks if k != last], index
+from delta_ident.bags import BagError, chunk_series, read_bag, require_topics
 
 
 def main(argv=None) -> int:
@@ -52,20 +37,27 @@ def main(argv=None) -> int:
     except BagError as exc:
         print(f'analyze_bag: {exc}', file=sys.stderr)
         return 2
-    ks, idx = aligned(data, args.period)
+    period_ns = int(round(args.period * 1e9))
+    try:
+        truth = chunk_series(data, GROUND_TRUTH, TRUTH_LAYOUT, period_ns)
+        ref = chunk_series(data, REFERENCE, REFERENCE_LAYOUT, period_ns)
+    except BagError as exc:
+        print(f'analyze_bag: {exc}', file=sys.stderr)
+        return 2
+    # the reference's last grid point is the end of the run, not a sample of it (as in bringup)
+    n = int(ref.grid_indices()[-1])
     if args.duration is not None:
-        ks = [k for k in ks if k * args.period < args.duration - 1e-12]
-    if not ks:
+        n = min(n, int(np.ceil(args.duration / args.period - 1e-9)))
+    try:
+        m, count = metrics_from_series(truth, ref, n)
+    except RuntimeError:
         print(f'analyze_bag: {args.bag}: no sample has ground truth (and the next one) and reference', file=sys.stderr)
         return 2
-    truth, ref = ([idx[n][k] for k in ks] for n in ('truth', 'ref'))
-    tau = np.array([np.asarray(idx['truth'][k + 1].applied_effort, dtype=float) for k in ks])
-    m = metrics_from_messages(truth, ref, tau)
-    ctrl = [idx['ctrl'][k] for k in ks if k in idx['ctrl']]
-    t_ctrl = np.array([k for k in ks if k in idx['ctrl']]) * args.period
+    ctrl = [c for c in data[CONTROLLER_STATE].messages if stamp_ns(c.header.stamp) < n * period_ns]
+    t_ctrl = np.array([stamp_ns(c.header.stamp) for c in ctrl]) * 1e-9
     controller = ctrl[-1].controller_type if ctrl else "unknown controller"
-    trajectory = ref[0].trajectory_name
-    print(format_table(m, f'{args.bag}: {controller} on {trajectory}, {len(ks)} samples'))
+    trajectory = data[REFERENCE].messages[0].trajectory_name
+    print(format_table(m, f'{args.bag}: {controller} on {trajectory}, {count} samples'))
     if args.metrics_json:
         pathlib.Path(args.metrics_json).write_text(json.dumps(
             {'bag': str(args.bag), 'controller': controller, 'trajectory': trajectory, **m.as_dict()},
@@ -76,13 +68,15 @@ def main(argv=None) -> int:
         import matplotlib.pyplot as plt
         out = pathlib.Path(args.figures)
         out.mkdir(parents=True, exist_ok=True)
-        t = np.array(ks) * args.period
-        p = np.array([np.asarray(x.ee_position) for x in truth]) * 1e3
-        pd = np.array([np.asarray(x.ee_position) for x in ref]) * 1e3
+        ks = np.intersect1d(truth.grid_indices(), ref.grid_indices())
+        ks = ks[ks < n]
+        at = lambda s, field: s[field][np.searchsorted(s.grid_indices(), ks)]
+        t = ks * args.period
         fig, axes = plt.subplots(1, 3, figsize=(14, 4))
-        axes[0].plot(t, p[:, 0] - pd[:, 0]), axes[0].set_ylabel('x error (mm)')
+        axes[0].plot(t, 1e3 * (at(truth, 'ee_position')[:, 0] - at(ref, 'ee_position')[:, 0]))
+        axes[0].set_ylabel('x error (mm)')
         axes[1].plot(t_ctrl, [x.error[0] for x in ctrl]), axes[1].set_ylabel('joint 1 error (rad)')
-        axes[2].plot(t, tau[:, 0]), axes[2].set_ylabel('joint 1 torque applied (N m)')
+        axes[2].plot(truth.t, truth['applied_effort'][:, 0]), axes[2].set_ylabel('joint 1 torque applied (N m)')
         for ax in axes:
             ax.set_xlabel('t (s)'), ax.grid(True, alpha=0.3)
         fig.suptitle(f'{controller} on {trajectory} (from {pathlib.Path(args.bag).name})')

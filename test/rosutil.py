@@ -14,6 +14,32 @@ class Inbox:
         ros_graph.node.create_subscription(msg_type, topic, self.messages.append, qos or stack_qos())
 
 
+class ChunkInbox:
+    """Collect the samples of a chunked topic (delta_description.chunks): ``len`` counts samples,
+    ``series()`` joins them in time order."""
+
+    def __init__(self, ros_graph, msg_type, topic, layout):
+        from delta_description.chunks import decode
+        from delta_description.names import CHUNK_QOS_DEPTH, stack_qos
+        self.parts = []
+        ros_graph.node.create_subscription(msg_type, topic, lambda m: self.parts.append(decode(m, layout)),
+                                           stack_qos(depth=CHUNK_QOS_DEPTH))
+
+    def __len__(self) -> int:
+        return sum(len(p) for p in self.parts)
+
+    def series(self):
+        from delta_description.chunks import join
+        return join(self.parts)
+
+
+def truth_inbox(ros_graph):
+    """A ChunkInbox of the plant's ground truth."""
+    from delta_description.chunks import TRUTH_LAYOUT
+    from delta_msgs.msg import PlantGroundTruthChunk
+    return ChunkInbox(ros_graph, PlantGroundTruthChunk, '/delta/ground_truth', TRUTH_LAYOUT)
+
+
 def spin_until(ros_graph, condition, timeout=30.0, what='condition'):
     executor = SingleThreadedExecutor(context=ros_graph.context)
     executor.add_node(ros_graph.node)

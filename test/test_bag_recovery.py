@@ -12,7 +12,7 @@ from delta_ident.typestore import typestore
 
 from conftest import REPO
 
-TOPIC, MSGTYPE = '/delta/ground_truth', 'delta_msgs/msg/PlantGroundTruth'
+TOPIC, MSGTYPE = '/delta/ground_truth', 'delta_msgs/msg/PlantGroundTruthChunk'
 
 
 def _gt_bytes(k: int) -> bytes:
@@ -21,8 +21,9 @@ def _gt_bytes(k: int) -> bytes:
     time_cls, header_cls = store.types['builtin_interfaces/msg/Time'], store.types['std_msgs/msg/Header']
     z = np.zeros(3)
     msg = cls(header=header_cls(stamp=time_cls(sec=k // 1000, nanosec=(k % 1000) * 1_000_000), frame_id='base'),
+              period=store.types['builtin_interfaces/msg/Duration'](sec=0, nanosec=1_000_000), payload_mass=0.0,
               joint_position=np.full(3, 0.001 * k), joint_velocity=z, ee_position=z, ee_velocity=z,
-              disturbance_torque=z, applied_effort=z, payload_mass=0.0, loop_closure_error=0.0)
+              disturbance_torque=z, applied_effort=z, loop_closure_error=np.zeros(1))    # one sample per chunk
     return bytes(store.serialize_cdr(msg, MSGTYPE))
 
 

@@ -10,7 +10,8 @@ from delta_control.core import ControllerCore
 from delta_description import load_robot
 from delta_description.names import stack_qos
 from delta_description.trajectories import sample_grid
-from delta_msgs.msg import ControllerState, TrackingReference
+from delta_description.chunks import REFERENCE_LAYOUT, encode
+from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 
 from rosutil import Inbox, spin_until
 
@@ -36,7 +37,7 @@ class ControllerRig:
         self.commands = Inbox(ros_graph, Float64MultiArray, '/effort_controller/commands')
         self.states = Inbox(ros_graph, ControllerState, '/delta/controller_state')
         self.pub_js = node.create_publisher(JointState, '/joint_states', stack_qos())
-        self.pub_ref = node.create_publisher(TrackingReference, '/delta/reference', stack_qos())
+        self.pub_ref = node.create_publisher(TrackingReferenceChunk, '/delta/reference', stack_qos())
         self.set_cli = node.create_client(SetParameters, '/delta_controller/set_parameters')
         self.get_cli = node.create_client(GetParameters, '/delta_controller/get_parameters')
         from delta_bringup.graph import wait_for_topic
@@ -44,11 +45,10 @@ class ControllerRig:
         wait_for_topic(node, '/delta/reference', publishers=1, subscribers=1)
         wait_for_topic(node, '/effort_controller/commands', publishers=1, subscribers=1)
 
-    def send_reference(self, k):
-        m = TrackingReference()
-        m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
-        m.joint_position, m.joint_velocity, m.joint_acceleration = REF.q[k], REF.qd[k], REF.qdd[k]
-        self.pub_ref.publish(m)
+    def send_reference(self, k, n=1, **override):
+        """A chunk of the n samples from k (fields replaced by ``override``)."""
+        fields = dict(REF.chunk_fields(k, k + n), **override)
+        self.pub_ref.publish(encode(TrackingReferenceChunk(), k * 1_000_000, 1_000_000, fields, REFERENCE_LAYOUT))
 
     def send_state(self, k, q, qd, names=None):
         m = JointState()
@@ -145,3 +145,31 @@ def test_stale_reference_gives_zero_effort(ros_graph):
     spin_until(ros_graph, lambda: len(rig.commands.messages) == 2, what='answer 1')
     assert np.any(np.array(rig.commands.messages[0].data) != 0)
     assert list(rig.commands.messages[1].data) == [0.0, 0.0, 0.0]
+
+
+def test_bad_reference_chunks_are_dropped_and_counted(ros_graph):
+    rig = ControllerRig(ros_graph)
+    q_bad = REF.q[0:10].copy()
+    q_bad[4, 1] = np.nan                                   # one non-finite sample in a chunk of ten
+    rig.send_reference(0, 10, joint_position=q_bad)
+    rig.send_reference(10, 10, joint_velocity=REF.qd[10:19])   # 9 rows against 10: malformed, dropped
+    wrong_period = encode(TrackingReferenceChunk(), 20_000_000, 2_000_000, REF.chunk_fields(20, 30), REFERENCE_LAYOUT)
+    rig.pub_ref.publish(wrong_period)                      # not the controller's period: dropped
+    rig.send_reference(30, 5)
+    for k in range(0, 35):
+        q, qd = states_for(k)
+        rig.send_state(k, q, qd)
+        spin_until(ros_graph, lambda: len(rig.commands.messages) == k + 1, what=f'the answer to state {k}')
+    got = np.array([m.data for m in rig.commands.messages])
+    zero = np.all(got == 0.0, axis=1)
+    # the non-finite sample and the two dropped chunks have no reference: zero effort, never NaN
+    assert list(np.flatnonzero(zero)) == [4] + list(range(10, 30))
+    assert np.all(np.isfinite(got))
+    core = ControllerCore(ROBOT)
+    expected = [core.compute(*states_for(k), REF.q[k], REF.qd[k], REF.qdd[k]).tau if k not in (4,) else None
+                for k in range(4)]
+    assert np.max(np.abs(got[:4] - np.array(expected))) < 1e-12
+    st = rig.states.messages
+    spin_until(ros_graph, lambda: len(rig.states.messages) == 35, what='35 controller states')
+    assert st[-1].dropped_reference == 1 + 1 + 1          # the bad sample, the malformed chunk, the wrong period
+    assert st[3].reference_stamp.nanosec == 3_000_000 and st[4].reference_stamp.nanosec == 0

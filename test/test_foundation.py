@@ -10,7 +10,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from delta_description.names import stack_qos
 
-from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
+from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingReferenceChunk
 
 from conftest import REPO, TEST_NODES
 
@@ -18,16 +18,17 @@ pytestmark = pytest.mark.ros
 
 
 def filled_messages():
-    ref = TrackingReference()
-    ref.header.stamp.sec, ref.header.stamp.nanosec = 5, 250_000_000
+    from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, encode
+    rows = lambda *v: np.array(v, dtype=float)          # two samples of each field
+    ref = encode(TrackingReferenceChunk(), 5_250_000_000, 1_000_000, {
+        'joint_position': rows([0.25, 0.26, 0.27], [0.28, 0.29, 0.30]),
+        'joint_velocity': rows([0.1, -0.2, 0.3], [0.1, -0.2, 0.31]),
+        'joint_acceleration': rows([1.0, 2.0, -3.0], [1.0, 2.0, -3.1]),
+        'ee_position': rows([0.0, 0.001, -0.285], [0.0, 0.002, -0.285]),
+        'ee_velocity': rows([0.0, 0.075, 0.0], [0.0, 0.074, 0.0]),
+        'ee_acceleration': rows([-0.07, 0.0, 0.0], [-0.07, 0.001, 0.0])}, REFERENCE_LAYOUT)
     ref.header.frame_id = 'delta_base'
     ref.trajectory_name = 'spiral1'
-    ref.joint_position = [0.25, 0.26, 0.27]
-    ref.joint_velocity = [0.1, -0.2, 0.3]
-    ref.joint_acceleration = [1.0, 2.0, -3.0]
-    ref.ee_position = [0.0, 0.001, -0.285]
-    ref.ee_velocity = [0.0, 0.075, 0.0]
-    ref.ee_acceleration = [-0.07, 0.0, 0.0]
     st = ControllerState()
     st.header.stamp.sec = 7
     st.controller_type = 'fosmc'
@@ -37,12 +38,12 @@ def filled_messages():
     st.effort = [-0.3, 15.0, -15.0]
     st.saturated = [False, True, True]
     st.dropped_state = 4
-    gt = PlantGroundTruth()
-    gt.header.stamp.nanosec = 1_000_000
-    gt.joint_position = [0.25, 0.25, 0.25]
-    gt.disturbance_torque = [6.8, 6.8, 6.8]
+    gt = encode(PlantGroundTruthChunk(), 1_000_000, 1_000_000, {
+        'joint_position': rows([0.25, 0.25, 0.25], [0.26, 0.25, 0.25]), 'joint_velocity': np.zeros((2, 3)),
+        'ee_position': rows([0.0, 0.0, -0.285], [0.0, 0.0, -0.284]), 'ee_velocity': np.ones((2, 3)),
+        'disturbance_torque': np.full((2, 3), 6.8), 'applied_effort': rows([1, 2, 3], [4, 5, 6]),
+        'loop_closure_error': rows(1.3e-7, 1.4e-7)}, TRUTH_LAYOUT)
     gt.payload_mass = 0.5
-    gt.loop_closure_error = 1.3e-7
     return {'reference': ref, 'controller_state': st, 'ground_truth': gt}
 
 
@@ -91,13 +92,15 @@ def test_custom_messages_through_a_bag_without_ros(tmp_path, storage):
 
     from delta_ident.typestore import typestore
     store = typestore()
-    Ref = store.types['delta_msgs/msg/TrackingReference']
+    Ref = store.types['delta_msgs/msg/TrackingReferenceChunk']
     Header = store.types['std_msgs/msg/Header']
     Time = store.types['builtin_interfaces/msg/Time']
+    Duration = store.types['builtin_interfaces/msg/Duration']
     msg = Ref(header=Header(stamp=Time(sec=3, nanosec=5), frame_id='delta_base'), trajectory_name='spiral2',
-              joint_position=np.array([0.1, 0.2, 0.3]), joint_velocity=np.zeros(3),
-              joint_acceleration=np.ones(3), ee_position=np.array([0.0, 0.0, -0.29]),
-              ee_velocity=np.zeros(3), ee_acceleration=np.zeros(3))
+              period=Duration(sec=0, nanosec=1_000_000),
+              joint_position=np.array([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]), joint_velocity=np.zeros(6),
+              joint_acceleration=np.ones(6), ee_position=np.array([0.0, 0.0, -0.29] * 2),
+              ee_velocity=np.zeros(6), ee_acceleration=np.zeros(6))
     path = tmp_path / 'bag'
     plugin = StoragePlugin.MCAP if storage == 'mcap' else StoragePlugin.SQLITE3
     with Writer(path, version=9, storage_plugin=plugin) as writer:
@@ -105,17 +108,21 @@ def test_custom_messages_through_a_bag_without_ros(tmp_path, storage):
         writer.write(conn, 42, store.serialize_cdr(msg, Ref.__msgtype__))
     with Reader(path) as reader:
         (conn,) = reader.connections
-        assert conn.msgtype == 'delta_msgs/msg/TrackingReference'
+        assert conn.msgtype == 'delta_msgs/msg/TrackingReferenceChunk'
         # the definition travels with the bag
         assert 'trajectory_name' in conn.msgdef.data
         ((_, stamp, raw),) = list(reader.messages())
         back = store.deserialize_cdr(raw, conn.msgtype)
     assert stamp == 42 and back.trajectory_name == 'spiral2' and back.header.stamp.nanosec == 5
-    assert np.array_equal(back.joint_position, [0.1, 0.2, 0.3])
-    # and the bytes are what rclpy itself would put on the wire
+    assert np.array_equal(back.joint_position, [0.1, 0.2, 0.3, 0.4, 0.5, 0.6])
+    # and the bytes are what rclpy itself would put on the wire; both decode to the same samples
     from rclpy.serialization import deserialize_message
-    ros_msg = deserialize_message(raw, TrackingReference)
-    assert list(ros_msg.joint_position) == [0.1, 0.2, 0.3] and ros_msg.header.frame_id == 'delta_base'
+    from delta_description.chunks import REFERENCE_LAYOUT, decode
+    ros_msg = deserialize_message(raw, TrackingReferenceChunk)
+    assert list(ros_msg.joint_position) == [0.1, 0.2, 0.3, 0.4, 0.5, 0.6] and ros_msg.header.frame_id == 'delta_base'
+    a, b = decode(back, REFERENCE_LAYOUT), decode(ros_msg, REFERENCE_LAYOUT)
+    assert list(a.t_ns) == list(b.t_ns) == [3_000_000_005, 3_001_000_005]
+    assert np.array_equal(a['joint_position'], b['joint_position'])
 
 
 INNER_FAILING_TEST = '''

@@ -4,11 +4,10 @@ import pytest
 from std_msgs.msg import Float64MultiArray
 
 from delta_description import ikine, load_robot
-from delta_msgs.msg import PlantGroundTruth
 from sensor_msgs.msg import JointState
 
 from conftest import TEST_NODES
-from rosutil import Inbox, spin_until, stamp_s
+from rosutil import Inbox, spin_until, stamp_s, truth_inbox
 
 pytestmark = pytest.mark.ros
 ROBOT = load_robot()
@@ -16,19 +15,19 @@ ROBOT = load_robot()
 
 @pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
 def test_gravity_commander_holds_the_robot(ros_graph, mode):
-    truth = Inbox(ros_graph, PlantGroundTruth, '/delta/ground_truth')
+    truth = truth_inbox(ros_graph)
     states = Inbox(ros_graph, JointState, '/joint_states')
     ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}')
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     ros_graph.wait_for_nodes('delta_plant', 'delta_test_gravity_commander')
-    spin_until(ros_graph, lambda: len(truth.messages) >= 800, timeout=60, what='800 plant steps')
+    spin_until(ros_graph, lambda: len(truth) >= 800, timeout=60, what='800 plant steps')
     q0 = ikine(ROBOT, [0.0, 0.0, -0.285])          # spiral1's start pose
-    last = truth.messages[-1]
+    gt = truth.series()
     tol = 1e-6 if mode == 'lockstep' else 2e-3    # realtime: late commands meet the watchdog
-    assert np.max(np.abs(np.array(last.joint_position) - q0)) < tol
-    assert np.max(np.abs(last.joint_velocity)) < 50 * tol
-    assert last.loop_closure_error < 1e-6
-    stamps = np.array([stamp_s(m) for m in truth.messages])
+    assert np.max(np.abs(gt['joint_position'][-1] - q0)) < tol
+    assert np.max(np.abs(gt['joint_velocity'][-1])) < 50 * tol
+    assert gt['loop_closure_error'][-1] < 1e-6
+    stamps = gt.t
     assert np.all(np.diff(stamps) > 0)
     js = states.messages[-1]
     assert list(js.name) == list(ROBOT.joint_names)
@@ -38,7 +37,8 @@ def test_gravity_commander_holds_the_robot(ros_graph, mode):
 
 
 def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
-    truth = Inbox(ros_graph, PlantGroundTruth, '/delta/ground_truth')
+    truth = truth_inbox(ros_graph)
+    states = Inbox(ros_graph, JointState, '/joint_states')
     plant = ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', 'mode:=realtime',
                                    '-p', 'watchdog_periods:=3')
     ros_graph.wait_for_nodes('delta_plant')
@@ -50,7 +50,9 @@ def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
     for bad in ([float('nan'), 0.0, 0.0], [1.0, 2.0], [], [float('inf')] * 3):
         pub.publish(Float64MultiArray(data=bad))
     spin(ros_graph, lambda: 'dropped command #1' in plant.log_tail(200), what='the (throttled) drop warning')
-    assert all(stamp_s(m) == 0.0 for m in truth.messages)   # bad commands do not release the brakes
+    # bad commands do not release the brakes: the start state, repeated, and no step
+    spin(ros_graph, lambda: len(states.messages) >= 5, what='5 repeated start states')
+    assert all(stamp_s(m) == 0.0 for m in states.messages) and len(truth) == 0
     # a stream of valid commands, then silence: the watchdog must take the torque to zero
     sent = {'n': 0}
 
@@ -60,9 +62,9 @@ def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
             sent['n'] += 1
         return sent['n'] >= 100
     spin(ros_graph, stream, what='100 commands sent')
-    n_at_silence = len(truth.messages)
-    spin(ros_graph, lambda: len(truth.messages) >= n_at_silence + 200, what='200 more realtime steps')
-    applied = np.array([m.applied_effort for m in truth.messages])
+    n_at_silence = len(truth)
+    spin(ros_graph, lambda: len(truth) >= n_at_silence + 200, what='200 more realtime steps')
+    applied = truth.series()['applied_effort']
     assert np.all(np.isfinite(applied))
     assert np.any(applied[:, 0] == -0.25)                   # the valid commands were applied
     assert np.all(applied[-100:] == 0.0)                    # and then the watchdog zeroed the torque

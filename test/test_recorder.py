@@ -5,10 +5,11 @@ import numpy as np
 import pytest
 
 from delta_ident.bags import BagError, read_bag, require_topics
-from delta_msgs.msg import PlantGroundTruth
+from delta_description.chunks import TRUTH_LAYOUT
+from delta_ident.bags import chunk_series
 
 from conftest import TEST_NODES
-from rosutil import Inbox, spin_until
+from rosutil import spin_until, truth_inbox
 
 pytestmark = pytest.mark.ros
 
@@ -16,7 +17,7 @@ pytestmark = pytest.mark.ros
 @pytest.mark.parametrize('sig,storage', [(signal.SIGINT, 'mcap'), (signal.SIGTERM, 'sqlite3')])
 def test_recording_interrupted_by_a_signal_is_complete(ros_graph, tmp_path, sig, storage):
     bag = tmp_path / 'bag'
-    truth = Inbox(ros_graph, PlantGroundTruth, '/delta/ground_truth')
+    truth = truth_inbox(ros_graph)
     rec = ros_graph.start_module('recorder', 'delta_ident.recorder_node', '--ros-args', '-p', f'output:={bag}',
                                  '-p', f'storage:={storage}')
     ros_graph.wait_for_nodes('delta_recorder')
@@ -28,18 +29,16 @@ def test_recording_interrupted_by_a_signal_is_complete(ros_graph, tmp_path, sig,
                                       for t in ('/joint_states', '/delta/ground_truth', '/clock',
                                                 '/effort_controller/commands')),
                timeout=60, what='the recorder to receive from the plant')
-    n0 = len(truth.messages)
-    spin_until(ros_graph, lambda: len(truth.messages) >= n0 + 500, timeout=60, what='500 steps')
+    n0 = len(truth)
+    spin_until(ros_graph, lambda: len(truth) >= n0 + 500, timeout=60, what='500 steps')
     rec.popen.send_signal(sig)
     assert rec.popen.wait(timeout=20) == 0, rec.log_tail()
     data = read_bag(bag)
     require_topics(data, ['/joint_states', '/delta/ground_truth', '/effort_controller/commands', '/clock'])
-    gt = data['/delta/ground_truth']
-    assert gt.msgtype == 'delta_msgs/msg/PlantGroundTruth'
-    assert len(gt.messages) >= 400
-    stamps = gt.stamp
-    assert np.all(np.diff(stamps) > 0) and stamps[0] == 0.0      # from the first sample, in order
-    assert np.allclose(np.diff(stamps), 1e-3)                    # nothing lost in between
+    assert data['/delta/ground_truth'].msgtype == 'delta_msgs/msg/PlantGroundTruthChunk'
+    gt = chunk_series(data, '/delta/ground_truth', TRUTH_LAYOUT)
+    assert len(gt) >= 400
+    assert gt.t_ns[0] == 0 and gt.gaps() == 0                   # from the first sample, nothing lost in between
     assert 'wrote' in rec.log_tail()
 
 
@@ -70,7 +69,7 @@ def test_a_sigkilled_recording_is_recovered(ros_graph, tmp_path):
 
     from conftest import REPO
     bag = tmp_path / 'bag'
-    truth = Inbox(ros_graph, PlantGroundTruth, '/delta/ground_truth')
+    truth = truth_inbox(ros_graph)
     rec = ros_graph.start_module('recorder', 'delta_ident.recorder_node', '--ros-args', '-p', f'output:={bag}')
     ros_graph.wait_for_nodes('delta_recorder')
     ros_graph.start_module('plant', 'delta_sim.plant_node')
@@ -78,9 +77,9 @@ def test_a_sigkilled_recording_is_recovered(ros_graph, tmp_path):
     spin_until(ros_graph, lambda: all(f'first message on {t}' in rec.log_tail(100)
                                       for t in ('/joint_states', '/delta/ground_truth', '/effort_controller/commands')),
                timeout=60, what='the recorder to receive')
-    n0 = len(truth.messages)
+    n0 = len(truth)
     # well past the first checkpoint (1 s of the recorder's wall clock)
-    spin_until(ros_graph, lambda: len(truth.messages) >= n0 + 2500, timeout=60, what='2500 steps')
+    spin_until(ros_graph, lambda: len(truth) >= n0 + 2500, timeout=60, what='2500 steps')
     rec.popen.send_signal(signal.SIGKILL)
     rec.popen.wait(timeout=10)
     with pytest.raises(BagError, match='recover_bag.py'):
@@ -89,6 +88,6 @@ def test_a_sigkilled_recording_is_recovered(ros_graph, tmp_path):
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'recover_bag.py'), str(bag), str(out)],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 0, res.stderr
-    gt = read_bag(out)['/delta/ground_truth']
-    assert len(gt.messages) >= 500
-    assert gt.stamp[0] == 0.0 and np.allclose(np.diff(gt.stamp), 1e-3)      # a gap-free prefix of the run
+    gt = chunk_series(read_bag(out), '/delta/ground_truth', TRUTH_LAYOUT)
+    assert len(gt) >= 500
+    assert gt.t_ns[0] == 0 and gt.gaps() == 0                   # a gap-free prefix of the run

@@ -7,9 +7,9 @@ find_package(std_msgs REQUIRED)
 find_package(builtin_interfaces REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
-  "msg/TrackingReference.msg"
+  "msg/TrackingReferenceChunk.msg"
   "msg/ControllerState.msg"
-  "msg/PlantGroundTruth.msg"
+  "msg/PlantGroundTruthChunk.msg"
   DEPENDENCIES std_msgs builtin_interfaces
 )
 

@@ -9,10 +9,10 @@ from delta_bringup.node_main import run_node
 from delta_description.names import stack_qos
 from rclpy.node import Node
 
-from delta_msgs.msg import ControllerState, PlantGroundTruth, TrackingReference
+from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingReferenceChunk
 
-KINDS = {'reference': TrackingReference, 'controller_state': ControllerState,
-         'ground_truth': PlantGroundTruth}
+KINDS = {'reference': TrackingReferenceChunk, 'controller_state': ControllerState,
+         'ground_truth': PlantGroundTruthChunk}
 
 
 class Echo(Node):

@@ -21,9 +21,10 @@ import time
 import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
-from delta_description.names import (CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
+from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, decode, join
+from delta_description.names import (CHUNK_QOS_DEPTH, CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
                                      PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
-                                     QOS_DEPTH, header_stamp_ns, stack_qos)
+                                     QOS_DEPTH, stack_qos)
 from delta_description.trajectories import resolve_name
 
 from .processes import ProcessGroup, reserve_domain_id, use_middleware_defaults
@@ -66,7 +67,7 @@ def parse_args(argv=None) -> argparse.Namespace:
 
 
 class Collector:
-    """Follows the run: ground truth and reference, by stamp (ns).
+    """Follows the run: ground truth and reference chunks, by grid index k = stamp / period.
 
     The torque of sample k is the one the plant reports as applied in the step
     after it (ground truth k + 1): in lockstep exactly the controller's
@@ -74,83 +75,95 @@ class Collector:
     (the previous command when an answer was late, the watchdog's zero). So
     bringup needs no controller state, and the controller's ControllerState
     writer has no reader to wake in every period unless a recorder runs.
-    Subscriptions are raw (serialized bytes) so that following the run costs
-    little CPU; messages are decoded at the end, sorted meanwhile by the stamp
-    read from their bytes (``names.header_stamp_ns``). The plant's publication
-    times (the middleware's source timestamps, wall clock) give the run's
-    pace, however late this observer received the samples.
+    Both topics come in chunks of many samples (delta_description.chunks), so
+    following the run costs a few messages per second. The plant's publication
+    times of its chunks (the middleware's source timestamps, wall clock) give
+    the run's pace, however late this observer received them.
     """
 
     def __init__(self, node, period: float, duration: float):
-        from delta_msgs.msg import PlantGroundTruth, TrackingReference
-        self.types = {'truth': PlantGroundTruth, 'ref': TrackingReference}
+        from delta_msgs.msg import PlantGroundTruthChunk, TrackingReferenceChunk
         self.period_ns = int(round(period * 1e9))
         self.n = int(round(duration / period))       # samples 0..n-1 (truth to n: the last torque)
         self.needed = {'truth': self.n + 1, 'ref': self.n}
-        self.raw = {name: {} for name in self.types}
-        self._have = {name: 0 for name in self.types}     # distinct samples below needed[name]
-        self.truth_sent_ns = {}     # k -> source timestamp of the ground-truth sample (ns, wall clock)
-        qos = stack_qos()     # transient local: the run from its first sample, however late we joined
-        for name, topic in (('truth', GROUND_TRUTH), ('ref', REFERENCE)):
-            node.create_subscription(
-                self.types[name], topic,
-                lambda b, info, name=name: self._put(name, b, info), qos, raw=True)
+        self.layouts = {'truth': TRUTH_LAYOUT, 'ref': REFERENCE_LAYOUT}
+        self.parts = {name: [] for name in self.needed}
+        self._seen = {name: np.zeros(n, dtype=bool) for name, n in self.needed.items()}
+        self._have = {name: 0 for name in self.needed}     # distinct samples below needed[name]
+        self.truth_sent = []        # (k of the chunk's last sample, source timestamp in ns, wall clock)
+        self.rejected = 0
+        qos = stack_qos(depth=CHUNK_QOS_DEPTH)   # transient local: the run from its start, however late we joined
+        for name, topic, msg_type in (('truth', GROUND_TRUTH, PlantGroundTruthChunk),
+                                      ('ref', REFERENCE, TrackingReferenceChunk)):
+            node.create_subscription(msg_type, topic, lambda m, info, name=name: self._put(name, m, info), qos)
 
-    def _put(self, name: str, data: bytes, info) -> None:
-        k, rem = divmod(header_stamp_ns(data), self.period_ns)
-        if rem == 0 and 0 <= k <= self.n:
-            store = self.raw[name]
-            if k not in store and k < self.needed[name]:
-                self._have[name] += 1
-            store[k] = data
-            if name == 'truth':
-                self.truth_sent_ns[k] = info['source_timestamp']
+    def _put(self, name: str, msg, info) -> None:
+        try:
+            part = decode(msg, self.layouts[name])
+            k = part.grid_indices()
+        except ChunkError:
+            self.rejected += 1
+            return
+        if part.period_ns != self.period_ns:
+            self.rejected += 1
+            return
+        self.parts[name].append(part)
+        seen = self._seen[name]
+        inside = k[(k >= 0) & (k < seen.size)]
+        self._have[name] += int(np.count_nonzero(~seen[inside]))
+        seen[inside] = True
+        if name == 'truth':
+            self.truth_sent.append((int(k[-1]), info['source_timestamp']))
 
     def steps_per_second(self) -> float:
-        """Samples the plant published per second of wall clock (from its publication times)."""
-        if len(self.truth_sent_ns) < 2:
+        """Samples the plant produced per second of wall clock (from its chunks' publication times)."""
+        if len(self.truth_sent) < 2:
             return float('nan')
-        first, last = min(self.truth_sent_ns), max(self.truth_sent_ns)
-        span = (self.truth_sent_ns[last] - self.truth_sent_ns[first]) * 1e-9
-        return (last - first) / span if span > 0 else float('nan')
+        (k0, t0), (k1, t1) = min(self.truth_sent), max(self.truth_sent)
+        span = (t1 - t0) * 1e-9
+        return (k1 - k0) / span if span > 0 else float('nan')
 
     def count(self) -> int:
         """Ground-truth samples received so far (the run's progress)."""
-        return len(self.raw['truth'])
+        return self._have['truth']
 
     def done(self) -> bool:
         return all(self._have[name] == n for name, n in self.needed.items())     # O(1): polled often
 
     def missing(self) -> str:
         parts = []
-        for name, n in self.needed.items():
-            store = self.raw[name]
-            lost = [k for k in range(n) if k not in store]
-            if lost:
-                parts.append(f'{name}: {len(lost)} sample(s) missing, first at t = {lost[0] * self.period_ns * 1e-9:.3f} s')
+        for name, seen in self._seen.items():
+            lost = np.flatnonzero(~seen)
+            if lost.size:
+                parts.append(f'{name}: {lost.size} sample(s) missing, first at t = {lost[0] * self.period_ns * 1e-9:.3f} s')
         return '; '.join(parts)
 
     def progress(self) -> float:
         return min(1.0, self.count() / self.n)
 
     def metrics(self):
-        from rclpy.serialization import deserialize_message
-        get = lambda name, ks: [deserialize_message(self.raw[name][k], self.types[name]) for k in ks]
-        ks = [k for k in range(self.n) if k in self.raw['ref'] and k in self.raw['truth'] and k + 1 in self.raw['truth']]
-        if not ks:
+        if not all(self.parts.values()):
             raise RuntimeError('no complete samples were received')
-        tau = np.array([m.applied_effort for m in get('truth', [k + 1 for k in ks])])
-        return metrics_from_messages(get('truth', ks), get('ref', ks), tau), len(ks)
+        return metrics_from_series(join(self.parts['truth']), join(self.parts['ref']), self.n)
 
 
-def metrics_from_messages(truth, ref, tau):
-    """Eq. 32-35 from aligned lists of ground-truth and reference messages (rclpy or rosbags
-    message objects alike: only field names are used) and the torque of each sample (N, 3)."""
-    g = lambda msgs, field: np.array([np.asarray(getattr(m, field), dtype=float) for m in msgs])
-    return tracking_metrics(g(truth, 'joint_position'), g(truth, 'joint_velocity'),
-                            g(ref, 'joint_position'), g(ref, 'joint_velocity'),
-                            g(truth, 'ee_position'), g(truth, 'ee_velocity'),
-                            g(ref, 'ee_position'), g(ref, 'ee_velocity'), tau)
+def metrics_from_series(truth, ref, n: int | None = None):
+    """Eq. 32-35 from the ground truth and the reference (delta_description.chunks.Series), on
+    every grid index k < n (all when None) that has both and the ground truth k + 1, whose
+    applied torque is the torque of sample k. Returns (metrics, number of samples)."""
+    kt, kr = truth.grid_indices(), ref.grid_indices()
+    ks = np.intersect1d(kt, kr)
+    ks = ks[np.isin(ks + 1, kt)]
+    if n is not None:
+        ks = ks[ks < n]
+    if ks.size == 0:
+        raise RuntimeError('no complete samples were received')
+    it, ir, inext = np.searchsorted(kt, ks), np.searchsorted(kr, ks), np.searchsorted(kt, ks + 1)
+    T = lambda field, idx: truth[field][idx]
+    R = lambda field: ref[field][ir]
+    return tracking_metrics(T('joint_position', it), T('joint_velocity', it), R('joint_position'), R('joint_velocity'),
+                            T('ee_position', it), T('ee_velocity', it), R('ee_position'), R('ee_velocity'),
+                            T('applied_effort', inext)), int(ks.size)
 
 
 def node_commands(args, period: float) -> dict[str, list[str]]:
@@ -216,8 +229,8 @@ def run(args) -> int:
 
             wait_for_nodes(node, cmds, timeout=60.0, abort=abort_reason)
             # the observer drains its queues every OBSERVE_PERIOD_S instead of waking for each
-            # sample (two per control step): measured, that costs the lockstep loop ~15 % of its
-            # rate on two cores; the writers' deep history keeps the samples meanwhile
+            # message: on two cores every wake-up is taken from the lockstep loop; the writers'
+            # history keeps the chunks meanwhile
             with FastSpinner(node, max_take=QOS_DEPTH) as spinner:
                 deadline = time.monotonic() + args.timeout
                 last_report = last_progress = time.monotonic()

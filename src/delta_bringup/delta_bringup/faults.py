@@ -79,14 +79,17 @@ def fault_malformed_commands() -> FaultResult:
     from std_msgs.msg import Float64MultiArray
 
     from delta_description import load_robot
-    from delta_description.names import EFFORT_COMMANDS, GROUND_TRUTH, stack_qos
-    from delta_msgs.msg import PlantGroundTruth
+    from delta_description.chunks import TRUTH_LAYOUT, decode
+    from delta_description.names import CHUNK_QOS_DEPTH, EFFORT_COMMANDS, GROUND_TRUTH, stack_qos
+    from delta_msgs.msg import PlantGroundTruthChunk
 
     from .graph import wait_for_nodes, wait_for_topic
     limit = load_robot().effort_limit
     with graph('cmd') as (group, node, spin_until):
-        truth = []
-        node.create_subscription(PlantGroundTruth, GROUND_TRUTH, truth.append, stack_qos())
+        chunks = []
+        node.create_subscription(PlantGroundTruthChunk, GROUND_TRUTH, lambda m: chunks.append(decode(m, TRUTH_LAYOUT)),
+                                 stack_qos(depth=CHUNK_QOS_DEPTH))
+        steps = lambda: sum(len(c) for c in chunks)
         plant = _plant(group)
         wait_for_nodes(node, ['delta_plant'])
         pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
@@ -99,17 +102,17 @@ def fault_malformed_commands() -> FaultResult:
         for _ in range(10_000):                                        # burst
             pub.publish(Float64MultiArray(data=[-0.25, -0.25, -0.25]))
         burst = time.monotonic() - t0
-        spin_until(lambda: len(truth) >= 300, timeout=30)
-        applied = np.array([m.applied_effort for m in truth]) if truth else np.zeros((0, 3))
+        spin_until(lambda: steps() >= 300, timeout=30)
+        applied = np.concatenate([c['applied_effort'] for c in chunks]) if chunks else np.zeros((0, 3))
         finite = bool(np.all(np.isfinite(applied)))
         within = bool(np.all(np.abs(applied) <= limit + 1e-12))
         alive = plant.alive()
         log = plant.log_tail(400)
-    ok = alive and finite and within and len(truth) >= 300 and 'dropped command #1' in log
+    ok = alive and finite and within and steps() >= 300 and 'dropped command #1' in log
     return FaultResult('malformed commands to the plant (NaN, +-inf, wrong length, empty, huge) + 10,000 in '
                        f'{burst:.2f} s', 'dropped and counted; huge ones saturated; plant keeps running',
                        f'alive={alive}, applied finite={finite}, max abs(applied) <= {limit} N m: {within}, '
-                       f'{len(truth)} steps after', 'none (all bad ones dropped by design)', math.nan, ok)
+                       f'{steps()} steps after', 'none (all bad ones dropped by design)', math.nan, ok)
 
 
 def fault_malformed_states() -> FaultResult:
@@ -120,7 +123,8 @@ def fault_malformed_states() -> FaultResult:
     from delta_description import load_robot
     from delta_description.names import EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos
     from delta_description.trajectories import sample_grid
-    from delta_msgs.msg import TrackingReference
+    from delta_description.chunks import REFERENCE_LAYOUT, encode
+    from delta_msgs.msg import TrackingReferenceChunk
 
     from .graph import wait_for_nodes, wait_for_topic
     robot = load_robot()
@@ -131,15 +135,11 @@ def fault_malformed_states() -> FaultResult:
         ctrl = group.start_module('controller', 'delta_control.controller_node')
         wait_for_nodes(node, ['delta_controller'])
         pub_js = node.create_publisher(JointState, JOINT_STATES, stack_qos())
-        pub_ref = node.create_publisher(TrackingReference, REFERENCE, stack_qos())
+        pub_ref = node.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos())
         wait_for_topic(node, JOINT_STATES, publishers=1, subscribers=1)
         wait_for_topic(node, REFERENCE, publishers=1, subscribers=1)
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
-        for k in range(len(ref)):
-            m = TrackingReference()
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
-            m.joint_position, m.joint_velocity, m.joint_acceleration = ref.q[k], ref.qd[k], ref.qdd[k]
-            pub_ref.publish(m)
+        pub_ref.publish(encode(TrackingReferenceChunk(), 0, 1_000_000, ref.chunk_fields(), REFERENCE_LAYOUT))
 
         def state(k, pos, vel=(0.0, 0.0, 0.0)):
             js = JointState(name=list(robot.joint_names), position=list(pos), velocity=list(vel))
@@ -230,7 +230,8 @@ def fault_controller_inputs_stop() -> FaultResult:
     from delta_description import load_robot
     from delta_description.names import CONTROLLER_STATE, EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos
     from delta_description.trajectories import sample_grid
-    from delta_msgs.msg import ControllerState, TrackingReference
+    from delta_description.chunks import REFERENCE_LAYOUT, encode
+    from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 
     from .graph import wait_for_nodes, wait_for_topic
     robot = load_robot()
@@ -245,16 +246,13 @@ def fault_controller_inputs_stop() -> FaultResult:
                                   ['--ros-args', '-p', 'mode:=realtime'])
         wait_for_nodes(node, ['delta_controller'])
         pub_js = node.create_publisher(JointState, JOINT_STATES, stack_qos())
-        pub_ref = node.create_publisher(TrackingReference, REFERENCE, stack_qos())
+        pub_ref = node.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos())
         for topic in (JOINT_STATES, REFERENCE, EFFORT_COMMANDS, CONTROLLER_STATE):
             wait_for_topic(node, topic, publishers=1, subscribers=1)
         refs_until = 200                          # references exist for stamps 0..199 only
 
-        for k in range(refs_until):
-            m = TrackingReference()
-            m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
-            m.joint_position, m.joint_velocity, m.joint_acceleration = ref.q[k], ref.qd[k], ref.qdd[k]
-            pub_ref.publish(m)
+        pub_ref.publish(encode(TrackingReferenceChunk(), 0, 1_000_000, ref.chunk_fields(0, refs_until),
+                               REFERENCE_LAYOUT))
         zero_from = None
         for k in range(refs_until + 20):          # states go on 20 periods past the last reference
             js = JointState(name=list(robot.joint_names), position=list(ref.q[min(k, len(ref) - 1)]),
@@ -457,7 +455,9 @@ def fault_recorder_cannot_write() -> FaultResult:
     import os
     import shutil
 
-    from delta_ident.bags import BagError, read_bag, recover_bag
+    from delta_description.chunks import TRUTH_LAYOUT
+    from delta_description.names import GROUND_TRUTH
+    from delta_ident.bags import BagError, chunk_series, read_bag, recover_bag
     from delta_ident.recorder_node import EXIT_WRITE_FAILED
 
     from .graph import wait_for_nodes
@@ -472,8 +472,8 @@ def fault_recorder_cannot_write() -> FaultResult:
         full_code, full_log = full.popen.poll(), full.log_tail(30)
         try:
             recovered = recover_bag(tmp / 'full', tmp / 'full_recovered')
-            gt = read_bag(tmp / 'full_recovered')['/delta/ground_truth']
-            prefix_ok = len(gt.messages) > 0 and gt.stamp[0] == 0.0 and bool(np.allclose(np.diff(gt.stamp), 1e-3))
+            gt = chunk_series(read_bag(tmp / 'full_recovered'), GROUND_TRUTH, TRUTH_LAYOUT)
+            prefix_ok = gt.t_ns[0] == 0 and gt.gaps() == 0
             kept = f'{sum(recovered.values())} messages recovered, ground truth a gap-free prefix: {prefix_ok}'
         except (BagError, OSError, KeyError) as exc:
             prefix_ok, kept = False, f'recovery failed: {exc}'

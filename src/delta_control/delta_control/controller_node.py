@@ -1,7 +1,7 @@
 """ROS 2 node ``delta_controller``: PD / SMC / FOSMC computed-torque control.
 
 Subscribes to ``/joint_states`` (sensor_msgs/JointState) and ``/delta/reference``
-(delta_msgs/TrackingReference); publishes ``/effort_controller/commands``
+(delta_msgs/TrackingReferenceChunk, samples ahead of time); publishes ``/effort_controller/commands``
 (std_msgs/Float64MultiArray, N m) and ``/delta/controller_state``
 (delta_msgs/ControllerState).
 
@@ -15,10 +15,12 @@ the fractional memory is shared by all laws); gains ``pd.kp``, ``pd.kd``,
 paper), ``model_file``, ``gains_file``, ``fractional_operator``. A refused
 value leaves the old one in force and says why.
 
-Tick: take the state, match the reference by stamp (lockstep: exactly that
-stamp, waiting for it if it has not arrived; realtime: the newest one not
-after the state), compute, saturate, publish. It never raises and never
-publishes NaN: NaN/inf or wrong-length samples are dropped and counted;
+Tick: take the state, match the reference by its control-grid index
+k = stamp / period (lockstep: exactly that sample, waiting for it if it has
+not arrived; realtime: the newest one not after the state), compute,
+saturate, publish. It never raises and never publishes NaN: NaN/inf or
+wrong-length states, malformed reference chunks and non-finite reference
+samples are dropped and counted;
 a stale reference (older than ``stale_periods`` periods) gives zero effort and
 a warning; in realtime, joint states that stop for ``state_timeout_periods``
 periods give one zero command and a warning (short gaps are the plant
@@ -42,11 +44,13 @@ from delta_bringup.node_main import run_node
 from delta_description import load_robot
 from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS,
                                      JOINT_STATES, REFERENCE, stack_qos)
-from delta_msgs.msg import ControllerState, TrackingReference
+from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
+from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 
 from .core import BadSample, ControllerCore, check_vector, zero_output
 from .laws import GainError
 from .models import make_model
+from .references import ReferenceStore
 
 # ROS parameter name -> (law, keyword of the law's constructor)
 GAIN_PARAMETERS = {
@@ -59,10 +63,6 @@ GAIN_PARAMETERS = {
 }
 GAIN_UNITS = {'kp': '1/s^2 (pd) or 1/s', 'kd': '1/s', 'lam': '1/s', 'ks': 'N m s/rad', 'eta': 'N m',
               'switching': 'sign | sat | tanh', 'boundary': 'rad/s', 'alpha': 'fractional order in (0, 1)'}
-
-
-def stamp_ns(stamp) -> int:
-    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
 
 
 def load_gains_file(path: str) -> dict:
@@ -120,7 +120,8 @@ class ControllerNode(Node):
         self.state_timeout_periods = int(self.get_parameter('state_timeout_periods').value)
         self.zeroed_for_stale_state = False
 
-        self.references: dict[int, TrackingReference] = {}   # by stamp, in arrival (= time) order
+        self.period_ns = int(round(self.period * 1e9))
+        self.references = ReferenceStore(self.period_ns)
         self.pending_state = None             # lockstep: the state waiting for its reference
         self.last_answered = -1               # stamp (ns) of the last state answered
         self.last_state_wall = None
@@ -129,7 +130,6 @@ class ControllerNode(Node):
 
         self._st = ControllerState()
         self._st.header.frame_id = self.robot.base_frame
-        self._no_stamp = self._st.reference_stamp     # zero: no reference was used
         self.pub_cmd = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
         self.pub_state = self.create_publisher(ControllerState, CONTROLLER_STATE, stack_qos())
         # realtime: only the newest state is worth an answer; after this process was descheduled a
@@ -139,7 +139,7 @@ class ControllerNode(Node):
             state_qos.depth = 1
         self.create_subscription(JointState, JOINT_STATES, self._on_state, state_qos)
         # the reference stream is taken from its start, also when this node started late
-        self.create_subscription(TrackingReference, REFERENCE, self._on_reference, stack_qos())
+        self.create_subscription(TrackingReferenceChunk, REFERENCE, self._on_reference, stack_qos())
         if self.mode == 'realtime':
             self.create_timer(self.period, self._watch_state)
         self.get_logger().info(f'{mode} controller up: {self.core.controller_type}, model {model.name}')
@@ -210,6 +210,9 @@ class ControllerNode(Node):
         except BadSample as exc:
             self._drop_state(str(exc))
             return
+        if self.mode == 'lockstep' and t % self.period_ns:
+            self._drop_state(f'state stamp {t} ns is not on the {self.period_ns} ns control grid')
+            return
         if t <= self.last_answered:
             self._drop_state(f'state stamp {t} ns not newer than the last answered {self.last_answered} ns')
             return
@@ -220,18 +223,19 @@ class ControllerNode(Node):
         self.pending_state = (t, q, qd)
         self._serve()
 
-    def _on_reference(self, msg: TrackingReference) -> None:
+    def _on_reference(self, msg: TrackingReferenceChunk) -> None:
+        after = self.last_answered // self.period_ns if self.last_answered >= 0 else -1
         try:
-            for field in ('joint_position', 'joint_velocity', 'joint_acceleration'):
-                check_vector(getattr(msg, field), f'reference {field}')
-        except BadSample as exc:
+            bad = self.references.add(decode(msg, REFERENCE_LAYOUT), after=after)
+        except ChunkError as exc:
             self.dropped_reference += 1
-            self.get_logger().warn(f'dropped reference #{self.dropped_reference}: {exc}', throttle_duration_sec=1.0)
+            self.get_logger().warn(f'dropped reference chunk (#{self.dropped_reference} dropped): {exc}',
+                                   throttle_duration_sec=1.0)
             return
-        t = stamp_ns(msg.header.stamp)
-        if t <= self.last_answered:
-            return                           # too late to be used: harmless
-        self.references[t] = msg
+        if bad:
+            self.dropped_reference += bad
+            self.get_logger().warn(f'dropped {bad} non-finite reference sample(s) ({self.dropped_reference} dropped '
+                                   'so far)', throttle_duration_sec=1.0)
         self._serve()
 
     def _drop_state(self, why: str) -> None:
@@ -239,25 +243,24 @@ class ControllerNode(Node):
         self.get_logger().warn(f'dropped state #{self.dropped_state}: {why}', throttle_duration_sec=1.0)
 
     # -- the tick -------------------------------------------------------------------------
-    def _pick_reference(self, t: int):
-        """(reference or None, stale?) for a state at t ns."""
+    def _pick_reference(self, k: int):
+        """(k_ref, q, qd, qdd) or None, and stale?, for the state of grid index k."""
         if self.mode == 'lockstep':
-            ref = self.references.get(t)
+            ref = self.references.exact(k)
             if ref is not None:
-                return ref, False
-            newer = any(s > t for s in self.references)
-            return None, newer              # a later one exists: this one is lost, act as stale
-        older = [s for s in self.references if s <= t]
-        if not older:
+                return (k, *ref), False
+            return None, self.references.has_after(k)    # a later one exists: this one is lost, act as stale
+        ref = self.references.newest_at_or_before(k)
+        if ref is None:
             return None, bool(self.references)
-        s = max(older)
-        return self.references[s], (t - s) > self.stale_periods * self.period * 1e9
+        return ref, (k - ref[0]) > self.stale_periods
 
     def _serve(self) -> None:
         if self.pending_state is None:
             return
         t, q, qd = self.pending_state
-        ref, stale = self._pick_reference(t)
+        k = t // self.period_ns
+        ref, stale = self._pick_reference(k)
         if ref is None and not stale:
             if self.mode == 'lockstep':
                 return                       # wait for the reference of this stamp
@@ -266,25 +269,20 @@ class ControllerNode(Node):
         self.last_answered = t
         # forget what no later state can use: everything older than this state, except (realtime)
         # the reference just used, which stays current for the next states until stale_periods
-        keep_from = t if self.mode == 'lockstep' or ref is None else stamp_ns(ref.header.stamp)
-        while self.references:
-            oldest = next(iter(self.references))
-            if oldest >= keep_from:
-                break
-            del self.references[oldest]
+        self.references.forget_before(k if self.mode == 'lockstep' or ref is None else ref[0])
         if stale:
             self.get_logger().warn(f'no current reference for t = {t * 1e-9:.3f} s: zero effort',
                                    throttle_duration_sec=1.0)
             self._publish(t, zero_output(), None)
             return
         try:
-            out = self.core.compute(q, qd, ref.joint_position, ref.joint_velocity, ref.joint_acceleration)
+            out = self.core.compute(q, qd, ref[1], ref[2], ref[3])
         except BadSample as exc:
             self._drop_state(str(exc))
             out = zero_output()
-        self._publish(t, out, ref)
+        self._publish(t, out, ref[0])
 
-    def _publish(self, t: int, out, ref) -> None:
+    def _publish(self, t: int, out, k_ref) -> None:
         cmd = Float64MultiArray()
         cmd.data = out.tau.tolist()
         self.pub_cmd.publish(cmd)
@@ -295,7 +293,9 @@ class ControllerNode(Node):
         st.error, st.error_rate = out.e, out.edot
         st.sliding_surface, st.fractional_term = out.s, out.frac
         st.effort, st.saturated = out.tau, out.saturated.tolist()
-        st.reference_stamp = ref.header.stamp if ref is not None else self._no_stamp
+        # zero: no reference was used
+        st.reference_stamp.sec, st.reference_stamp.nanosec = \
+            divmod(k_ref * self.period_ns, 1_000_000_000) if k_ref is not None else (0, 0)
         st.dropped_state, st.dropped_reference = self.dropped_state, self.dropped_reference
         self.pub_state.publish(st)
 

@@ -1,16 +1,18 @@
 """ROS 2 node ``delta_trajectory``: streams a reference on ``/delta/reference``.
 
-Each delta_msgs/TrackingReference is stamped with the (sim) time it is for.
+Each delta_msgs/TrackingReferenceChunk holds ``chunk`` consecutive samples,
+stamped with the (sim) time of its first sample (why chunks: the .msg file).
 The node follows ``/clock`` and publishes ahead of it (``lookahead`` s), so
 that it is never on the critical path of the lockstep loop: the controller
-matches reference and state by stamp. Samples lie on the control grid
-t_k = k * period, up to ``duration``. Parameters are read-only; an unknown
-trajectory is refused listing the valid ones.
+matches reference and state by their grid index. Samples lie on the control
+grid t_k = k * period, k = 0 .. duration / period. Parameters are read-only;
+an unknown trajectory is refused listing the valid ones.
 """
 from __future__ import annotations
 
 import sys
 
+import numpy as np
 import rclpy  # noqa: F401 - ROS node module
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
@@ -18,13 +20,10 @@ from rosgraph_msgs.msg import Clock
 
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
-from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE, stack_qos
+from delta_description.names import CHUNK_QOS_DEPTH, CLOCK, REFERENCE, TRAJECTORY_NODE, stack_qos
 from delta_description.trajectories import DEFAULT_DURATION, resolve_name, sample, trajectory_names
-from delta_msgs.msg import TrackingReference
-
-from .controller_node import stamp_ns
-
-BATCH = 200   # samples computed per batch (the kinematics is vectorized)
+from delta_description.chunks import REFERENCE_LAYOUT, encode, stamp_ns
+from delta_msgs.msg import TrackingReferenceChunk
 
 
 class TrajectoryNode(Node):
@@ -35,18 +34,20 @@ class TrajectoryNode(Node):
         self.declare_parameter('duration', DEFAULT_DURATION, ro('s'))
         self.declare_parameter('period', 1e-3, ro('sample spacing, s (the control period)'))
         self.declare_parameter('lookahead', 0.2, ro('how far ahead of /clock to publish, s'))
+        self.declare_parameter('chunk', 50, ro('samples per message'))
         self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
         self.name_ = resolve_name(self.get_parameter('trajectory').value)
         self.duration = float(self.get_parameter('duration').value)
         self.period = float(self.get_parameter('period').value)
         self.lookahead = float(self.get_parameter('lookahead').value)
-        if not (self.duration > 0 and self.period > 0 and self.lookahead >= self.period):
-            raise ValueError('need duration > 0, period > 0 and lookahead >= period')
+        self.chunk = int(self.get_parameter('chunk').value)
+        if not (self.duration > 0 and self.period > 0 and self.lookahead >= self.period and self.chunk >= 1):
+            raise ValueError('need duration > 0, period > 0, lookahead >= period and chunk >= 1')
         self.robot = load_robot(self.get_parameter('robot_file').value or None)
         self.period_ns = int(round(self.period * 1e9))
         self.last_index = int(round(self.duration / self.period))
         self.next_index = 0
-        self.pub = self.create_publisher(TrackingReference, REFERENCE, stack_qos())
+        self.pub = self.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos(depth=CHUNK_QOS_DEPTH))
         # only the newest clock matters (depth 1): a backlog of 1 kHz clock messages on a busy
         # machine would make this node fall behind the time it must stay ahead of
         self.create_subscription(Clock, CLOCK, self._on_clock, 1)
@@ -63,25 +64,21 @@ class TrajectoryNode(Node):
         self._publish_until(stamp_ns(msg.clock))
 
     def _publish_until(self, now: int) -> None:
-        # top up in batches: once less than half the lookahead is left, publish up to the full
-        # lookahead (the kinematics of one batch costs about as much as that of one sample)
+        # top up once less than half the lookahead is left, up to the full lookahead, in whole
+        # chunks (the kinematics is vectorized: a chunk costs about as much as one sample)
         ahead = int(self.lookahead * 1e9) // self.period_ns
         if self.next_index > now // self.period_ns + ahead // 2:
             return
         horizon = min(self.last_index, now // self.period_ns + ahead)
         while self.next_index <= horizon:
-            stop = min(horizon, self.next_index + BATCH - 1)
-            ks = range(self.next_index, stop + 1)
-            ref = sample(self.robot, self.name_, [k * self.period for k in ks])
-            for j, k in enumerate(ks):
-                m = TrackingReference()
-                m.header.stamp.sec, m.header.stamp.nanosec = divmod(k * self.period_ns, 1_000_000_000)
-                m.header.frame_id = self.robot.base_frame
-                m.trajectory_name = self.name_
-                m.joint_position, m.joint_velocity = ref.q[j].tolist(), ref.qd[j].tolist()
-                m.joint_acceleration = ref.qdd[j].tolist()
-                m.ee_position, m.ee_velocity, m.ee_acceleration = ref.p[j].tolist(), ref.pd[j].tolist(), ref.pdd[j].tolist()
-                self.pub.publish(m)
+            stop = min(self.last_index, self.next_index + self.chunk - 1)
+            ks = np.arange(self.next_index, stop + 1)
+            ref = sample(self.robot, self.name_, ks * self.period)
+            msg = TrackingReferenceChunk()
+            msg.header.frame_id = self.robot.base_frame
+            msg.trajectory_name = self.name_
+            self.pub.publish(encode(msg, int(ks[0]) * self.period_ns, self.period_ns, ref.chunk_fields(),
+                                    REFERENCE_LAYOUT))
             self.next_index = stop + 1
 
 

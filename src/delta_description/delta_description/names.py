@@ -7,9 +7,9 @@ recorder, bringup and the tests all agree on them.
 # Topics (absolute; remap in a namespace with the usual ROS arguments)
 JOINT_STATES = '/joint_states'                      # sensor_msgs/JointState, plant -> controller
 EFFORT_COMMANDS = '/effort_controller/commands'     # std_msgs/Float64MultiArray, controller -> plant
-REFERENCE = '/delta/reference'                      # delta_msgs/TrackingReference
+REFERENCE = '/delta/reference'                      # delta_msgs/TrackingReferenceChunk (chunks.py)
 CONTROLLER_STATE = '/delta/controller_state'        # delta_msgs/ControllerState
-GROUND_TRUTH = '/delta/ground_truth'                # delta_msgs/PlantGroundTruth
+GROUND_TRUTH = '/delta/ground_truth'                # delta_msgs/PlantGroundTruthChunk (chunks.py)
 CLOCK = '/clock'                                    # rosgraph_msgs/Clock
 
 # Node names
@@ -22,9 +22,9 @@ RECORDER_NODE = 'delta_recorder'
 TOPIC_TYPES = {
     JOINT_STATES: 'sensor_msgs/msg/JointState',
     EFFORT_COMMANDS: 'std_msgs/msg/Float64MultiArray',
-    REFERENCE: 'delta_msgs/msg/TrackingReference',
+    REFERENCE: 'delta_msgs/msg/TrackingReferenceChunk',
     CONTROLLER_STATE: 'delta_msgs/msg/ControllerState',
-    GROUND_TRUTH: 'delta_msgs/msg/PlantGroundTruth',
+    GROUND_TRUTH: 'delta_msgs/msg/PlantGroundTruthChunk',
     CLOCK: 'rosgraph_msgs/msg/Clock',
 }
 
@@ -35,6 +35,9 @@ SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
 # slower observer (bringup, the recorder) loses nothing while the lockstep loop runs
 # at full speed: the writers keep this many samples for it.
 QOS_DEPTH = 10000
+# The same for the chunked topics (reference, ground truth), in messages: 1,000 chunks of
+# 20-50 samples are 20-50 s of the run, and the history stops growing after that long
+CHUNK_QOS_DEPTH = 1000
 
 
 def header_stamp_ns(cdr: bytes) -> int:
@@ -45,13 +48,13 @@ def header_stamp_ns(cdr: bytes) -> int:
             + int.from_bytes(cdr[8:12], 'little'))
 
 
-def stack_qos(latched: bool = True):
-    """The QoS of the stack's topics: reliable, keep-last QOS_DEPTH and, for publishers
+def stack_qos(latched: bool = True, depth: int = QOS_DEPTH):
+    """The QoS of the stack's topics: reliable, keep-last ``depth`` and, for publishers
     (``latched``), transient-local, so that an observer that joins late (bringup, the
     recorder, ``ros2 topic echo --qos-durability transient_local``) still receives the
     run from its first sample. Subscribers that must not see old samples (the
     controller's state input) pass ``latched=False``. (Imports rclpy when called.)
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(depth=QOS_DEPTH, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)

@@ -102,6 +102,12 @@ class Reference:
     def __len__(self) -> int:
         return self.t.shape[0]
 
+    def chunk_fields(self, start: int = 0, stop: int | None = None) -> dict:
+        """Samples start..stop-1 under the field names of a reference chunk (chunks.REFERENCE_LAYOUT)."""
+        sl = slice(start, stop)
+        return {'joint_position': self.q[sl], 'joint_velocity': self.qd[sl], 'joint_acceleration': self.qdd[sl],
+                'ee_position': self.p[sl], 'ee_velocity': self.pd[sl], 'ee_acceleration': self.pdd[sl]}
+
 
 def sample(robot: DeltaRobot, name: str | int, t) -> Reference:
     """Task- and joint-space reference of trajectory ``name`` at times t (s)."""

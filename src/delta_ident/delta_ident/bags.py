@@ -122,6 +122,21 @@ def read_bag(path, topics=None) -> dict[str, TopicData]:
     return out
 
 
+def chunk_series(data: dict, topic: str, layout: dict, period_ns: int | None = None):
+    """The samples of a chunked topic of ``read_bag``'s result as one Series (delta_description.chunks);
+    BagError when the topic is absent, a chunk is malformed or (``period_ns``) the period differs."""
+    from delta_description.chunks import ChunkError, decode, join
+    if topic not in data or not data[topic].messages:
+        raise BagError(f'the bag has no messages on {topic}')
+    try:
+        out = join([decode(m, layout) for m in data[topic].messages])
+    except ChunkError as exc:
+        raise BagError(f'{topic}: {exc}') from None
+    if period_ns is not None and out.period_ns != period_ns:
+        raise BagError(f'{topic}: samples every {out.period_ns} ns, not every {period_ns} ns')
+    return out
+
+
 def require_topics(data: dict[str, TopicData], needed, path='bag') -> None:
     missing = [t for t in needed if t not in data or not data[t].messages]
     if missing:

@@ -4,7 +4,9 @@ Publishes ``/joint_states`` (sensor_msgs/JointState: names from the robot file;
 position and velocity as the controller's sensors see them; effort = the
 torque actually applied in the step that led to this state), ``/clock``
 (rosgraph_msgs/Clock, sim time) and ``/delta/ground_truth``
-(delta_msgs/PlantGroundTruth). Subscribes to ``/effort_controller/commands``
+(delta_msgs/PlantGroundTruthChunk: ``truth_chunk`` consecutive states per
+message, and what is pending once the loop has been idle for ``TRUTH_FLUSH_S``).
+Subscribes to ``/effort_controller/commands``
 (std_msgs/Float64MultiArray, 3 torques in N m: the ros2_control
 forward-command convention).
 
@@ -49,16 +51,18 @@ from std_msgs.msg import Float64MultiArray
 
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
-from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE,
-                                     SCENARIOS, header_stamp_ns, stack_qos)
+from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
+from delta_description.names import (CHUNK_QOS_DEPTH, CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH,
+                                     JOINT_STATES, PLANT_NODE, SCENARIOS, header_stamp_ns, stack_qos)
 from delta_description.trajectories import resolve_name, sample
-from delta_msgs.msg import ControllerState, PlantGroundTruth
+from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
 from .plant import DeltaPlant, PlantDiverged
 from .scenarios import Sensor, scenario as make_scenario
 
 EXIT_DIVERGED = 3
 LOOP_CHECK_EVERY = 10   # steps between loop-closure checks (each costs ~50 us)
+TRUTH_FLUSH_S = 0.02    # lockstep: publish a partial ground-truth chunk once the loop is idle this long (wall, s)
 
 
 class PlantNode(Node):
@@ -74,6 +78,7 @@ class PlantNode(Node):
         self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
         self.declare_parameter('clock_every', 10, ro('publish /clock every this many steps (10: 100 Hz at 1 kHz); '
                                                      'stamps, not /clock, pace the control loop'))
+        self.declare_parameter('truth_chunk', 20, ro('ground-truth samples per message (20: 50 Hz at 1 kHz)'))
         self.declare_parameter('limit_effort', True, ro('saturate commands at the robot file\'s effort limit'))
         self.declare_parameter('max_loop_error', 1e-3, ro('stop as diverged above this loop-closure error, m'))
         self.declare_parameter('watchdog_periods', 3, ParameterDescriptor(
@@ -131,12 +136,13 @@ class PlantNode(Node):
 
         self._js = JointState()
         self._js.name = list(self.robot.joint_names)
-        self._gt = PlantGroundTruth()
-        self._gt.header.frame_id = self.robot.base_frame
-        self._gt.payload_mass = float(self.plant.config.payload)
+        truth_chunk = int(self.get_parameter('truth_chunk').value)
+        if truth_chunk < 1:
+            raise ValueError(f'truth_chunk must be >= 1, got {truth_chunk}')
+        self._truth = ChunkBuilder(TRUTH_LAYOUT, truth_chunk, self.period_ns)
         self.pub_state = self.create_publisher(JointState, JOINT_STATES, stack_qos())
         self.pub_clock = self.create_publisher(Clock, CLOCK, stack_qos(latched=False))
-        self.pub_truth = self.create_publisher(PlantGroundTruth, GROUND_TRUTH, stack_qos())
+        self.pub_truth = self.create_publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(depth=CHUNK_QOS_DEPTH))
         self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos(latched=False))
         if self._measure:
             self.create_subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen,
@@ -195,8 +201,8 @@ class PlantNode(Node):
         self._publish_state()
 
     def _publish_state(self) -> None:
-        # one JointState and one PlantGroundTruth object, refilled each period (publish copies
-        # them): constructing two messages per period cost more than the rest of this method
+        # one JointState object, refilled each period (publish copies it): constructing a
+        # message per period cost more than the rest of this method
         plant = self.plant
         t_ns = plant.steps * self.period_ns
         sec, nanosec = divmod(t_ns, 1_000_000_000)
@@ -210,21 +216,26 @@ class PlantNode(Node):
             self._last_stamp = t_ns
         if plant.steps % self.clock_every == 0:
             self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
-        # the ground truth is built while the controller computes its answer
-        gt = self._gt
+        # the ground truth is gathered while the controller computes its answer
         p, pd, _ = plant.platform_state()
-        gt.header.stamp.sec, gt.header.stamp.nanosec = sec, nanosec
-        gt.joint_position, gt.joint_velocity = plant.q.tolist(), plant.qd.tolist()
-        gt.ee_position, gt.ee_velocity = p.tolist(), pd.tolist()
-        gt.disturbance_torque, gt.applied_effort = plant.disturbance.tolist(), plant.applied.tolist()
-        gt.loop_closure_error = float(self.loop_error)
-        self.pub_truth.publish(gt)
+        self._truth.add(t_ns, plant.q, plant.qd, p, pd, plant.disturbance, plant.applied, self.loop_error)
+        if self._truth.full:
+            self._publish_truth()
         self._last_state = js
         self.waiting_since = time.monotonic()
+
+    def _publish_truth(self) -> None:
+        start_ns, fields = self._truth.take()
+        msg = PlantGroundTruthChunk()
+        msg.header.frame_id = self.robot.base_frame
+        msg.payload_mass = float(self.plant.config.payload)
+        self.pub_truth.publish(encode(msg, start_ns, self.period_ns, fields, TRUTH_LAYOUT))
 
     def _lockstep_housekeeping(self) -> None:
         if self.failed:
             return
+        if self._truth.n and self.waiting_since is not None and time.monotonic() - self.waiting_since > TRUTH_FLUSH_S:
+            self._publish_truth()       # the loop is idle (the run is over or a node is slow): show what we have
         if not self.started:
             # start when someone listens to the state and someone commands
             if self.count_subscribers(JOINT_STATES) and self.count_publishers(EFFORT_COMMANDS):
@@ -293,6 +304,8 @@ class PlantNode(Node):
                 'latency_max_s': self.latency_max}
 
     def close(self) -> None:
+        if self._truth.n:
+            self._publish_truth()
         path = self.get_parameter('stats_file').value
         if self.mode == 'realtime' and path:
             import json
