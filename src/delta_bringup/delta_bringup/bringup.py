@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import pathlib
 import signal
 import sys
@@ -27,7 +28,9 @@ from delta_description.names import (CHUNK_QOS_DEPTH, CONTROLLER_NODE, CONTROLLE
                                      QOS_DEPTH, stack_qos)
 from delta_description.trajectories import resolve_name
 
-from .processes import ProcessGroup, reserve_domain_id, use_middleware_defaults
+from .processes import ProcessGroup, cpu_plan, reserve_domain_id, use_middleware_defaults
+
+LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control loop (cpu_plan)
 
 TRAJECTORY_CHOICES = ('1', '2', '3')
 EXIT_NODE_FAILED = 3
@@ -53,6 +56,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--gains-file', default='', help='YAML gains for the controller')
     ap.add_argument('--log-dir', help='where the nodes write their logs (default: a temporary folder)')
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
+    ap.add_argument('--cpus', default='loop', choices=('loop', 'none'),
+                    help='loop: plant and controller share one CPU, the other processes use the rest '
+                         '(faster on a small machine, see docs/network.md); none: no pinning')
     ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
     ap.add_argument('--stall-timeout', type=float, default=20.0,
                     help='give up when no sample arrived for this many s of wall time')
@@ -201,6 +207,10 @@ def run(args) -> int:
         stop['signal'] = signum
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
 
+    plan = cpu_plan(args.cpus)
+    own_cpus = os.sched_getaffinity(0)
+    if plan.others:
+        os.sched_setaffinity(0, plan.others)       # bringup itself (and its middleware threads) too
     with reserve_domain_id(args.domain_id) as domain:
         group = ProcessGroup(domain, log_dir, localhost_only=not args.network)
         context = rclpy.Context()
@@ -213,7 +223,7 @@ def run(args) -> int:
             collector = Collector(node, period, args.duration)
             cmds = node_commands(args, period)
             for name, argv in cmds.items():
-                group.start(name, argv)
+                group.start(name, argv, cpus=plan.loop if name in LOOP_NODES else plan.others)
             print(f'bringup: {", ".join(cmds)} on ROS_DOMAIN_ID={domain} '
                   f'({"network" if args.network else "localhost only"}), logs in {log_dir}', file=sys.stderr)
 
@@ -281,6 +291,7 @@ def run(args) -> int:
             exits = group.stop_all(timeout=5.0)
             for s, h in old_handlers.items():
                 signal.signal(s, h)
+            os.sched_setaffinity(0, own_cpus)
         if metrics is not None:
             title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, '
                      f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')

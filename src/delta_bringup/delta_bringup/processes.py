@@ -96,6 +96,32 @@ def ros_environment(domain_id: int, localhost_only: bool = True) -> dict[str, st
     return env
 
 
+@dataclasses.dataclass(frozen=True)
+class CpuPlan:
+    """Where the stack's processes run: the control loop's processes (plant, controller) on
+    ``loop``, everything else (trajectory, recorder, bringup) on ``others``. None: no pinning."""
+    loop: frozenset | None
+    others: frozenset | None
+
+
+def cpu_plan(mode: str, allowed=None) -> CpuPlan:
+    """The CPU placement for ``mode`` 'loop' (default of bringup) or 'none'.
+
+    Why: the lockstep loop (and the realtime state -> command path) is a strict
+    alternation plant -> controller -> plant. On two CPUs the scheduler spreads the
+    two across CPUs, so every hop wakes a thread on the other (virtual) CPU and the
+    processes migrate with cold caches; on one CPU a hop is a plain context switch.
+    Measured by ``scripts/cpu_report.py``. 'loop' puts plant and controller on the
+    last allowed CPU and the rest on the others (with one CPU allowed: no pinning).
+    """
+    if mode not in ('loop', 'none'):
+        raise ValueError(f"cpu placement must be 'loop' or 'none', got {mode!r}")
+    cpus = sorted(os.sched_getaffinity(0) if allowed is None else allowed)
+    if mode == 'none' or len(cpus) < 2:
+        return CpuPlan(None, None)
+    return CpuPlan(frozenset(cpus[-1:]), frozenset(cpus[:-1]))
+
+
 @dataclasses.dataclass
 class ChildProcess:
     """One started node: its name, process and log file."""
@@ -129,17 +155,24 @@ class ProcessGroup:
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.children: list[ChildProcess] = []
 
-    def start(self, name: str, argv: Sequence[str], extra_env: dict[str, str] | None = None) -> ChildProcess:
-        """Start ``argv`` (a list; the first item may be ``sys.executable``) as node ``name``."""
+    def start(self, name: str, argv: Sequence[str], extra_env: dict[str, str] | None = None,
+              cpus=None) -> ChildProcess:
+        """Start ``argv`` (a list; the first item may be ``sys.executable``) as node ``name``,
+        on the CPUs ``cpus`` (a set of CPU numbers; None: wherever the scheduler likes)."""
         env = dict(self.env)
         if extra_env:
             env.update(extra_env)
         log_path = self.log_dir / f'{name}.log'
         log = open(log_path, 'wb')
+
+        def before_exec():        # in the child; the affinity survives the exec and covers its threads
+            _die_with_parent()
+            if cpus:
+                os.sched_setaffinity(0, cpus)
         try:
             popen = subprocess.Popen(list(argv), stdout=log, stderr=subprocess.STDOUT, env=env,
                                      stdin=subprocess.DEVNULL, start_new_session=True,
-                                     preexec_fn=_die_with_parent if sys.platform.startswith('linux') else None)
+                                     preexec_fn=before_exec if sys.platform.startswith('linux') else None)
         finally:
             log.close()
         child = ChildProcess(name, popen, log_path)

@@ -29,6 +29,7 @@ one command per state stamp (duplicates and out-of-order states are dropped).
 """
 from __future__ import annotations
 
+import array
 import sys
 import time
 
@@ -122,12 +123,14 @@ class ControllerNode(Node):
 
         self.period_ns = int(round(self.period * 1e9))
         self.references = ReferenceStore(self.period_ns)
+        self.had_reference = False            # realtime: no command before the first reference
         self.pending_state = None             # lockstep: the state waiting for its reference
         self.last_answered = -1               # stamp (ns) of the last state answered
         self.last_state_wall = None
         self.dropped_state = 0
         self.dropped_reference = 0
 
+        self._cmd = Float64MultiArray()
         self._st = ControllerState()
         self._st.header.frame_id = self.robot.base_frame
         self.pub_cmd = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
@@ -232,6 +235,7 @@ class ControllerNode(Node):
             self.get_logger().warn(f'dropped reference chunk (#{self.dropped_reference} dropped): {exc}',
                                    throttle_duration_sec=1.0)
             return
+        self.had_reference = True
         if bad:
             self.dropped_reference += bad
             self.get_logger().warn(f'dropped {bad} non-finite reference sample(s) ({self.dropped_reference} dropped '
@@ -264,6 +268,12 @@ class ControllerNode(Node):
         if ref is None and not stale:
             if self.mode == 'lockstep':
                 return                       # wait for the reference of this stamp
+            if not self.had_reference:
+                # realtime, before the first reference: no command at all, so that the plant keeps
+                # its brakes on (it starts with the first command) instead of falling under zero torque
+                self.pending_state = None
+                self.get_logger().info('waiting for the first reference: no command yet', once=True)
+                return
             stale = True
         self.pending_state = None
         self.last_answered = t
@@ -283,8 +293,8 @@ class ControllerNode(Node):
         self._publish(t, out, ref[0])
 
     def _publish(self, t: int, out, k_ref) -> None:
-        cmd = Float64MultiArray()
-        cmd.data = out.tau.tolist()
+        cmd = self._cmd                   # one object refilled each tick (publish copies it)
+        cmd.data = array.array('d', out.tau.tobytes())
         self.pub_cmd.publish(cmd)
         st = self._st                     # one object refilled each tick (publish copies it)
         st.header.stamp.sec, st.header.stamp.nanosec = divmod(t, 1_000_000_000)

@@ -33,7 +33,7 @@ class TrajectoryNode(Node):
         self.declare_parameter('trajectory', 'spiral1', ro(f'one of {", ".join(trajectory_names())} (or 1, 2, 3)'))
         self.declare_parameter('duration', DEFAULT_DURATION, ro('s'))
         self.declare_parameter('period', 1e-3, ro('sample spacing, s (the control period)'))
-        self.declare_parameter('lookahead', 0.2, ro('how far ahead of /clock to publish, s'))
+        self.declare_parameter('lookahead', 1.0, ro('how far ahead of /clock to publish, s'))
         self.declare_parameter('chunk', 50, ro('samples per message'))
         self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
         self.name_ = resolve_name(self.get_parameter('trajectory').value)

@@ -304,7 +304,7 @@ class PlantNode(Node):
                 'latency_max_s': self.latency_max}
 
     def close(self) -> None:
-        if self._truth.n:
+        if self._truth.n and self.context.ok():     # after Ctrl-C the context is gone: nothing can be sent
             self._publish_truth()
         path = self.get_parameter('stats_file').value
         if self.mode == 'realtime' and path:
