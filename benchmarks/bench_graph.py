@@ -1,4 +1,5 @@
-"""The ROS graph: lockstep control steps per second of wall clock (bringup, 5 s of sim time)."""
+"""The ROS graph: lockstep control steps per second of wall clock (bringup, 5 s of sim time),
+with the default CPU placement (plant and controller on one CPU) and without pinning."""
 import json
 import pathlib
 import subprocess
@@ -8,13 +9,19 @@ import tempfile
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
-def run():
+def rate(*extra) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / 'm.json'
         res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'bringup.py'), '--duration', '5',
-                              '--metrics-json', str(out)], capture_output=True, text=True, timeout=300)
+                              '--metrics-json', str(out), *extra], capture_output=True, text=True, timeout=300)
         if res.returncode != 0:
             raise RuntimeError(f'bringup failed:\n{res.stderr[-2000:]}')
-        rate = json.loads(out.read_text())['steps_per_second']
-    return [dict(name='lockstep through the ROS graph (fosmc, spiral1)', value=rate, unit='steps/s',
-                 target='>= 1500 steps/s', ok=rate >= 1500)]
+        return json.loads(out.read_text())['steps_per_second']
+
+
+def run():
+    loop, spread = rate(), rate('--cpus', 'none')
+    return [dict(name='lockstep through the ROS graph (fosmc, spiral1)', value=loop, unit='steps/s',
+                 target='>= 1500 steps/s', ok=loop >= 1500),
+            dict(name='  the same with --cpus none (no pinning)', value=spread, unit='steps/s', ok=None),
+            dict(name='  ratio: loop on one CPU / no pinning', value=loop / spread, unit='x', ok=None)]

@@ -111,7 +111,7 @@ def cpu_plan(mode: str, allowed=None) -> CpuPlan:
     alternation plant -> controller -> plant. On two CPUs the scheduler spreads the
     two across CPUs, so every hop wakes a thread on the other (virtual) CPU and the
     processes migrate with cold caches; on one CPU a hop is a plain context switch.
-    Measured by ``scripts/cpu_report.py``. 'loop' puts plant and controller on the
+    Measured by ``benchmarks/bench_graph.py`` (make bench). 'loop' puts plant and controller on the
     last allowed CPU and the rest on the others (with one CPU allowed: no pinning).
     """
     if mode not in ('loop', 'none'):

@@ -43,8 +43,8 @@ from std_msgs.msg import Float64MultiArray
 
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
-from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS,
-                                     JOINT_STATES, REFERENCE, stack_qos)
+from delta_description.names import (CHUNK_QOS_DEPTH, CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES,
+                                     EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos)
 from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 
@@ -52,6 +52,8 @@ from .core import BadSample, ControllerCore, check_vector, zero_output
 from .laws import GainError
 from .models import make_model
 from .references import ReferenceStore
+
+WATCH_EVERY_PERIODS = 10     # realtime: how often the joint-state timeout is checked (periods)
 
 # ROS parameter name -> (law, keyword of the law's constructor)
 GAIN_PARAMETERS = {
@@ -142,9 +144,11 @@ class ControllerNode(Node):
             state_qos.depth = 1
         self.create_subscription(JointState, JOINT_STATES, self._on_state, state_qos)
         # the reference stream is taken from its start, also when this node started late
-        self.create_subscription(TrackingReferenceChunk, REFERENCE, self._on_reference, stack_qos())
+        self.create_subscription(TrackingReferenceChunk, REFERENCE, self._on_reference,
+                                 stack_qos(depth=CHUNK_QOS_DEPTH))
         if self.mode == 'realtime':
-            self.create_timer(self.period, self._watch_state)
+            # a 100-period outage is seen within a tenth of it: no need for a wake-up every period
+            self.create_timer(self.period * WATCH_EVERY_PERIODS, self._watch_state)
         self.get_logger().info(f'{mode} controller up: {self.core.controller_type}, model {model.name}')
 
     # -- parameters --------------------------------------------------------------

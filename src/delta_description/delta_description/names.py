@@ -38,6 +38,12 @@ QOS_DEPTH = 10000
 # The same for the chunked topics (reference, ground truth), in messages: 1,000 chunks of
 # 20-50 samples are 20-50 s of the run, and the history stops growing after that long
 CHUNK_QOS_DEPTH = 1000
+CHUNKED_TOPICS = (REFERENCE, GROUND_TRUTH)
+
+
+def qos_depth(topic: str) -> int:
+    """The history depth of one of the stack's topics (QOS_DEPTH, or CHUNK_QOS_DEPTH for chunks)."""
+    return CHUNK_QOS_DEPTH if topic in CHUNKED_TOPICS else QOS_DEPTH
 
 
 def header_stamp_ns(cdr: bytes) -> int:
