@@ -26,3 +26,14 @@ def test_a_child_runs_on_the_cpus_it_was_given(tmp_path):
     assert child.popen.wait(timeout=30) == 0
     assert child.log_path.read_text().strip() == f'[{cpu}]'
     group.stop_all()
+
+
+def test_cpu_latency_qos_writes_zero_and_says_when_it_cannot(tmp_path):
+    from delta_bringup.processes import cpu_latency_qos
+    target = tmp_path / 'cpu_dma_latency'
+    target.write_bytes(b'')
+    with cpu_latency_qos(str(target)) as what:
+        assert 'held at 0 us' in what
+    assert target.read_bytes() == (0).to_bytes(4, sys.byteorder, signed=True)
+    with cpu_latency_qos(str(tmp_path / 'missing')) as what:
+        assert 'unchanged' in what and 'No such file' in what

@@ -11,6 +11,7 @@ exits non-zero naming any node that failed, with the tail of its log.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import pathlib
@@ -28,7 +29,7 @@ from delta_description.names import (CHUNK_QOS_DEPTH, CONTROLLER_NODE, CONTROLLE
                                      QOS_DEPTH, stack_qos)
 from delta_description.trajectories import resolve_name
 
-from .processes import ProcessGroup, cpu_plan, reserve_domain_id, use_middleware_defaults
+from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id, use_middleware_defaults
 
 LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control loop (cpu_plan)
 
@@ -59,6 +60,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--cpus', default='loop', choices=('loop', 'none'),
                     help='loop: plant and controller share one CPU, the other processes use the rest '
                          '(faster on a small machine, see docs/network.md); none: no pinning')
+    ap.add_argument('--no-cpu-latency-qos', action='store_true',
+                    help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/network.md)')
     ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
     ap.add_argument('--stall-timeout', type=float, default=20.0,
                     help='give up when no sample arrived for this many s of wall time')
@@ -211,7 +214,10 @@ def run(args) -> int:
     own_cpus = os.sched_getaffinity(0)
     if plan.others:
         os.sched_setaffinity(0, plan.others)       # bringup itself (and its middleware threads) too
-    with reserve_domain_id(args.domain_id) as domain:
+    with contextlib.ExitStack() as held:
+        if args.realtime and not args.no_cpu_latency_qos:
+            print(f'bringup: {held.enter_context(cpu_latency_qos())}', file=sys.stderr)
+        domain = held.enter_context(reserve_domain_id(args.domain_id))
         group = ProcessGroup(domain, log_dir, localhost_only=not args.network)
         context = rclpy.Context()
         use_middleware_defaults()

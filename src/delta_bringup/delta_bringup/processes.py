@@ -122,6 +122,28 @@ def cpu_plan(mode: str, allowed=None) -> CpuPlan:
     return CpuPlan(frozenset(cpus[-1:]), frozenset(cpus[:-1]))
 
 
+CPU_DMA_LATENCY = '/dev/cpu_dma_latency'
+
+
+@contextlib.contextmanager
+def cpu_latency_qos(path: str = CPU_DMA_LATENCY) -> Iterator[str]:
+    """Ask the kernel (PM QoS) to keep CPU wake-up latency at 0 us while the block runs, as
+    cyclictest does: idle CPUs then poll instead of entering sleep states, so a woken thread
+    runs at once. Released when the file closes (also if this process dies). Yields what
+    happened, for a log line; without permission (it needs root or a udev rule) it changes nothing.
+    """
+    try:
+        fd = os.open(path, os.O_WRONLY)
+    except OSError as exc:
+        yield f'CPU idle states unchanged ({path}: {exc.strerror})'
+        return
+    try:
+        os.write(fd, (0).to_bytes(4, sys.byteorder, signed=True))
+        yield f'CPU wake-up latency held at 0 us ({path})'
+    finally:
+        os.close(fd)
+
+
 @dataclasses.dataclass
 class ChildProcess:
     """One started node: its name, process and log file."""
