@@ -23,7 +23,7 @@ wrong-length states, malformed reference chunks and non-finite reference
 samples are dropped and counted;
 a stale reference (older than ``stale_periods`` periods) gives zero effort and
 a warning; in realtime, joint states that stop for ``state_timeout_periods``
-periods give one zero command and a warning (short gaps are the plant
+periods (checked every WATCH_EVERY_PERIODS periods) give one zero command and a warning (short gaps are the plant
 watchdog's business). In lockstep it answers exactly
 one command per state stamp (duplicates and out-of-order states are dropped).
 """

@@ -18,6 +18,7 @@ bool[3] saturated             # true where the law asked for more than the effor
 
 # Stamp of the reference sample that was used (equal to header.stamp in lockstep).
 builtin_interfaces/Time reference_stamp
-# Input samples dropped since start (NaN/inf, wrong length, stale): state and reference.
+# Inputs dropped since start. States: NaN/inf, wrong length, stale or duplicated stamps.
+# Reference: each non-finite sample of a chunk, and each malformed chunk (counted once).
 uint32 dropped_state
 uint32 dropped_reference
