@@ -29,9 +29,9 @@ def value(v):
 
 
 class ControllerRig:
-    def __init__(self, ros_graph):
+    def __init__(self, ros_graph, *args):
         self.g = ros_graph
-        ros_graph.start_module('controller', 'delta_control.controller_node')
+        ros_graph.start_module('controller', 'delta_control.controller_node', *args)
         ros_graph.wait_for_nodes('delta_controller')
         node = ros_graph.node
         self.commands = Inbox(ros_graph, Float64MultiArray, '/effort_controller/commands')
@@ -173,3 +173,28 @@ def test_bad_reference_chunks_are_dropped_and_counted(ros_graph):
     spin_until(ros_graph, lambda: len(rig.states.messages) == 35, what='35 controller states')
     assert st[-1].dropped_reference == 1 + 1 + 1          # the bad sample, the malformed chunk, the wrong period
     assert st[3].reference_stamp.nanosec == 3_000_000 and st[4].reference_stamp.nanosec == 0
+
+
+def test_realtime_controller_sends_nothing_before_its_first_reference(ros_graph):
+    """So that the realtime plant keeps its brakes on (it starts with the first command)."""
+    rig = ControllerRig(ros_graph, '--ros-args', '-p', 'mode:=realtime')
+    for k in range(5):
+        rig.send_state(k, *states_for(k))
+    spin_until(ros_graph, lambda: 'waiting for the first reference' in ros_graph.group.children[0].log_tail(50),
+               what='the controller to note the missing reference')
+    rig.send_reference(0, 50)
+    sent = {'k': 5}
+
+    def next_state_until_answered():      # the reference and a state travel on different topics:
+        if rig.commands.messages and rig.states.messages:    # keep sending until one is answered
+            return True
+        if sent['k'] < 50:
+            rig.send_state(sent['k'], *states_for(sent['k']))
+            sent['k'] += 1
+        return False
+    spin_until(ros_graph, next_state_until_answered, what='the first command')
+    # none of the five states before the reference was answered; the first answer is a real torque
+    first = rig.states.messages[0]
+    assert first.header.stamp.nanosec >= 5_000_000
+    assert first.reference_stamp.nanosec == first.header.stamp.nanosec
+    assert np.any(np.array(rig.commands.messages[0].data) != 0.0)
