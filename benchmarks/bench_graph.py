@@ -1,20 +1,18 @@
 """The ROS graph: lockstep control steps per second of wall clock (bringup, 5 s of sim time),
-with the default CPU placement (plant and controller on one CPU) and without pinning; the
-median of RUNS runs each (on a shared VM a run now and then lands in a slow spell).
+with the default CPU placement (plant and controller on one CPU) and without pinning.
+
+RUNS runs each, median, slowest and fastest: on the shared VM this project is developed on,
+single runs fall into one of two modes (docs/performance.md, "What is left").
 """
 import json
-import statistics
 import pathlib
+import statistics
 import subprocess
 import sys
 import tempfile
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-RUNS = 3
-
-
-def rate(*extra) -> float:
-    return statistics.median(one(*extra) for _ in range(RUNS))
+RUNS = 5
 
 
 def one(*extra) -> float:
@@ -28,8 +26,14 @@ def one(*extra) -> float:
 
 
 def run():
-    loop, spread = rate(), rate('--cpus', 'none')
-    return [dict(name=f'lockstep through the ROS graph (fosmc, spiral1), median of {RUNS}', value=loop, unit='steps/s',
-                 target='>= 1500 steps/s', ok=loop >= 1500),
-            dict(name='  the same with --cpus none (no pinning)', value=spread, unit='steps/s', ok=None),
-            dict(name='  ratio: loop on one CPU / no pinning', value=loop / spread, unit='x', ok=None)]
+    loop = [one() for _ in range(RUNS)]
+    spread = [one('--cpus', 'none') for _ in range(RUNS)]
+    median = statistics.median(loop)
+    return [dict(name=f'lockstep through the ROS graph (fosmc, spiral1), median of {RUNS}', value=median,
+                 unit='steps/s', target='>= 1500 steps/s', ok=median >= 1500),
+            dict(name='  slowest / fastest of those runs', value=min(loop), unit='steps/s',
+                 target=f'fastest {max(loop):.0f} steps/s', ok=None),
+            dict(name=f'  the same with --cpus none (no pinning), median of {RUNS}', value=statistics.median(spread),
+                 unit='steps/s', target=f'{min(spread):.0f}-{max(spread):.0f} steps/s', ok=None),
+            dict(name='  ratio of the medians: loop on one CPU / no pinning', value=median / statistics.median(spread),
+                 unit='x', ok=None)]
