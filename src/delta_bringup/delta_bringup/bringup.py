@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
-from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, decode, join
+from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
 from delta_description.names import (CHUNK_QOS_DEPTH, CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
                                      PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
                                      QOS_DEPTH, stack_qos)
@@ -85,7 +85,8 @@ class Collector:
     bringup needs no controller state, and the controller's ControllerState
     writer has no reader to wake in every period unless a recorder runs.
     Both topics come in chunks of many samples (delta_description.chunks), so
-    following the run costs a few messages per second. The plant's publication
+    following the run costs a few messages per second; the fields the metrics
+    use are copied into arrays indexed by k as they arrive (METRIC_FIELDS). The plant's publication
     times of its chunks (the middleware's source timestamps, wall clock) give
     the run's pace, however late this observer received them.
     """
@@ -96,7 +97,8 @@ class Collector:
         self.n = int(round(duration / period))       # samples 0..n-1 (truth to n: the last torque)
         self.needed = {'truth': self.n + 1, 'ref': self.n}
         self.layouts = {'truth': TRUTH_LAYOUT, 'ref': REFERENCE_LAYOUT}
-        self.parts = {name: [] for name in self.needed}
+        # what the metrics use, by grid index, filled as chunks arrive (memory: 27 floats a sample)
+        self.fields = {name: {f: np.zeros((n, 3)) for f in METRIC_FIELDS[name]} for name, n in self.needed.items()}
         self._seen = {name: np.zeros(n, dtype=bool) for name, n in self.needed.items()}
         self._have = {name: 0 for name in self.needed}     # distinct samples below needed[name]
         self.truth_sent = []        # (k of the chunk's last sample, source timestamp in ns, wall clock)
@@ -116,11 +118,13 @@ class Collector:
         if part.period_ns != self.period_ns:
             self.rejected += 1
             return
-        self.parts[name].append(part)
         seen = self._seen[name]
-        inside = k[(k >= 0) & (k < seen.size)]
-        self._have[name] += int(np.count_nonzero(~seen[inside]))
-        seen[inside] = True
+        inside = (k >= 0) & (k < seen.size)
+        ks = k[inside]
+        for field, store in self.fields[name].items():
+            store[ks] = part[field][inside]
+        self._have[name] += int(np.count_nonzero(~seen[ks]))
+        seen[ks] = True
         if name == 'truth':
             self.truth_sent.append((int(k[-1]), info['source_timestamp']))
 
@@ -151,9 +155,19 @@ class Collector:
         return min(1.0, self.count() / self.n)
 
     def metrics(self):
-        if not all(self.parts.values()):
+        def series(name):
+            seen = self._seen[name]
+            pick = (lambda a: a) if seen.all() else (lambda a: a[seen])     # no copy in the usual case
+            return Series(np.flatnonzero(seen) * self.period_ns, self.period_ns,
+                          {f: pick(a) for f, a in self.fields[name].items()})
+        if not (self._have['truth'] and self._have['ref']):
             raise RuntimeError('no complete samples were received')
-        return metrics_from_series(join(self.parts['truth']), join(self.parts['ref']), self.n)
+        return metrics_from_series(series('truth'), series('ref'), self.n)
+
+
+# the fields of each stream that the metrics read (metrics_from_series)
+METRIC_FIELDS = {'truth': ('joint_position', 'joint_velocity', 'ee_position', 'ee_velocity', 'applied_effort'),
+                 'ref': ('joint_position', 'joint_velocity', 'ee_position', 'ee_velocity')}
 
 
 def metrics_from_series(truth, ref, n: int | None = None):
