@@ -16,7 +16,7 @@ import sys
 
 import numpy as np
 
-from delta_bringup.bringup import metrics_from_series
+from delta_bringup.bringup import aligned, metrics_from_series
 from delta_control.metrics import format_table
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, stamp_ns
 from delta_description.names import CONTROLLER_STATE, GROUND_TRUTH, REFERENCE
@@ -68,12 +68,10 @@ def main(argv=None) -> int:
         import matplotlib.pyplot as plt
         out = pathlib.Path(args.figures)
         out.mkdir(parents=True, exist_ok=True)
-        ks = np.intersect1d(truth.grid_indices(), ref.grid_indices())
-        ks = ks[ks < n]
-        at = lambda s, field: s[field][np.searchsorted(s.grid_indices(), ks)]
+        ks, it, ir, _ = aligned(truth, ref, n)
         t = ks * args.period
         fig, axes = plt.subplots(1, 3, figsize=(14, 4))
-        axes[0].plot(t, 1e3 * (at(truth, 'ee_position')[:, 0] - at(ref, 'ee_position')[:, 0]))
+        axes[0].plot(t, 1e3 * (truth['ee_position'][it, 0] - ref['ee_position'][ir, 0]))
         axes[0].set_ylabel('x error (mm)')
         axes[1].plot(t_ctrl, [x.error[0] for x in ctrl]), axes[1].set_ylabel('joint 1 error (rad)')
         axes[2].plot(truth.t, truth['applied_effort'][:, 0]), axes[2].set_ylabel('joint 1 torque applied (N m)')

@@ -20,10 +20,10 @@ class ChunkInbox:
 
     def __init__(self, ros_graph, msg_type, topic, layout):
         from delta_description.chunks import decode
-        from delta_description.names import CHUNK_QOS_DEPTH, stack_qos
+        from delta_description.names import stack_qos
         self.parts = []
         ros_graph.node.create_subscription(msg_type, topic, lambda m: self.parts.append(decode(m, layout)),
-                                           stack_qos(depth=CHUNK_QOS_DEPTH))
+                                           stack_qos(topic=topic))
 
     def __len__(self) -> int:
         return sum(len(p) for p in self.parts)

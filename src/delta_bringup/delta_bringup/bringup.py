@@ -24,7 +24,7 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import (CHUNK_QOS_DEPTH, CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
+from delta_description.names import (CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
                                      PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
                                      QOS_DEPTH, stack_qos)
 from delta_description.trajectories import resolve_name
@@ -59,9 +59,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
     ap.add_argument('--cpus', default='loop', choices=('loop', 'none'),
                     help='loop: plant and controller share one CPU, the other processes use the rest '
-                         '(faster on a small machine, see docs/network.md); none: no pinning')
+                         '(faster on a small machine, see docs/performance.md); none: no pinning')
     ap.add_argument('--no-cpu-latency-qos', action='store_true',
-                    help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/network.md)')
+                    help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/performance.md)')
     ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
     ap.add_argument('--stall-timeout', type=float, default=20.0,
                     help='give up when no sample arrived for this many s of wall time')
@@ -86,9 +86,10 @@ class Collector:
     writer has no reader to wake in every period unless a recorder runs.
     Both topics come in chunks of many samples (delta_description.chunks), so
     following the run costs a few messages per second; the fields the metrics
-    use are copied into arrays indexed by k as they arrive (METRIC_FIELDS). The plant's publication
-    times of its chunks (the middleware's source timestamps, wall clock) give
-    the run's pace, however late this observer received them.
+    use are copied into arrays indexed by k as they arrive (METRIC_FIELDS).
+    The plant's publication times of its chunks (the middleware's source
+    timestamps, wall clock) give the run's pace, however late this observer
+    received them.
     """
 
     def __init__(self, node, period: float, duration: float):
@@ -103,20 +104,20 @@ class Collector:
         self._have = {name: 0 for name in self.needed}     # distinct samples below needed[name]
         self.truth_sent = []        # (k of the chunk's last sample, source timestamp in ns, wall clock)
         self.rejected = 0
-        qos = stack_qos(depth=CHUNK_QOS_DEPTH)   # transient local: the run from its start, however late we joined
         for name, topic, msg_type in (('truth', GROUND_TRUTH, PlantGroundTruthChunk),
                                       ('ref', REFERENCE, TrackingReferenceChunk)):
-            node.create_subscription(msg_type, topic, lambda m, info, name=name: self._put(name, m, info), qos)
+            # transient local: the run from its start, however late we joined
+            node.create_subscription(msg_type, topic, lambda m, info, name=name: self._put(name, m, info),
+                                     stack_qos(topic=topic))
 
     def _put(self, name: str, msg, info) -> None:
         try:
             part = decode(msg, self.layouts[name])
             k = part.grid_indices()
         except ChunkError:
-            self.rejected += 1
-            return
-        if part.period_ns != self.period_ns:
-            self.rejected += 1
+            part = None
+        if part is None or part.period_ns != self.period_ns:
+            self.rejected += 1          # reported by missing()
             return
         seen = self._seen[name]
         inside = (k >= 0) & (k < seen.size)
@@ -149,6 +150,8 @@ class Collector:
             lost = np.flatnonzero(~seen)
             if lost.size:
                 parts.append(f'{name}: {lost.size} sample(s) missing, first at t = {lost[0] * self.period_ns * 1e-9:.3f} s')
+        if self.rejected:
+            parts.append(f'{self.rejected} malformed chunk(s) or chunk(s) of another period ignored')
         return '; '.join(parts)
 
     def progress(self) -> float:
@@ -170,22 +173,28 @@ METRIC_FIELDS = {'truth': ('joint_position', 'joint_velocity', 'ee_position', 'e
                  'ref': ('joint_position', 'joint_velocity', 'ee_position', 'ee_velocity')}
 
 
-def metrics_from_series(truth, ref, n: int | None = None):
-    """Eq. 32-35 from the ground truth and the reference (delta_description.chunks.Series), on
-    every grid index k < n (all when None) that has both and the ground truth k + 1, whose
-    applied torque is the torque of sample k. Returns (metrics, number of samples)."""
+def aligned(truth, ref, n: int | None = None):
+    """The samples the metrics use: every grid index k < n (all when None) that has ground truth,
+    reference and the ground truth k + 1 (whose applied torque is the torque of sample k).
+    Returns (ks, rows of truth, rows of ref, rows of truth k + 1)."""
     kt, kr = truth.grid_indices(), ref.grid_indices()
     ks = np.intersect1d(kt, kr)
     ks = ks[np.isin(ks + 1, kt)]
     if n is not None:
         ks = ks[ks < n]
+    return ks, np.searchsorted(kt, ks), np.searchsorted(kr, ks), np.searchsorted(kt, ks + 1)
+
+
+def metrics_from_series(truth, ref, n: int | None = None):
+    """Eq. 32-35 from the ground truth and the reference (delta_description.chunks.Series) on
+    the samples of :func:`aligned`. Returns (metrics, number of samples)."""
+    ks, it, ir, inext = aligned(truth, ref, n)
     if ks.size == 0:
         raise RuntimeError('no complete samples were received')
-    it, ir, inext = np.searchsorted(kt, ks), np.searchsorted(kr, ks), np.searchsorted(kt, ks + 1)
-    T = lambda field, idx: truth[field][idx]
+    T = lambda field, idx=it: truth[field][idx]
     R = lambda field: ref[field][ir]
-    return tracking_metrics(T('joint_position', it), T('joint_velocity', it), R('joint_position'), R('joint_velocity'),
-                            T('ee_position', it), T('ee_velocity', it), R('ee_position'), R('ee_velocity'),
+    return tracking_metrics(T('joint_position'), T('joint_velocity'), R('joint_position'), R('joint_velocity'),
+                            T('ee_position'), T('ee_velocity'), R('ee_position'), R('ee_velocity'),
                             T('applied_effort', inext)), int(ks.size)
 
 

@@ -80,7 +80,7 @@ def fault_malformed_commands() -> FaultResult:
 
     from delta_description import load_robot
     from delta_description.chunks import TRUTH_LAYOUT, decode
-    from delta_description.names import CHUNK_QOS_DEPTH, EFFORT_COMMANDS, GROUND_TRUTH, stack_qos
+    from delta_description.names import EFFORT_COMMANDS, GROUND_TRUTH, stack_qos
     from delta_msgs.msg import PlantGroundTruthChunk
 
     from .graph import wait_for_nodes, wait_for_topic
@@ -88,7 +88,7 @@ def fault_malformed_commands() -> FaultResult:
     with graph('cmd') as (group, node, spin_until):
         chunks = []
         node.create_subscription(PlantGroundTruthChunk, GROUND_TRUTH, lambda m: chunks.append(decode(m, TRUTH_LAYOUT)),
-                                 stack_qos(depth=CHUNK_QOS_DEPTH))
+                                 stack_qos(topic=GROUND_TRUTH))
         steps = lambda: sum(len(c) for c in chunks)
         plant = _plant(group)
         wait_for_nodes(node, ['delta_plant'])

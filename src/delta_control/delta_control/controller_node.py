@@ -1,7 +1,8 @@
 """ROS 2 node ``delta_controller``: PD / SMC / FOSMC computed-torque control.
 
 Subscribes to ``/joint_states`` (sensor_msgs/JointState) and ``/delta/reference``
-(delta_msgs/TrackingReferenceChunk, samples ahead of time); publishes ``/effort_controller/commands``
+(delta_msgs/TrackingReferenceChunk, samples ahead of time); publishes
+``/effort_controller/commands``
 (std_msgs/Float64MultiArray, N m) and ``/delta/controller_state``
 (delta_msgs/ControllerState).
 
@@ -22,10 +23,11 @@ saturate, publish. It never raises and never publishes NaN: NaN/inf or
 wrong-length states, malformed reference chunks and non-finite reference
 samples are dropped and counted;
 a stale reference (older than ``stale_periods`` periods) gives zero effort and
-a warning; in realtime, joint states that stop for ``state_timeout_periods``
-periods (checked every WATCH_EVERY_PERIODS periods) give one zero command and a warning (short gaps are the plant
-watchdog's business). In lockstep it answers exactly
-one command per state stamp (duplicates and out-of-order states are dropped).
+a warning; in realtime, no command goes out before the first reference, and
+joint states that stop for ``state_timeout_periods`` periods (checked every
+WATCH_EVERY_PERIODS periods) give one zero command and a warning (short gaps
+are the plant watchdog's business). In lockstep it answers exactly one
+command per state stamp (duplicates and out-of-order states are dropped).
 """
 from __future__ import annotations
 
@@ -43,7 +45,7 @@ from std_msgs.msg import Float64MultiArray
 
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
-from delta_description.names import (CHUNK_QOS_DEPTH, CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES,
+from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES,
                                      EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos)
 from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk
@@ -145,7 +147,7 @@ class ControllerNode(Node):
         self.create_subscription(JointState, JOINT_STATES, self._on_state, state_qos)
         # the reference stream is taken from its start, also when this node started late
         self.create_subscription(TrackingReferenceChunk, REFERENCE, self._on_reference,
-                                 stack_qos(depth=CHUNK_QOS_DEPTH))
+                                 stack_qos(topic=REFERENCE))
         if self.mode == 'realtime':
             # a 100-period outage is seen within a tenth of it: no need for a wake-up every period
             self.create_timer(self.period * WATCH_EVERY_PERIODS, self._watch_state)

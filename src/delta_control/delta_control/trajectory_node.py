@@ -20,7 +20,7 @@ from rosgraph_msgs.msg import Clock
 
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
-from delta_description.names import CHUNK_QOS_DEPTH, CLOCK, REFERENCE, TRAJECTORY_NODE, stack_qos
+from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE, stack_qos
 from delta_description.trajectories import DEFAULT_DURATION, resolve_name, sample, trajectory_names
 from delta_description.chunks import REFERENCE_LAYOUT, encode, stamp_ns
 from delta_msgs.msg import TrackingReferenceChunk
@@ -47,7 +47,7 @@ class TrajectoryNode(Node):
         self.period_ns = int(round(self.period * 1e9))
         self.last_index = int(round(self.duration / self.period))
         self.next_index = 0
-        self.pub = self.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos(depth=CHUNK_QOS_DEPTH))
+        self.pub = self.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos(topic=REFERENCE))
         # only the newest clock matters (depth 1): a backlog of 1 kHz clock messages on a busy
         # machine would make this node fall behind the time it must stay ahead of
         self.create_subscription(Clock, CLOCK, self._on_clock, 1)

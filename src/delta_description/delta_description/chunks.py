@@ -96,8 +96,7 @@ def decode(msg, layout: dict) -> Series:
         raise ChunkError(f'chunk period must be > 0, got {period_ns} ns')
     fields, n = {}, None
     for name, width in layout.items():
-        flat = np.frombuffer(getattr(msg, name), dtype=float) if isinstance(getattr(msg, name), array.array) \
-            else np.asarray(getattr(msg, name), dtype=float)
+        flat = np.asarray(getattr(msg, name), dtype=float)    # rclpy: array.array (no copy); rosbags: ndarray
         if flat.size % width:
             raise ChunkError(f'chunk field {name}: {flat.size} values is not a whole number of {width}-value rows')
         rows = flat.size // width
@@ -159,8 +158,7 @@ class ChunkBuilder:
     def take(self) -> tuple[int, dict]:
         """(start_ns, fields) of the samples so far, and start a new chunk."""
         rows = self._rows[:self.n]
-        fields = {name: rows[:, where] if width > 1 else rows[:, where.start]
+        fields = {name: (rows[:, where] if width > 1 else rows[:, where.start]).copy()
                   for (name, width), where in zip(self.layout.items(), self._slices)}
-        start, self.n = self.start_ns, 0
-        fields = {name: values.copy() for name, values in fields.items()}
-        return start, fields
+        self.n = 0
+        return self.start_ns, fields

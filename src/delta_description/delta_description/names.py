@@ -54,13 +54,13 @@ def header_stamp_ns(cdr: bytes) -> int:
             + int.from_bytes(cdr[8:12], 'little'))
 
 
-def stack_qos(latched: bool = True, depth: int = QOS_DEPTH):
-    """The QoS of the stack's topics: reliable, keep-last ``depth`` and, for publishers
+def stack_qos(latched: bool = True, topic: str | None = None):
+    """The QoS of the stack's topics: reliable, keep-last ``qos_depth(topic)`` and, for publishers
     (``latched``), transient-local, so that an observer that joins late (bringup, the
     recorder, ``ros2 topic echo --qos-durability transient_local``) still receives the
     run from its first sample. Subscribers that must not see old samples (the
     controller's state input) pass ``latched=False``. (Imports rclpy when called.)
     """
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(depth=depth, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
+    return QoSProfile(depth=qos_depth(topic), history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)

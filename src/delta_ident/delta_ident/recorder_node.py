@@ -27,7 +27,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from delta_bringup.node_main import run_node
-from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES, qos_depth, stack_qos
+from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES, stack_qos
 
 from .bags import BagWriter
 
@@ -59,7 +59,7 @@ class RecorderNode(Node):
             self.writer.add_topic(topic, msgtype)
             self.create_subscription(_ros_type(msgtype), topic,
                                      lambda data, info, t=topic: self._write(t, data, info['source_timestamp']),
-                                     stack_qos(latched=topic != CLOCK, depth=qos_depth(topic)), raw=True)   # /clock is volatile
+                                     stack_qos(latched=topic != CLOCK, topic=topic), raw=True)   # /clock is volatile
         # a killed recorder (SIGKILL, power loss) loses at most the last CHECKPOINT_S of messages:
         # scripts/recover_bag.py rebuilds a bag from what is on disk
         self.create_timer(CHECKPOINT_S, self._checkpoint)

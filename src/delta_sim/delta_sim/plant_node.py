@@ -52,7 +52,7 @@ from std_msgs.msg import Float64MultiArray
 from delta_bringup.node_main import run_node
 from delta_description import load_robot
 from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
-from delta_description.names import (CHUNK_QOS_DEPTH, CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH,
+from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH,
                                      JOINT_STATES, PLANT_NODE, SCENARIOS, header_stamp_ns, stack_qos)
 from delta_description.trajectories import resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
@@ -142,7 +142,7 @@ class PlantNode(Node):
         self._truth = ChunkBuilder(TRUTH_LAYOUT, truth_chunk, self.period_ns)
         self.pub_state = self.create_publisher(JointState, JOINT_STATES, stack_qos())
         self.pub_clock = self.create_publisher(Clock, CLOCK, stack_qos(latched=False))
-        self.pub_truth = self.create_publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(depth=CHUNK_QOS_DEPTH))
+        self.pub_truth = self.create_publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(topic=GROUND_TRUTH))
         self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos(latched=False))
         if self._measure:
             self.create_subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen,
