@@ -23,8 +23,8 @@ BUILD := build
 MSG_PKG := src/delta_msgs
 MSG_INPUTS := $(wildcard $(MSG_PKG)/msg/*.msg) $(MSG_PKG)/CMakeLists.txt \
               $(MSG_PKG)/package.xml $(wildcard $(MSG_PKG)/cmake/*.cmake)
-PY_PKGS := delta_description delta_sim delta_control delta_ident delta_bringup
-PY_PKG_INPUTS := $(foreach p,$(PY_PKGS),src/$(p)/setup.py src/$(p)/package.xml)
+PY_PKGS := delta_description delta_node_common delta_control delta_sim delta_ident delta_bringup delta_experiments
+PY_PKG_INPUTS := $(foreach p,$(PY_PKGS),src/$(p)/setup.py src/$(p)/setup.cfg src/$(p)/package.xml) scripts/index_venv.py
 
 STAMP_VENV := $(VENV)/.stamp-venv
 STAMP_REQ := $(VENV)/.stamp-requirements
@@ -74,6 +74,7 @@ $(STAMP_MSGS): $(MSG_INPUTS) $(STAMP_REQ)
 $(STAMP_PKGS): $(PY_PKG_INPUTS) $(STAMP_MSGS)
 	@echo "[env] installing the project's Python packages (editable)"
 	$(PIP) install --no-deps --no-build-isolation $(foreach p,$(PY_PKGS),-e src/$(p))
+	$(PY) scripts/index_venv.py $(VENV) src
 	touch $@
 
 run: env

@@ -10,7 +10,7 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from _timing import median_seconds  # noqa: E402
 
-from delta_bringup.offline import run_offline  # noqa: E402
+from delta_sim.offline import run_offline  # noqa: E402
 from delta_description import load_robot  # noqa: E402
 from delta_description.regressors import physical_regressor, stack_rows  # noqa: E402
 from delta_ident import identify as I  # noqa: E402

@@ -8,7 +8,7 @@ import numpy as np
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from _timing import median_seconds  # noqa: E402
 
-from delta_bringup.offline import run_offline  # noqa: E402
+from delta_sim.offline import run_offline  # noqa: E402
 from delta_description import DeltaDynamics, ikine, load_robot  # noqa: E402
 from delta_sim.plant import DeltaPlant  # noqa: E402
 

@@ -45,7 +45,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     import rclpy
 
-    from delta_bringup.processes import use_middleware_defaults
+    from delta_node_common.middleware import use_middleware_defaults
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters
     with tempfile.TemporaryDirectory() as tmp:

@@ -12,7 +12,7 @@ import sys
 
 import numpy as np
 
-from delta_bringup.offline import run_offline
+from delta_sim.offline import run_offline
 from delta_control.core import DEFAULT_GAINS
 
 

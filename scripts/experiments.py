@@ -14,7 +14,7 @@ import time
 
 import yaml
 
-from delta_bringup import experiments as E
+from delta_experiments import experiments as E
 from delta_ident.executors import make_executor
 
 
@@ -24,7 +24,7 @@ def main(argv=None) -> int:
     ap.add_argument('--seeds', type=int, default=10, help='noise-scenario repetitions')
     ap.add_argument('--duration', type=float, default=10.0)
     ap.add_argument('--scenarios', nargs='+', default=list(E.SCENARIO_ORDER), choices=E.SCENARIO_ORDER)
-    ap.add_argument('--gains-file', help='YAML gains (e.g. config/tuned_gains.yaml); default: Table 2 gains')
+    ap.add_argument('--gains-file', help='YAML gains (e.g. src/delta_control/config/tuned_gains.yaml); default: Table 2 gains')
     ap.add_argument('--workers', type=int)
     ap.add_argument('--scheduler', help='Dask scheduler address')
     ap.add_argument('--no-figures', action='store_true')

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""The fault report: inject every fault of delta_bringup.faults into real processes and print the table.
+"""The fault report: inject every fault of delta_experiments.faults into real processes and print the table.
 
     scripts/faults.py [--out results/faults.md]
 """
@@ -8,7 +8,7 @@ import pathlib
 import sys
 import time
 
-from delta_bringup.faults import all_faults, report
+from delta_experiments.faults import all_faults, report
 
 
 def main(argv=None) -> int:

@@ -7,7 +7,7 @@ For each profile: the wake-ups per second of the plant's middleware event thread
 (voluntary context switches of its `dds.ev.*` thread, read from /proc during the
 run), the lockstep rate, and the CPU time of all processes per control step
 (user + system of bringup and its children). The figures quoted in
-delta_bringup/fastdds_profile.xml and the README come from here.
+src/delta_node_common/config/fastdds_profile.xml and the README come from here.
 """
 import argparse
 import json
@@ -20,7 +20,8 @@ import tempfile
 import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
-from delta_bringup.processes import FASTDDS_PROFILE, child_processes
+from delta_bringup.processes import child_processes
+from delta_node_common.middleware import fastdds_profile
 
 DEFAULTS = '<?xml version="1.0" encoding="UTF-8" ?>\n<profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles"/>\n'
 
@@ -79,7 +80,7 @@ def main(argv=None) -> int:
         fh.write(DEFAULTS)
         defaults = pathlib.Path(fh.name)
     try:
-        rows = {'Fast DDS defaults': one(defaults, args.duration), 'stack profile': one(FASTDDS_PROFILE, args.duration)}
+        rows = {'Fast DDS defaults': one(defaults, args.duration), 'stack profile': one(fastdds_profile(), args.duration)}
     finally:
         defaults.unlink()
     print('| profile | plant event-thread wake-ups per s | lockstep steps/s | CPU per step, all processes (us) |')

@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from delta_bringup import experiments as E
-from delta_bringup.offline import run_offline
+from delta_experiments import experiments as E
+from delta_sim.offline import run_offline
 from delta_control.core import DEFAULT_GAINS
 from delta_description import load_robot
 from delta_ident import identify as I

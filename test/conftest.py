@@ -32,8 +32,10 @@ class RosGraph:
     def start_module(self, name, module, *args):
         return self.group.start_module(name, module, list(map(str, args)))
 
-    def wait_for_nodes(self, *names, timeout=30.0):
+    def wait_for_nodes(self, *names, timeout=None):
         from delta_bringup.graph import wait_for_nodes
+        from rosutil import HANG_TIMEOUT
+        timeout = HANG_TIMEOUT if timeout is None else timeout
 
         def abort():
             dead = self.group.exited()
@@ -47,7 +49,8 @@ class RosGraph:
 def ros_graph(tmp_path):
     import rclpy
 
-    from delta_bringup.processes import ProcessGroup, pid_alive, reserve_domain_id, use_middleware_defaults
+    from delta_bringup.processes import ProcessGroup, pid_alive, reserve_domain_id
+    from delta_node_common.middleware import use_middleware_defaults
 
     with reserve_domain_id() as domain:
         group = ProcessGroup(domain, tmp_path / 'logs')

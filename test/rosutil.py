@@ -1,6 +1,10 @@
 """Helpers for tests that talk to running nodes."""
 import time
 
+# Every wait in the tests is for a condition (a message, a match, a node's own signal); the
+# timeout only bounds a hang, so it is generous enough for a heavily loaded machine.
+HANG_TIMEOUT = 180.0
+
 from rclpy.executors import SingleThreadedExecutor
 
 
@@ -8,7 +12,7 @@ class Inbox:
     """Collect messages of one topic; wait for a condition by spinning (no sleeps)."""
 
     def __init__(self, ros_graph, msg_type, topic, qos=None):
-        from delta_description.names import stack_qos
+        from delta_node_common.qos import stack_qos
         self.messages = []
         self.graph = ros_graph
         ros_graph.node.create_subscription(msg_type, topic, self.messages.append, qos or stack_qos())
@@ -20,7 +24,7 @@ class ChunkInbox:
 
     def __init__(self, ros_graph, msg_type, topic, layout):
         from delta_description.chunks import decode
-        from delta_description.names import stack_qos
+        from delta_node_common.qos import stack_qos
         self.parts = []
         ros_graph.node.create_subscription(msg_type, topic, lambda m: self.parts.append(decode(m, layout)),
                                            stack_qos(topic=topic))
@@ -40,7 +44,7 @@ def truth_inbox(ros_graph):
     return ChunkInbox(ros_graph, PlantGroundTruthChunk, '/delta/ground_truth', TRUTH_LAYOUT)
 
 
-def spin_until(ros_graph, condition, timeout=30.0, what='condition'):
+def spin_until(ros_graph, condition, timeout=HANG_TIMEOUT, what='condition'):
     executor = SingleThreadedExecutor(context=ros_graph.context)
     executor.add_node(ros_graph.node)
     deadline = time.monotonic() + timeout

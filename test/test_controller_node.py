@@ -8,7 +8,7 @@ from std_msgs.msg import Float64MultiArray
 
 from delta_control.core import ControllerCore
 from delta_description import load_robot
-from delta_description.names import stack_qos
+from delta_node_common.qos import stack_qos
 from delta_description.trajectories import sample_grid
 from delta_description.chunks import REFERENCE_LAYOUT, encode
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk

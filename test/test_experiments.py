@@ -3,8 +3,8 @@ import csv
 
 import pytest
 
-from delta_bringup import experiments as E
-from delta_bringup.paper_tables import ROWS, paper_value
+from delta_experiments import experiments as E
+from delta_experiments.paper_tables import ROWS, paper_value
 from delta_ident.executors import make_executor
 
 

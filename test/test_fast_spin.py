@@ -8,10 +8,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from std_msgs.msg import Int32
 
-from delta_bringup.fast_spin import FastSpinner, supported
+from delta_node_common.fast_spin import FastSpinner, supported
 
 
-def _turn(spinner, client_executor, condition, what, timeout=10.0):
+def _turn(spinner, client_executor, condition, what, timeout=180.0):
     deadline = time.monotonic() + timeout
     while not condition():
         assert time.monotonic() < deadline, f'timed out waiting for {what}'

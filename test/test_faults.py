@@ -1,7 +1,7 @@
-"""The fault-injection suite (delta_bringup.faults): every fault must be handled as expected."""
+"""The fault-injection suite (delta_experiments.faults): every fault must be handled as expected."""
 import pytest
 
-from delta_bringup.faults import all_faults
+from delta_experiments.faults import all_faults
 
 pytestmark = pytest.mark.ros
 

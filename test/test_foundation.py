@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
-from delta_description.names import stack_qos
+from delta_node_common.qos import stack_qos
 
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingReferenceChunk
 
@@ -77,7 +77,7 @@ def test_custom_messages_cross_processes(ros_graph):
     executor.add_node(node)
     for k, msg in sent.items():
         pubs[k].publish(msg)
-    deadline = time.monotonic() + 15.0
+    deadline = time.monotonic() + 180.0   # bounds a hang only
     while len(received) < len(sent) and time.monotonic() < deadline:
         executor.spin_once(timeout_sec=0.1)
     executor.remove_node(node)

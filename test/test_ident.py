@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from delta_bringup.offline import run_offline
+from delta_sim.offline import run_offline
 from delta_description import DeltaDynamics, load_robot
 from delta_description.regressors import physical_regressor, stack_rows
 from delta_ident import identify as I
@@ -134,7 +134,7 @@ def test_identify_cli_refuses_bags_it_cannot_use(tmp_path):
     empty = tmp_path / 'not_a_bag'
     empty.mkdir()
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'identify.py'), str(empty)],
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=300)
     assert res.returncode == 2 and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
     # a valid bag without /joint_states is refused naming what is missing
     bag = tmp_path / 'clock_only'
@@ -144,5 +144,5 @@ def test_identify_cli_refuses_bags_it_cannot_use(tmp_path):
         clock=w.store.types['builtin_interfaces/msg/Time'](sec=0, nanosec=0)), 'rosgraph_msgs/msg/Clock'))
     w.close()
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'identify.py'), str(bag)],
-                         capture_output=True, text=True, timeout=60)
+                         capture_output=True, text=True, timeout=300)
     assert res.returncode == 2 and '/joint_states' in res.stderr and 'Traceback' not in res.stderr

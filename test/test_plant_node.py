@@ -20,7 +20,9 @@ def test_gravity_commander_holds_the_robot(ros_graph, mode):
     ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}')
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     ros_graph.wait_for_nodes('delta_plant', 'delta_test_gravity_commander')
-    spin_until(ros_graph, lambda: len(truth) >= 800, timeout=60, what='800 plant steps')
+    # wait for what is asserted below: 800 steps of ground truth and the plant's joint states
+    spin_until(ros_graph, lambda: len(truth) >= 800 and len(states.messages) > 0,
+               what='800 plant steps and a joint state')
     q0 = ikine(ROBOT, [0.0, 0.0, -0.285])          # spiral1's start pose
     gt = truth.series()
     tol = 1e-6 if mode == 'lockstep' else 2e-3    # realtime: late commands meet the watchdog
@@ -42,7 +44,7 @@ def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
     plant = ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', 'mode:=realtime',
                                    '-p', 'watchdog_periods:=3')
     ros_graph.wait_for_nodes('delta_plant')
-    from delta_description.names import stack_qos
+    from delta_node_common.qos import stack_qos
     from rosutil import spin_until as spin
     pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos(latched=False))
     from delta_bringup.graph import wait_for_topic
@@ -62,12 +64,20 @@ def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
             sent['n'] += 1
         return sent['n'] >= 100
     spin(ros_graph, stream, what='100 commands sent')
-    n_at_silence = len(truth)
-    spin(ros_graph, lambda: len(truth) >= n_at_silence + 200, what='200 more realtime steps')
+
+    def zero_after_the_commands(min_zero_steps=100):
+        # the plant's own record, however late it reaches us: valid torque, then zero torque
+        # held for min_zero_steps plant steps
+        if not len(truth):
+            return False
+        applied = truth.series()['applied_effort']
+        nonzero = np.flatnonzero(np.any(applied != 0.0, axis=1))
+        return len(nonzero) > 0 and len(applied) - 1 - nonzero[-1] >= min_zero_steps
+    spin(ros_graph, zero_after_the_commands, what='the commands, then 100 steps of zero torque')
     applied = truth.series()['applied_effort']
     assert np.all(np.isfinite(applied))
+    assert np.all(np.isin(applied, (-0.25, 0.0)))           # only the valid command or the watchdog's zero
     assert np.any(applied[:, 0] == -0.25)                   # the valid commands were applied
-    assert np.all(applied[-100:] == 0.0)                    # and then the watchdog zeroed the torque
     # (the 3-period bound itself is wall-clock: see the realtime statistics of make bench)
     assert plant.alive()
     spin(ros_graph, lambda: 'zero torque' in plant.log_tail(200), what='the watchdog warning')
@@ -77,7 +87,7 @@ def test_a_diverging_simulation_stops_the_node_with_a_clear_error(ros_graph):
     plant = ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', 'mode:=realtime',
                                    '-p', 'limit_effort:=false', '-p', 'max_loop_error:=0.0001')
     ros_graph.wait_for_nodes('delta_plant')
-    from delta_description.names import stack_qos
+    from delta_node_common.qos import stack_qos
     from delta_bringup.graph import wait_for_topic
     pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos(latched=False))
     wait_for_topic(ros_graph.node, '/effort_controller/commands', publishers=1, subscribers=1)
@@ -86,7 +96,7 @@ def test_a_diverging_simulation_stops_the_node_with_a_clear_error(ros_graph):
         if plant.alive():
             pub.publish(Float64MultiArray(data=[5e4, -5e4, 5e4]))
         return not plant.alive()
-    spin_until(ros_graph, push, timeout=30, what='the plant to stop')
+    spin_until(ros_graph, push, what='the plant to stop')
     assert plant.popen.returncode == 3
     log = plant.log_tail(50)
     assert 'diverged' in log and 'Traceback' not in log

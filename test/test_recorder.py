@@ -28,11 +28,11 @@ def test_recording_interrupted_by_a_signal_is_complete(ros_graph, tmp_path, sig,
     spin_until(ros_graph, lambda: all(f'first message on {t}' in rec.log_tail(100)
                                       for t in ('/joint_states', '/delta/ground_truth', '/clock',
                                                 '/effort_controller/commands')),
-               timeout=60, what='the recorder to receive from the plant')
+               what='the recorder to receive from the plant')
     n0 = len(truth)
-    spin_until(ros_graph, lambda: len(truth) >= n0 + 500, timeout=60, what='500 steps')
+    spin_until(ros_graph, lambda: len(truth) >= n0 + 500, what='500 steps')
     rec.popen.send_signal(sig)
-    assert rec.popen.wait(timeout=20) == 0, rec.log_tail()
+    assert rec.popen.wait(timeout=180) == 0, rec.log_tail()
     data = read_bag(bag)
     require_topics(data, ['/joint_states', '/delta/ground_truth', '/effort_controller/commands', '/clock'])
     assert data['/delta/ground_truth'].msgtype == 'delta_msgs/msg/PlantGroundTruthChunk'
@@ -44,7 +44,7 @@ def test_recording_interrupted_by_a_signal_is_complete(ros_graph, tmp_path, sig,
 
 def test_recorder_refuses_an_existing_folder(ros_graph, tmp_path):
     rec = ros_graph.start_module('recorder', 'delta_ident.recorder_node', '--ros-args', '-p', f'output:={tmp_path}')
-    assert rec.popen.wait(timeout=30) != 0
+    assert rec.popen.wait(timeout=180) != 0
     assert 'already exists' in rec.log_tail()
 
 
@@ -76,12 +76,12 @@ def test_a_sigkilled_recording_is_recovered(ros_graph, tmp_path):
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     spin_until(ros_graph, lambda: all(f'first message on {t}' in rec.log_tail(100)
                                       for t in ('/joint_states', '/delta/ground_truth', '/effort_controller/commands')),
-               timeout=60, what='the recorder to receive')
+               what='the recorder to receive')
     n0 = len(truth)
     # well past the first checkpoint (1 s of the recorder's wall clock)
-    spin_until(ros_graph, lambda: len(truth) >= n0 + 2500, timeout=60, what='2500 steps')
+    spin_until(ros_graph, lambda: len(truth) >= n0 + 2500, what='2500 steps')
     rec.popen.send_signal(signal.SIGKILL)
-    rec.popen.wait(timeout=10)
+    rec.popen.wait(timeout=180)
     with pytest.raises(BagError, match='recover_bag.py'):
         read_bag(bag)
     out = tmp_path / 'recovered'

@@ -1,7 +1,11 @@
 """delta_control: Computed-torque PD, SMC and fractional-order SMC laws, Caputo operators, and the ROS 2 nodes delta_controller and delta_trajectory.
 
-Installable both by colcon (ament_python) and by pip into the project's .venv.
+Built by colcon (ament_python) or installed by ``make env`` into the project's venv.
+Executables go to ``lib/delta_control/`` (setup.cfg), where ``ros2 run`` looks for them; data
+files go to ``share/delta_control/`` and are found through the ament index.
 """
+import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = 'delta_control'
@@ -10,10 +14,10 @@ setup(
     name=PACKAGE,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={PACKAGE: ['data/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', sorted(glob.glob('config/*'))),
     ],
     install_requires=['setuptools'],
     zip_safe=False,

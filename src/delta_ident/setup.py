@@ -1,7 +1,11 @@
 """delta_ident: Bag recording (delta_recorder), PSO and least-squares identification of the dynamic model, and PSO gain tuning.
 
-Installable both by colcon (ament_python) and by pip into the project's .venv.
+Built by colcon (ament_python) or installed by ``make env`` into the project's venv.
+Executables go to ``lib/delta_ident/`` (setup.cfg), where ``ros2 run`` looks for them; data
+files go to ``share/delta_ident/`` and are found through the ament index.
 """
+import glob
+
 from setuptools import find_packages, setup
 
 PACKAGE = 'delta_ident'
@@ -10,10 +14,10 @@ setup(
     name=PACKAGE,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
-    package_data={PACKAGE: ['data/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
+        ('share/' + PACKAGE + '/config', sorted(glob.glob('config/*'))),
     ],
     install_requires=['setuptools'],
     zip_safe=False,
@@ -21,6 +25,7 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
+            'delta_recorder = delta_ident.recorder_node:main',
         ],
     },
 )

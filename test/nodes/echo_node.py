@@ -5,8 +5,8 @@ ground_truth. Used to prove the custom messages cross process boundaries.
 """
 import sys
 
-from delta_bringup.node_main import run_node
-from delta_description.names import stack_qos
+from delta_node_common.main import run_node
+from delta_node_common.qos import stack_qos
 from rclpy.node import Node
 
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingReferenceChunk

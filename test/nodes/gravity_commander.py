@@ -8,13 +8,14 @@ plant node's topics carry state and torque correctly, in lockstep and realtime.
 import numpy as np
 import sys
 
-from delta_bringup.node_main import run_node
+from delta_node_common.main import run_node
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from delta_description import DeltaDynamics, load_robot
-from delta_description.names import EFFORT_COMMANDS, JOINT_STATES, stack_qos
+from delta_description.names import EFFORT_COMMANDS, JOINT_STATES
+from delta_node_common.qos import stack_qos
 
 
 class GravityCommander(Node):

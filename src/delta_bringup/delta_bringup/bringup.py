@@ -15,6 +15,7 @@ import contextlib
 import json
 import os
 import pathlib
+import shutil
 import signal
 import sys
 import tempfile
@@ -24,12 +25,12 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import (CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH,
-                                     PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE,
-                                     QOS_DEPTH, stack_qos)
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE
+from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description.trajectories import resolve_name
 
-from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id, use_middleware_defaults
+from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
+from delta_node_common.middleware import use_middleware_defaults
 
 LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control loop (cpu_plan)
 
@@ -37,6 +38,7 @@ TRAJECTORY_CHOICES = ('1', '2', '3')
 EXIT_NODE_FAILED = 3
 EXIT_INTERRUPTED = 130
 OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
+START_TIMEOUT_S = 180.0      # bounds the wait for every node to join the graph (a loaded host starts slowly)
 
 
 
@@ -55,7 +57,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--network', action='store_true', help='allow discovery beyond localhost')
     ap.add_argument('--seed', type=int, default=0, help='seed of the noise scenario')
     ap.add_argument('--gains-file', default='', help='YAML gains for the controller')
-    ap.add_argument('--log-dir', help='where the nodes write their logs (default: a temporary folder)')
+    ap.add_argument('--log-dir', help='where the nodes write their logs (default: a temporary folder, removed '
+                                      'after a successful run unless --keep-logs)')
+    ap.add_argument('--keep-logs', action='store_true', help='keep the temporary log folder after a successful run')
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
     ap.add_argument('--cpus', default='loop', choices=('loop', 'none'),
                     help='loop: plant and controller share one CPU, the other processes use the rest '
@@ -222,11 +226,11 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
 def run(args) -> int:
     import rclpy
 
-    from .fast_spin import FastSpinner
+    from delta_node_common.fast_spin import FastSpinner
     from .graph import GraphTimeout, wait_for_nodes
 
     period = args.period
-    log_dir = pathlib.Path(args.log_dir or tempfile.mkdtemp(prefix='delta_bringup_'))
+    log_dir = pathlib.Path(args.log_dir)
     stop = {'signal': None}
 
     def on_signal(signum, _frame):
@@ -266,7 +270,7 @@ def run(args) -> int:
                     return 'interrupted'
                 return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
 
-            wait_for_nodes(node, cmds, timeout=60.0, abort=abort_reason)
+            wait_for_nodes(node, cmds, timeout=START_TIMEOUT_S, abort=abort_reason)
             # the observer drains its queues every OBSERVE_PERIOD_S instead of waking for each
             # message: on two cores every wake-up is taken from the lockstep loop; the writers'
             # history keeps the chunks meanwhile
@@ -340,4 +344,19 @@ def run(args) -> int:
 
 
 def main(argv=None) -> int:
-    return run(parse_args(argv))
+    args = parse_args(argv)
+    temporary = args.log_dir is None
+    if temporary:
+        args.log_dir = tempfile.mkdtemp(prefix='delta_bringup_')
+    status = run(args)
+    # the last line says where the node logs are (or that a temporary folder was cleaned up)
+    if temporary and status == 0 and not args.keep_logs:
+        shutil.rmtree(args.log_dir, ignore_errors=True)
+        print(f'bringup: run succeeded, node logs removed ({args.log_dir}; --keep-logs keeps them)', file=sys.stderr)
+    else:
+        print(f'bringup: node logs in {args.log_dir}', file=sys.stderr)
+    return status
+
+
+if __name__ == '__main__':
+    sys.exit(main())

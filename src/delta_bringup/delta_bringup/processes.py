@@ -24,6 +24,8 @@ import tempfile
 import time
 from typing import Iterator, Sequence
 
+from delta_node_common.middleware import middleware_defaults
+
 LOCK_DIR = pathlib.Path(tempfile.gettempdir()) / 'delta_ros_domains'
 PR_SET_PDEATHSIG = 1   # linux/prctl.h
 
@@ -67,21 +69,6 @@ def reserve_domain_id(preferred: int | None = None) -> Iterator[int]:
         return
     raise RuntimeError(f'no free ROS_DOMAIN_ID among {candidates[0]}..{candidates[-1]} '
                        f'(locks in {LOCK_DIR})')
-
-
-FASTDDS_PROFILE = pathlib.Path(__file__).resolve().parent / 'fastdds_profile.xml'
-
-
-def middleware_defaults() -> dict[str, str]:
-    """Middleware settings every process of the stack uses unless the user set them:
-    the stack's Fast DDS profile (reliable-protocol timers; see the file's comment)."""
-    return {'FASTRTPS_DEFAULT_PROFILES_FILE': str(FASTDDS_PROFILE)}
-
-
-def use_middleware_defaults() -> None:
-    """Apply :func:`middleware_defaults` to this process (before its first rclpy.init)."""
-    for key, value in middleware_defaults().items():
-        os.environ.setdefault(key, value)
 
 
 def ros_environment(domain_id: int, localhost_only: bool = True) -> dict[str, str]:

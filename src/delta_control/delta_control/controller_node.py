@@ -31,6 +31,8 @@ command per state stamp (duplicates and out-of-order states are dropped).
 """
 from __future__ import annotations
 
+import delta_node_common  # noqa: F401 - first: an incomplete install then ends in one clear line
+
 import array
 import sys
 import time
@@ -43,10 +45,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from delta_bringup.node_main import run_node
+from delta_node_common.main import run_node
 from delta_description import load_robot
-from delta_description.names import (CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES,
-                                     EFFORT_COMMANDS, JOINT_STATES, REFERENCE, stack_qos)
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
+from delta_node_common.qos import stack_qos
 from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 

@@ -10,6 +10,8 @@ an unknown trajectory is refused listing the valid ones.
 """
 from __future__ import annotations
 
+import delta_node_common  # noqa: F401 - first: an incomplete install then ends in one clear line
+
 import sys
 
 import numpy as np
@@ -18,9 +20,10 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from delta_bringup.node_main import run_node
+from delta_node_common.main import run_node
 from delta_description import load_robot
-from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE, stack_qos
+from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE
+from delta_node_common.qos import stack_qos
 from delta_description.trajectories import DEFAULT_DURATION, resolve_name, sample, trajectory_names
 from delta_description.chunks import REFERENCE_LAYOUT, encode, stamp_ns
 from delta_msgs.msg import TrackingReferenceChunk

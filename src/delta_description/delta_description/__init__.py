@@ -2,7 +2,7 @@
 
 Pure Python/numpy (no ROS imports):
 
-* :mod:`.robot` loads the robot file (``data/delta_robot.yaml``);
+* :mod:`.robot` loads the robot file (``config/delta_robot.yaml``);
 * :mod:`.kinematics` ``ikine``, ``fkine``, ``jacob``, ``jacob_dot``;
 * :mod:`.dynamics` the lumped joint-space model M, C, G, ``rne``, ``accel``;
 * :mod:`.regressors` the paper's Eq. 15-16 regressor (corrected) and a

@@ -1,6 +1,6 @@
 r"""Kinematics of the 3-DOF Delta robot: ``ikine``, ``fkine``, ``jacob``, ``jacob_dot``.
 
-Conventions (see ``data/delta_robot.yaml``): base frame at the base centre,
+Conventions (see ``config/delta_robot.yaml``): base frame at the base centre,
 z up; chain i has the radial unit vector :math:`u_i = (\cos\phi_i, \sin\phi_i, 0)`;
 :math:`\theta_i > 0` lowers upper arm i below the horizontal. With
 :math:`c = R - r` (the platform joints folded onto the platform centre), the

@@ -2,14 +2,13 @@
 
 Every other module (kinematics, dynamics, URDF, plant, controllers) takes a
 :class:`DeltaRobot`; none of them holds a number of its own. Units are SI and
-frames follow REP-103 (see ``data/delta_robot.yaml`` for the conventions).
+frames follow REP-103 (see ``config/delta_robot.yaml`` for the conventions).
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 import pathlib
-from importlib import resources
 from typing import Any, Mapping
 
 import yaml
@@ -144,8 +143,9 @@ def robot_from_dict(tree: Mapping[str, Any]) -> DeltaRobot:
 
 
 def robot_file_path(name: str = DEFAULT_ROBOT_FILE) -> pathlib.Path:
-    """Path of a robot file shipped with the package."""
-    return pathlib.Path(str(resources.files('delta_description') / 'data' / name))
+    """Path of a robot file shipped with the package (installed share data, ``config/``)."""
+    from .resources import share_file
+    return share_file('delta_description', 'config', name)
 
 
 def load_robot(path: str | pathlib.Path | None = None) -> DeltaRobot:

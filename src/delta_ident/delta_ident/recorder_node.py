@@ -19,6 +19,8 @@ allows (MCAP chunks already flushed, sqlite3 committed rows).
 """
 from __future__ import annotations
 
+import delta_node_common  # noqa: F401 - first: an incomplete install then ends in one clear line
+
 import pathlib
 import sys
 
@@ -26,8 +28,9 @@ import rclpy  # noqa: F401 - ROS node module
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from delta_bringup.node_main import run_node
-from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES, stack_qos
+from delta_node_common.main import run_node
+from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES
+from delta_node_common.qos import stack_qos
 
 from .bags import BagWriter
 
@@ -117,7 +120,7 @@ def spin_until_signal_then_drain(node: RecorderNode, quiet_s: float = 0.3, max_d
     import signal as sig
     import time
 
-    from delta_bringup.fast_spin import FastSpinner
+    from delta_node_common.fast_spin import FastSpinner
     stop = {'flag': False}
     for s in (sig.SIGINT, sig.SIGTERM):
         sig.signal(s, lambda *_: stop.update(flag=True))

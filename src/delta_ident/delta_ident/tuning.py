@@ -58,7 +58,7 @@ class GainCost:
         return dict(DEFAULT_GAINS[self.controller], **{n: float(v) for n, v in zip(names, x)})
 
     def __call__(self, x) -> float:
-        from delta_bringup.offline import run_offline
+        from delta_sim.offline import run_offline
         costs = []
         for scenario in self.scenarios:
             try:

@@ -1,39 +1,25 @@
 """A rosbags typestore that knows the project's messages, from the .msg files themselves.
 
 The definitions are read from the installed delta_msgs package (the files
-rosidl installed under share/delta_msgs/msg), or from the source tree when the
-package is not installed, so that there is no second copy of them. No ROS
+rosidl installed under share/delta_msgs/msg, found through the ament index),
+so that there is no second copy of them. No ROS
 runtime is needed: bags with these types are written and read anywhere.
 """
 from __future__ import annotations
 
 import functools
-import os
 import pathlib
-import sys
 
 from rosbags.typesys import Stores, get_typestore, get_types_from_msg
 
+from delta_description.resources import share_file
+
 PACKAGE = 'delta_msgs'
-_SOURCE_MSG_DIR = pathlib.Path(__file__).resolve().parents[2] / PACKAGE / 'msg'
 
 
 def msg_directory() -> pathlib.Path:
-    """Where the delta_msgs .msg files are: the ament index first, then the source tree."""
-    # the project's venv is an ament prefix itself (make env installs delta_msgs there)
-    prefixes = [sys.prefix] + os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
-    try:  # ament_index_python ships with the ROS wheels; absent on a bare machine
-        from ament_index_python.packages import get_package_share_directory
-        prefixes.insert(0, str(pathlib.Path(get_package_share_directory(PACKAGE)).parents[1]))
-    except Exception:  # noqa: BLE001 - not installed / not indexed: fall through
-        pass
-    for prefix in filter(None, prefixes):
-        candidate = pathlib.Path(prefix) / 'share' / PACKAGE / 'msg'
-        if candidate.is_dir():
-            return candidate
-    if _SOURCE_MSG_DIR.is_dir():
-        return _SOURCE_MSG_DIR
-    raise FileNotFoundError(f'cannot find the {PACKAGE} .msg files (not installed, no source tree)')
+    """Where the delta_msgs .msg files are installed (``share/delta_msgs/msg``, ament index)."""
+    return share_file(PACKAGE, 'msg')
 
 
 def custom_types() -> dict:

@@ -35,6 +35,8 @@ the latency includes building and sending that message (conservative).
 """
 from __future__ import annotations
 
+import delta_node_common  # noqa: F401 - first: an incomplete install then ends in one clear line
+
 import dataclasses
 import math
 import sys
@@ -49,11 +51,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from delta_bringup.node_main import run_node
+from delta_node_common.main import run_node
 from delta_description import load_robot
 from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
-from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH,
-                                     JOINT_STATES, PLANT_NODE, SCENARIOS, header_stamp_ns, stack_qos)
+from delta_description.names import CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE, SCENARIOS
+from delta_node_common.qos import header_stamp_ns, stack_qos
 from delta_description.trajectories import resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 

@@ -1,12 +1,19 @@
 """The ``main()`` every node of the stack shares: init, spin, clean shutdown, exit status.
 
-Spins with :func:`delta_bringup.fast_spin.spin_fast` (one reused wait set;
+Spins with :func:`delta_node_common.fast_spin.spin_fast` (one reused wait set;
 services through a SingleThreadedExecutor), which costs a fraction of
 ``rclpy.spin`` per message. (rclpy's experimental EventsExecutor of these
 wheels was tried: nodes spinning with it busy-looped and were not discovered
 by their peers.)
 A ``SystemExit`` raised in a callback ends the node with that status; any
 other exception is printed as one clear line and gives status 1.
+
+A missing or broken install (a package of the stack not built, a data file not
+installed) ends the process with one line that names what is missing and how to
+build it, also when it is found while the node's module is still importing
+(:mod:`delta_node_common.startup`, installed when this package is imported, so node
+modules import it first).
+``DELTA_DEBUG=1`` in the environment prints the full traceback as well.
 """
 from __future__ import annotations
 
@@ -18,8 +25,10 @@ from typing import Callable
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
-from delta_bringup.fast_spin import spin_fast
-from delta_bringup.processes import use_middleware_defaults
+from delta_node_common.fast_spin import spin_fast
+from delta_node_common.middleware import use_middleware_defaults
+from delta_node_common.startup import DEBUG_ENV, debug, install_problem
+
 
 
 def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
@@ -60,7 +69,14 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     except SystemExit as exc:
         status = int(exc.code or 0)
     except Exception as exc:  # noqa: BLE001 - one clear line, non-zero exit
-        print(f'{name}: {type(exc).__name__}: {exc}', file=sys.stderr)
+        if debug():
+            import traceback
+            traceback.print_exc()
+        line = install_problem(exc)
+        if line is not None:
+            print(f'{name}: cannot start: {line}', file=sys.stderr)
+        else:
+            print(f'{name}: {type(exc).__name__}: {exc} (set {DEBUG_ENV}=1 for the traceback)', file=sys.stderr)
         status = 1
     finally:
         if node is not None:

@@ -66,10 +66,9 @@ def run_case_via_ros(case: Case) -> dict:
     import yaml
     if case.model != 'nominal':
         raise ValueError('--via-ros runs use the nominal model')
-    script = pathlib.Path(__file__).resolve().parents[3] / 'scripts' / 'bringup.py'
     with tempfile.TemporaryDirectory() as tmp:
         out = pathlib.Path(tmp) / 'metrics.json'
-        cmd = [sys.executable, str(script), '--controller', case.controller, '--trajectory', str(case.trajectory),
+        cmd = [sys.executable, '-m', 'delta_bringup.bringup', '--controller', case.controller, '--trajectory', str(case.trajectory),
                '--scenario', case.scenario, '--seed', str(case.seed), '--duration', str(case.duration),
                '--metrics-json', str(out)]
         if case.gains:
@@ -90,7 +89,7 @@ def run_case(case: Case) -> dict:
     from delta_control.models import make_model
     from delta_description import load_robot
 
-    from .offline import run_offline
+    from delta_sim.offline import run_offline
     robot = load_robot()
     model = make_model(robot, case.model, case.model_file or None)
     res = run_offline(case.controller, str(case.trajectory), case.scenario, case.duration, seed=case.seed,

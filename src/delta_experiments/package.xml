@@ -1,0 +1,29 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>delta_experiments</name>
+  <version>0.1.0</version>
+  <description>The paper's experiments, tables and figures (offline runs), and the fault-injection suite of the running stack.</description>
+  <maintainer email="maintainers@delta-control.example.org">Delta control stack maintainers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>delta_bringup</exec_depend>
+  <exec_depend>delta_control</exec_depend>
+  <exec_depend>delta_description</exec_depend>
+  <exec_depend>delta_ident</exec_depend>
+  <exec_depend>delta_msgs</exec_depend>
+  <exec_depend>delta_node_common</exec_depend>
+  <exec_depend>delta_sim</exec_depend>
+  <exec_depend>rcl_interfaces</exec_depend>
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>
