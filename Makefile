@@ -3,6 +3,7 @@
 #   make run    set the environment up if needed, then run the main job
 #   make test   set the environment up if needed, then run every test
 #   make bench  set the environment up if needed, then run the benchmarks
+#   make test-stress  the suite 3x from a fresh 0700 clone with one CPU kept busy (before you stop)
 #   make env    only create/update .venv (idempotent; quick when nothing changed)
 #
 # The environment is .venv (the machine's Python 3.11) with requirements.txt,
@@ -31,13 +32,14 @@ STAMP_REQ := $(VENV)/.stamp-requirements
 STAMP_MSGS := $(VENV)/.stamp-delta-msgs
 STAMP_PKGS := $(VENV)/.stamp-python-packages
 
-.PHONY: help env run test bench faults clean distclean
+.PHONY: help env run test test-stress bench faults clean distclean
 
 help:
 	@echo "make run    - set up if needed, run the main job (bringup: fosmc, trajectory 1, nominal)"
 	@echo "make test   - set up if needed, run every test"
 	@echo "make bench  - set up if needed, run the benchmarks and print one table"
 	@echo "make faults - set up if needed, run the fault-injection suite and print the fault report"
+	@echo "make test-stress - the suite 3 times from a fresh private clone with one CPU kept busy"
 	@echo "make env    - create or update .venv only"
 
 env: $(STAMP_PKGS)
@@ -82,6 +84,9 @@ run: env
 
 test: env
 	$(PY) -m pytest
+
+test-stress:
+	$(PYTHON_SYSTEM) scripts/stress_test.py
 
 bench: env
 	$(PY) scripts/bench.py

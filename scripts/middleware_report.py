@@ -7,7 +7,7 @@ For each profile: the wake-ups per second of the plant's middleware event thread
 (voluntary context switches of its `dds.ev.*` thread, read from /proc during the
 run), the lockstep rate, and the CPU time of all processes per control step
 (user + system of bringup and its children). The figures quoted in
-src/delta_node_common/config/fastdds_profile.xml and the README come from here.
+src/delta_node_common/config/fastdds_network.xml (and fastdds_loopback.xml) and the README come from here.
 """
 import argparse
 import json

@@ -112,7 +112,7 @@ def test_whole_workspace_builds_and_every_executable_is_where_ros2_run_looks(ful
 def test_each_node_starts_from_the_install_space_and_joins_the_graph(full_build, ros_graph, tmp_path,
                                                                      package, executable):
     env = sourced(full_build, 'install')
-    env.update({k: v for k, v in ros_graph.group.env.items() if k.startswith(('ROS_', 'FASTRTPS'))})
+    env.update({k: v for k, v in ros_graph.group.env.items() if k.startswith('ROS_')})   # its own profile
     path = ros2_run_path(env, package, executable)
     args = [a.format(tmp=tmp_path) for a in NODES[package][executable]]
     log = open(tmp_path / f'{executable}.log', 'wb')

@@ -30,7 +30,7 @@ from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description.trajectories import resolve_name
 
 from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
-from delta_node_common.middleware import use_middleware_defaults
+from delta_node_common.middleware import MIDDLEWARE_VARIABLES, use_middleware_defaults
 
 LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control loop (cpu_plan)
 
@@ -54,7 +54,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--record', metavar='DIR', help='record a bag into DIR (delta_recorder)')
     ap.add_argument('--metrics-json', metavar='FILE', help='write the metrics as JSON')
     ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a free private one)')
-    ap.add_argument('--network', action='store_true', help='allow discovery beyond localhost')
+    ap.add_argument('--network', action='store_true',
+                    help="open the stack to the network (Fast DDS's transports and discovery; docs/network.md); "
+                         'default: this host only, every socket on loopback')
     ap.add_argument('--seed', type=int, default=0, help='seed of the noise scenario')
     ap.add_argument('--gains-file', default='', help='YAML gains for the controller')
     ap.add_argument('--log-dir', help='where the nodes write their logs (default: a temporary folder, removed '
@@ -202,6 +204,18 @@ def metrics_from_series(truth, ref, n: int | None = None):
                             T('applied_effort', inext)), int(ks.size)
 
 
+DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
+
+
+def announced_domain(stderr) -> int | None:
+    """Read bringup's stderr (a text stream) up to the line that names its domain; the domain id,
+    or None if bringup ended first. Lets a test or tool join a running bringup's graph."""
+    for line in stderr:
+        if DOMAIN_ANNOUNCEMENT in line:
+            return int(line.split(DOMAIN_ANNOUNCEMENT)[1].split()[0])
+    return None
+
+
 def node_commands(args, period: float) -> dict[str, list[str]]:
     """The children: name -> argv (ROS parameters via --ros-args -p)."""
     py = sys.executable
@@ -247,6 +261,7 @@ def run(args) -> int:
         domain = held.enter_context(reserve_domain_id(args.domain_id))
         group = ProcessGroup(domain, log_dir, localhost_only=not args.network)
         context = rclpy.Context()
+        os.environ.update({k: v for k, v in group.env.items() if k in MIDDLEWARE_VARIABLES})   # its children's mode
         use_middleware_defaults()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         node = rclpy.create_node('delta_bringup', context=context)
@@ -257,7 +272,7 @@ def run(args) -> int:
             cmds = node_commands(args, period)
             for name, argv in cmds.items():
                 group.start(name, argv, cpus=plan.loop if name in LOOP_NODES else plan.others)
-            print(f'bringup: {", ".join(cmds)} on ROS_DOMAIN_ID={domain} '
+            print(f'bringup: {", ".join(cmds)} {DOMAIN_ANNOUNCEMENT}{domain} '
                   f'({"network" if args.network else "localhost only"}), logs in {log_dir}', file=sys.stderr)
 
             def failure():

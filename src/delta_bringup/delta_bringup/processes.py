@@ -4,8 +4,8 @@ No rclpy import here (graph discovery lives in :mod:`.graph`). Used by
 ``scripts/bringup.py`` and by the test fixtures.
 
 Isolation: every :class:`ProcessGroup` runs its children with its own
-``ROS_DOMAIN_ID`` and ``ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST`` unless told
-otherwise. Domain ids are reserved with a lock file per id so that parallel
+``ROS_DOMAIN_ID`` and on this host only (the loopback Fast DDS profile of
+:mod:`delta_node_common.middleware`) unless told otherwise. Domain ids are reserved with a lock file per id so that parallel
 runs on one machine never share a domain. Children get their own session, so
 that a stop reaches everything they spawned (the ROS wheels re-exec Python once
 at start-up); only processes this group started are ever signalled.
@@ -24,7 +24,7 @@ import tempfile
 import time
 from typing import Iterator, Sequence
 
-from delta_node_common.middleware import middleware_defaults
+from delta_node_common.middleware import NETWORK_ENV, middleware_defaults
 
 LOCK_DIR = pathlib.Path(tempfile.gettempdir()) / 'delta_ros_domains'
 PR_SET_PDEATHSIG = 1   # linux/prctl.h
@@ -72,13 +72,17 @@ def reserve_domain_id(preferred: int | None = None) -> Iterator[int]:
 
 
 def ros_environment(domain_id: int, localhost_only: bool = True) -> dict[str, str]:
-    """Environment for a child node: this process's plus the isolation variables."""
+    """Environment for a child node: this process's plus the isolation variables and the
+    middleware settings of the mode (loopback only by default, the network with
+    ``localhost_only=False``; :mod:`delta_node_common.middleware`)."""
     env = dict(os.environ)
-    for key, value in middleware_defaults().items():
-        env.setdefault(key, value)
     env['ROS_DOMAIN_ID'] = str(domain_id)
     if localhost_only:
+        env.pop(NETWORK_ENV, None)
         env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    else:
+        env[NETWORK_ENV] = '1'
+    env.update(middleware_defaults(env))
     env.setdefault('PYTHONUNBUFFERED', '1')
     return env
 

@@ -389,8 +389,8 @@ def fault_process_signal(target: str, sig: int) -> FaultResult:
     try:
         # bringup names its domain on its first line; join it and wait until the loop has run
         # 300 steps (mid-run, not at start-up), by the plant's own ground truth
-        first = proc.stderr.readline()
-        domain = int(first.split('ROS_DOMAIN_ID=')[1].split()[0]) if 'ROS_DOMAIN_ID=' in first else None
+        from delta_bringup.bringup import announced_domain
+        domain = announced_domain(proc.stderr)
         if domain is not None:
             _wait_for_steps(domain, 300)
         kids = [p for p, _ in _children(proc.pid)]

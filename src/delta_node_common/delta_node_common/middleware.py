@@ -1,31 +1,68 @@
-"""Middleware settings every process of the stack uses unless the user set them.
+"""Middleware settings of every process of the stack: this host only by default, the network on request.
 
-The stack's Fast DDS profile (``config/fastdds_profile.xml``, installed as share
-data of this package; see the file's comment for what it changes and why).
+Two Fast DDS profiles, installed as share data of this package (each file's
+comment says what it changes and why):
+
+- ``config/fastdds_loopback.xml`` (default): shared memory and UDP on 127.0.0.1
+  only, unicast discovery over loopback; no socket on any other address. It is
+  used with ``ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT``: for ``LOCALHOST``
+  rmw_fastrtps would add a UDP transport of its own whose sockets bind to every
+  interface.
+- ``config/fastdds_network.xml`` (``DELTA_NETWORK=1``, which ``bringup.py
+  --network`` sets for its children): Fast DDS's own transports and discovery
+  (``ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET`` unless the user set another range).
+
+Both hold the same reliable-protocol timers. A profile the user set in
+``FASTRTPS_DEFAULT_PROFILES_FILE`` wins; so does a discovery range other than
+``LOCALHOST`` set explicitly.
 """
 from __future__ import annotations
 
 import os
 import pathlib
+from typing import Mapping
 
 from delta_description.resources import share_file
 
 PACKAGE = 'delta_node_common'
 PROFILE_ENV = 'FASTRTPS_DEFAULT_PROFILES_FILE'
+RANGE_ENV = 'ROS_AUTOMATIC_DISCOVERY_RANGE'
+NETWORK_ENV = 'DELTA_NETWORK'           # '1': network mode
+MIDDLEWARE_VARIABLES = (PROFILE_ENV, RANGE_ENV, NETWORK_ENV)
 
 
-def fastdds_profile() -> pathlib.Path:
-    """The installed Fast DDS profile of the stack."""
-    return share_file(PACKAGE, 'config', 'fastdds_profile.xml')
+def fastdds_profile(network: bool = False) -> pathlib.Path:
+    """The installed Fast DDS profile of the stack for the loopback (default) or network mode."""
+    return share_file(PACKAGE, 'config', 'fastdds_network.xml' if network else 'fastdds_loopback.xml')
 
 
-def middleware_defaults() -> dict[str, str]:
-    """Environment settings of the stack's middleware: {variable: value}."""
-    return {PROFILE_ENV: str(fastdds_profile())}
+def network_mode(env: Mapping[str, str] = os.environ) -> bool:
+    """True when ``DELTA_NETWORK=1`` asks for the network."""
+    return env.get(NETWORK_ENV, '') == '1'
+
+
+def middleware_defaults(env: Mapping[str, str] = os.environ) -> dict[str, str]:
+    """The variables to set in an environment ``env`` (a process's or a child's) so that the
+    stack's middleware runs in the mode ``env`` asks for: {variable: value}, only what changes.
+
+    Values this function set before (one of the stack's own profiles, and the range that goes
+    with the loopback one) are derived again from the mode, so that a network child of a
+    loopback parent gets the network; values the user chose are kept."""
+    network = network_mode(env)
+    ours = {str(fastdds_profile(False)), str(fastdds_profile(True))}
+    profile = env.get(PROFILE_ENV, '')
+    discovery_range = env.get(RANGE_ENV, 'LOCALHOST')
+    if profile in ours and discovery_range == 'SYSTEM_DEFAULT' and profile == str(fastdds_profile(False)):
+        discovery_range = 'LOCALHOST'           # set by us for the loopback profile
+    changes = {}
+    if not profile or profile in ours:
+        changes[PROFILE_ENV] = str(fastdds_profile(network))
+    if discovery_range == 'LOCALHOST':
+        # loopback: the profile is the localhost range, at the socket level; network: the subnet
+        changes[RANGE_ENV] = 'SUBNET' if network else 'SYSTEM_DEFAULT'
+    return {k: v for k, v in changes.items() if env.get(k) != v}
 
 
 def use_middleware_defaults() -> None:
-    """Apply :func:`middleware_defaults` to this process (before its first rclpy.init);
-    values the user has set win."""
-    for key, value in middleware_defaults().items():
-        os.environ.setdefault(key, value)
+    """Apply :func:`middleware_defaults` to this process (before its first rclpy.init)."""
+    os.environ.update(middleware_defaults(os.environ))

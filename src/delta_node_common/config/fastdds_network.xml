@@ -1,7 +1,10 @@
 <?xml version="1.0" encoding="UTF-8" ?>
 <!--
-  Fast DDS defaults for the stack's processes (bringup and the test fixtures set
-  FASTRTPS_DEFAULT_PROFILES_FILE to this file unless the user has set it).
+  Fast DDS profile of the stack's processes in network mode (bringup.py with its
+  network option, or DELTA_NETWORK=1 for nodes started by hand): Fast DDS's transports
+  and discovery, with two reliable-protocol timers changed. The default mode uses
+  fastdds_loopback.xml: the same timers (test_middleware keeps them equal) plus
+  a loopback-only transport.
   rmw_fastrtps still applies each topic's ROS QoS (reliability, durability,
   history) over these profiles; only the reliable protocol's timers change.
 
