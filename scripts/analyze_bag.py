@@ -16,6 +16,8 @@ import sys
 
 import numpy as np
 
+from delta_description import exit_codes
+
 from delta_bringup.bringup import aligned, metrics_from_series
 from delta_control.metrics import format_table
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, stamp_ns
@@ -36,14 +38,14 @@ def main(argv=None) -> int:
         require_topics(data, [GROUND_TRUTH, REFERENCE, CONTROLLER_STATE], args.bag)
     except BagError as exc:
         print(f'analyze_bag: {exc}', file=sys.stderr)
-        return 2
+        return exit_codes.BAD_INPUT
     period_ns = int(round(args.period * 1e9))
     try:
         truth = chunk_series(data, GROUND_TRUTH, TRUTH_LAYOUT, period_ns)
         ref = chunk_series(data, REFERENCE, REFERENCE_LAYOUT, period_ns)
     except BagError as exc:
         print(f'analyze_bag: {exc}', file=sys.stderr)
-        return 2
+        return exit_codes.BAD_INPUT
     # the reference's last grid point is the end of the run, not a sample of it (as in bringup)
     n = int(ref.grid_indices()[-1])
     if args.duration is not None:
@@ -52,7 +54,7 @@ def main(argv=None) -> int:
         m, count = metrics_from_series(truth, ref, n)
     except RuntimeError:
         print(f'analyze_bag: {args.bag}: no sample has ground truth (and the next one) and reference', file=sys.stderr)
-        return 2
+        return exit_codes.BAD_INPUT
     ctrl = [c for c in data[CONTROLLER_STATE].messages if stamp_ns(c.header.stamp) < n * period_ns]
     t_ctrl = np.array([stamp_ns(c.header.stamp) for c in ctrl]) * 1e-9
     controller = ctrl[-1].controller_type if ctrl else "unknown controller"

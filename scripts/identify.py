@@ -13,7 +13,7 @@ import argparse
 import pathlib
 import sys
 
-from delta_description import load_robot
+from delta_description import exit_codes, load_robot
 from delta_ident.bags import BagError
 from delta_ident import identify as I
 
@@ -32,7 +32,7 @@ def main(argv=None) -> int:
         data = [I.regression_data_from_bag(robot, b, args.cutoff) for b in args.bags]
     except (BagError, ValueError) as exc:
         print(f'identify: {exc}', file=sys.stderr)
-        return 2
+        return exit_codes.BAD_INPUT
     est, val = data[0], data[1:]
     print(f'identify: estimating on {est.name} ({len(est)} samples), validating on '
           f'{", ".join(d.name for d in val) or "nothing"}', file=sys.stderr)

@@ -12,6 +12,7 @@ every tool of the stack then reads. BAG_FOLDER is not changed.
 import argparse
 import sys
 
+from delta_description import exit_codes
 from delta_ident.bags import BagError, recover_bag
 
 
@@ -25,7 +26,7 @@ def main(argv=None) -> int:
         counts = recover_bag(args.bag, args.out, args.storage)
     except (BagError, OSError) as exc:
         print(f'recover_bag: {exc}', file=sys.stderr)
-        return 2
+        return exit_codes.BAD_INPUT
     total = sum(counts.values())
     print(f'recover_bag: {total} messages into {args.out}: ' + ', '.join(f'{t} {n}' for t, n in counts.items()))
     return 0 if total else 2

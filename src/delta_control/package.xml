@@ -10,7 +10,6 @@
   <exec_depend>delta_description</exec_depend>
   <exec_depend>delta_msgs</exec_depend>
   <exec_depend>delta_node_common</exec_depend>
-  <exec_depend>rcl_interfaces</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>

@@ -27,6 +27,7 @@ from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
 from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE
 from delta_node_common.qos import QOS_DEPTH, stack_qos
+from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
 
 from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
@@ -35,8 +36,6 @@ from delta_node_common.middleware import MIDDLEWARE_VARIABLES, use_middleware_de
 LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control loop (cpu_plan)
 
 TRAJECTORY_CHOICES = ('1', '2', '3')
-EXIT_NODE_FAILED = 3
-EXIT_INTERRUPTED = 130
 OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
 START_TIMEOUT_S = 180.0      # bounds the wait for every node to join the graph (a loaded host starts slowly)
 
@@ -308,14 +307,14 @@ def run(args) -> int:
                         print(f'bringup: {100 * collector.progress():.0f} % of {args.duration} s', file=sys.stderr)
             dead = failure()
             if dead is not None:
-                status = EXIT_NODE_FAILED
+                status = exit_codes.NODE_FAILED
                 print(f'bringup: node {dead.name} failed (exit status {dead.popen.returncode}); '
                       f'last lines of {dead.log_path}:\n{dead.log_tail()}', file=sys.stderr)
             elif stop['signal']:
-                status = EXIT_INTERRUPTED
+                status = exit_codes.INTERRUPTED
                 print('bringup: interrupted', file=sys.stderr)
             elif not collector.done():
-                status = 4
+                status = exit_codes.TIMED_OUT
                 why = f'no progress for {args.stall_timeout} s' if stalled else f'timed out after {args.timeout} s'
                 print(f'bringup: {why} at {100 * collector.progress():.0f} % ({collector.missing()}); '
                       f'node logs in {log_dir}', file=sys.stderr)
@@ -325,10 +324,10 @@ def run(args) -> int:
         except GraphTimeout as exc:
             dead = group.exited()
             if stop['signal'] and not dead:
-                status = EXIT_INTERRUPTED
+                status = exit_codes.INTERRUPTED
                 print('bringup: interrupted', file=sys.stderr)
             else:
-                status = EXIT_NODE_FAILED if dead else 4
+                status = exit_codes.NODE_FAILED if dead else exit_codes.TIMED_OUT
                 print(f'bringup: the graph did not come up: {exc}', file=sys.stderr)
             for child in dead:
                 print(f'bringup: node {child.name} failed (exit status {child.popen.returncode}); '
@@ -354,7 +353,7 @@ def run(args) -> int:
         bad = {n: c for n, c in exits.items() if c not in (0, None, -signal.SIGINT)}
         if status == 0 and bad:
             print(f'bringup: node(s) exited uncleanly: {bad}', file=sys.stderr)
-            status = EXIT_NODE_FAILED
+            status = exit_codes.NODE_FAILED
         return status
 
 

@@ -9,7 +9,7 @@ Subscribes to ``/joint_states`` (sensor_msgs/JointState) and ``/delta/reference`
 Parameters (``ros2 param set /delta_controller controller_type smc``):
 ``controller_type`` in {pd, smc, fosmc}, switchable while running (bumpless:
 the fractional memory is shared by all laws); gains ``pd.kp``, ``pd.kd``,
-``smc.lambda``, ``smc.ks``, ``smc.eta``, ``smc.switching``, ``smc.boundary``,
+``smc.lam``, ``smc.ks``, ``smc.eta``, ``smc.switching``, ``smc.boundary``,
 ``fosmc.kp``, ``fosmc.alpha``, ``fosmc.ks``, ``fosmc.eta``,
 ``fosmc.switching``, ``fosmc.boundary``; ``stale_periods``, ``state_timeout_periods``. Read-only:
 ``mode`` (lockstep | realtime), ``period``, ``model`` (nominal | identified |
@@ -40,12 +40,13 @@ import time
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
 import yaml
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from delta_node_common.main import run_node
+from delta_node_common.parameters import Param, declare
 from delta_description import load_robot
 from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
 from delta_node_common.qos import stack_qos
@@ -53,23 +54,52 @@ from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 
 from .core import BadSample, ControllerCore, check_vector, zero_output
-from .laws import GainError
-from .models import make_model
+from .fractional import OPERATORS
+from .gains import DEFAULT_GAINS, GAINS, GainError
+from .models import MODEL_KINDS, make_model
 from .references import ReferenceStore
 
 WATCH_EVERY_PERIODS = 10     # realtime: how often the joint-state timeout is checked (periods)
 
-# ROS parameter name -> (law, keyword of the law's constructor)
-GAIN_PARAMETERS = {
-    'pd.kp': ('pd', 'kp'), 'pd.kd': ('pd', 'kd'),
-    'smc.lambda': ('smc', 'lam'), 'smc.ks': ('smc', 'ks'), 'smc.eta': ('smc', 'eta'),
-    'smc.switching': ('smc', 'switching'), 'smc.boundary': ('smc', 'boundary'),
-    'fosmc.kp': ('fosmc', 'kp'), 'fosmc.alpha': ('fosmc', 'alpha'), 'fosmc.ks': ('fosmc', 'ks'),
-    'fosmc.eta': ('fosmc', 'eta'), 'fosmc.switching': ('fosmc', 'switching'),
-    'fosmc.boundary': ('fosmc', 'boundary'),
-}
-GAIN_UNITS = {'kp': '1/s^2 (pd) or 1/s', 'kd': '1/s', 'lam': '1/s', 'ks': 'N m s/rad', 'eta': 'N m',
-              'switching': 'sign | sat | tanh', 'boundary': 'rad/s', 'alpha': 'fractional order in (0, 1)'}
+MODES = ('lockstep', 'realtime')
+
+# the controller's parameters, written once (delta_node_common.parameters); the gains' come
+# from the gains table (gains.GAINS) as <law>.<gain>
+CONFIG_PARAMETERS = (
+    Param('mode', 'lockstep', 'lockstep (answer each state by stamp) or realtime', choices=MODES),
+    Param('period', 1e-3, 'control period', 's', low=1e-5, high=1.0),
+    Param('model', 'nominal', "the controller's model of the robot", choices=MODEL_KINDS),
+    Param('model_file', '', 'parameter file of the identified / paper model (written by delta_ident)'),
+    Param('gains_file', '', 'YAML gains file, gains: {<law>: {<gain>: value}} (e.g. from scripts/tune_gains.py)'),
+    Param('fractional_operator', 'oustaloup', 'Caputo operator: oustaloup (O(1)) or gl (full memory)',
+          choices=tuple(sorted(OPERATORS))),
+    Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
+)
+
+
+def run_parameters(gains: dict | None = None) -> tuple:
+    """The parameters that can be set while running; gains start at ``gains`` ({law: {gain: value}},
+    default: the table's)."""
+    gains = gains or DEFAULT_GAINS
+    table = [Param('controller_type', 'fosmc', 'active law (switchable while running; bumpless)', settable=True,
+                   choices=CONTROLLER_TYPES)]
+    for law, specs in GAINS.items():
+        for g in specs:
+            value = gains[law][g.name]
+            table.append(Param(f'{law}.{g.name}', value if g.choices else float(value), g.description, g.unit,
+                               settable=True, choices=g.choices, low=g.low, high=g.high, open_low=g.open_low,
+                               open_high=g.open_high))
+    table += [
+        Param('stale_periods', 3, 'zero effort when the matching reference is older than this', 'periods',
+              settable=True, low=1, high=1_000_000),
+        Param('state_timeout_periods', 100, "realtime: zero effort when no joint state came for this long (the "
+              "plant's own watchdog covers short gaps; scheduling jitter of a few ms is normal)", 'periods',
+              settable=True, low=1, high=1_000_000),
+    ]
+    return tuple(table)
+
+
+GAIN_PARAMETERS = {f'{law}.{g.name}': (law, g.name) for law, specs in GAINS.items() for g in specs}
 
 
 def load_gains_file(path: str) -> dict:
@@ -85,46 +115,20 @@ def load_gains_file(path: str) -> dict:
 class ControllerNode(Node):
     def __init__(self):
         super().__init__(CONTROLLER_NODE)
-        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
-        self.declare_parameter('mode', 'lockstep', ro('lockstep (answer each state by stamp) or realtime'))
-        self.declare_parameter('period', 1e-3, ro('control period, s'))
-        self.declare_parameter('model', 'nominal', ro('controller model: nominal, identified or paper'))
-        self.declare_parameter('model_file', '', ro('parameter file of the identified / paper model'))
-        self.declare_parameter('gains_file', '', ro('YAML gains file (e.g. from scripts/tune_gains.py)'))
-        self.declare_parameter('fractional_operator', 'oustaloup', ro('oustaloup (O(1)) or gl (full memory)'))
-        self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
-        mode = self.get_parameter('mode').value
-        if mode not in ('lockstep', 'realtime'):
-            raise ValueError(f'mode must be lockstep or realtime, got {mode!r}')
-        self.mode = mode
-        self.period = float(self.get_parameter('period').value)
-        self.robot = load_robot(self.get_parameter('robot_file').value or None)
-        model = make_model(self.robot, self.get_parameter('model').value,
-                           self.get_parameter('model_file').value or None)
-        gains_file = self.get_parameter('gains_file').value
-        file_gains = load_gains_file(gains_file) if gains_file else None
+        config = declare(self, CONFIG_PARAMETERS)
+        self.mode = mode = config['mode']
+        self.period = float(config['period'])
+        self.robot = load_robot(config['robot_file'] or None)
+        model = make_model(self.robot, config['model'], config['model_file'] or None)
+        file_gains = load_gains_file(config['gains_file']) if config['gains_file'] else None
         self.core = ControllerCore(self.robot, self.period, 'fosmc', gains=file_gains, model=model,
-                                   operator=self.get_parameter('fractional_operator').value)
-
-        self.declare_parameter('controller_type', 'fosmc', ParameterDescriptor(
-            description=f'active law: {", ".join(CONTROLLER_TYPES)} (switchable while running)'))
-        for name, (law, key) in GAIN_PARAMETERS.items():
-            self.declare_parameter(name, self.core.gains[law][key], ParameterDescriptor(
-                description=f'{law} gain {key}: {GAIN_UNITS[key]}'))
-        self.declare_parameter('stale_periods', 3, ParameterDescriptor(
-            description='zero effort when the matching reference is older than this many periods'))
-        self.declare_parameter('state_timeout_periods', 100, ParameterDescriptor(
-            description='realtime: publish zero effort when no joint state came for this many periods '
-                        '(the plant\'s own watchdog covers short gaps; scheduling jitter of a few ms is normal)'))
+                                   operator=config['fractional_operator'])
         self.switches = 0
-        # values given on the command line (or a params file) go through the same validation
-        initial = [self.get_parameter(n) for n in ['controller_type', *GAIN_PARAMETERS]]
-        result = self._on_set_parameters(initial)
-        if not result.successful:
-            raise ValueError(f'invalid parameters: {result.reason}')
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-        self.stale_periods = int(self.get_parameter('stale_periods').value)
-        self.state_timeout_periods = int(self.get_parameter('state_timeout_periods').value)
+        # one path for start-up values and run-time sets: checked by the table and the gains'
+        # laws (on_set), applied after they were accepted (post_set)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        running = declare(self, run_parameters(self.core.gains), extra_check=self._check_gains)
+        self._apply_parameters([Parameter(n, value=v) for n, v in running.items()])
         self.zeroed_for_stale_state = False
 
         self.period_ns = int(round(self.period * 1e9))
@@ -156,42 +160,35 @@ class ControllerNode(Node):
         self.get_logger().info(f'{mode} controller up: {self.core.controller_type}, model {model.name}')
 
     # -- parameters --------------------------------------------------------------
-    def _on_set_parameters(self, params) -> SetParametersResult:
-        """Validate all changes together; apply only if every one is valid."""
-        staged_type = None
-        staged = {}
+    def _staged_gains(self, params) -> dict:
+        staged: dict = {}
         for p in params:
-            if p.name == 'controller_type':
-                if p.value not in CONTROLLER_TYPES:
-                    return SetParametersResult(successful=False, reason=(
-                        f'unknown controller_type {p.value!r}; valid: {", ".join(CONTROLLER_TYPES)}'))
-                staged_type = p.value
-            elif p.name in GAIN_PARAMETERS:
+            if p.name in GAIN_PARAMETERS:
                 law, key = GAIN_PARAMETERS[p.name]
-                value = p.value
-                if key != 'switching' and (isinstance(value, bool) or not isinstance(value, (int, float))):
-                    return SetParametersResult(successful=False, reason=f'{p.name} must be a number, got {value!r}')
-                staged.setdefault(law, {})[key] = value
-            elif p.name in ('stale_periods', 'state_timeout_periods'):
-                if not (isinstance(p.value, int) and p.value >= 1):
-                    return SetParametersResult(successful=False, reason=f'{p.name} must be an integer >= 1')
-        try:   # validate every change before applying any
-            for law, changes in staged.items():
+                staged.setdefault(law, {})[key] = p.value
+        return staged
+
+    def _check_gains(self, params) -> str | None:
+        """All gain changes of one set together, built into their laws (and so validated)."""
+        try:
+            for law, changes in self._staged_gains(params).items():
                 self.core.validated_law(law, **changes)
         except GainError as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        for law, changes in staged.items():
+            return str(exc)
+        return None
+
+    def _apply_parameters(self, params) -> None:
+        for law, changes in self._staged_gains(params).items():
             self.core.set_gains(law, **changes)
-        if staged_type is not None and staged_type != self.core.controller_type:
-            self.core.set_controller_type(staged_type)
-            self.switches += 1
-            self.get_logger().info(f'controller_type -> {staged_type} (bumpless: memory kept)')
         for p in params:
-            if p.name == 'stale_periods':
+            if p.name == 'controller_type' and p.value != self.core.controller_type:
+                self.core.set_controller_type(p.value)
+                self.switches += 1
+                self.get_logger().info(f'controller_type -> {p.value} (bumpless: memory kept)')
+            elif p.name == 'stale_periods':
                 self.stale_periods = p.value
             elif p.name == 'state_timeout_periods':
                 self.state_timeout_periods = p.value
-        return SetParametersResult(successful=True)
 
     # -- inputs ------------------------------------------------------------------------
     def _state_vectors(self, msg: JointState):

@@ -12,20 +12,16 @@ import math
 
 import numpy as np
 
-from delta_description import DeltaRobot
+from delta_description import DeltaRobot, WorkspaceError
 from delta_description.names import CONTROLLER_TYPES
 
 from . import kernel
-from .laws import GainError, LawOutput, TrackingMemory, make_law
+from .gains import DEFAULT_GAINS, GainError
+from .laws import LawOutput, TrackingMemory, make_law
 from .models import JointSpaceModel, make_model
 
 # The paper's Table 2 where it gives a value; Ks, eta, switching and boundary are ours
 # (the tuning issue replaces them with PSO-tuned values).
-DEFAULT_GAINS = {
-    'pd': {'kp': 81.6718, 'kd': 27.2603},
-    'smc': {'lam': 10.3064, 'ks': 1.0, 'eta': 0.2, 'switching': 'sat', 'boundary': 0.02},
-    'fosmc': {'kp': 68.2263, 'alpha': 0.2327, 'ks': 1.0, 'eta': 0.2, 'switching': 'sat', 'boundary': 0.02},
-}
 
 
 class BadSample(ValueError):
@@ -101,7 +97,9 @@ class ControllerCore:
         qdd_d = check_vector(qdd_d, 'reference acceleration')
         try:
             out = self.law.step(self.memory, q, qd, q_d, qd_d, qdd_d)
-        except (ValueError, ArithmeticError) as exc:   # WorkspaceError, singular model
+        except (WorkspaceError, np.linalg.LinAlgError, ArithmeticError) as exc:
+            # a pose the model cannot act at (outside the workspace, singular): a bad sample. A
+            # configuration error (GainError: e.g. the memory's alpha not the law's) is not, and surfaces.
             raise BadSample(f'law {self.controller_type} cannot act at q = {q.tolist()}: {exc}') from exc
         t0, t1, t2 = out.tau.tolist()
         if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):

@@ -45,23 +45,8 @@ from delta_description.dynamics import raise_terms_error
 
 from . import kernel
 from .fractional import Oustaloup, make_operator
+from .gains import DEFAULT_GAINS, GainError, check_gains, gain
 from .models import JointSpaceModel, LumpedModel
-
-SWITCHING = ('sign', 'sat', 'tanh')
-
-
-class GainError(ValueError):
-    """A gain is negative, non-finite, or an option is unknown; the message says which."""
-
-
-def _vec(value, name: str, positive: bool = False) -> np.ndarray:
-    arr = np.broadcast_to(np.asarray(value, dtype=float), (3,)).copy()
-    if not np.all(np.isfinite(arr)):
-        raise GainError(f'{name} must be finite, got {value!r}')
-    if np.any(arr < 0) or (positive and np.any(arr == 0)):
-        raise GainError(f'{name} must be {"> 0" if positive else ">= 0"}, got {value!r}')
-    return arr
-
 
 @dataclasses.dataclass(frozen=True)
 class LawOutput:
@@ -202,10 +187,10 @@ class PDLaw(ComputedTorqueLaw):
 
     name = 'pd'
 
-    def __init__(self, model, effort_limit, kp=81.6718, kd=27.2603):
+    def __init__(self, model, effort_limit, kp=DEFAULT_GAINS['pd']['kp'], kd=DEFAULT_GAINS['pd']['kd']):
         super().__init__(model, effort_limit)
-        self.kp = _vec(kp, 'kp')
-        self.kd = _vec(kd, 'kd', positive=True)
+        self.kp = gain('pd', 'kp').check(kp, 'pd')
+        self.kd = gain('pd', 'kd').check(kd, 'pd')
         self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
         self._prepare_kernel([self.kp, self.kd, np.zeros(3)])
 
@@ -225,17 +210,18 @@ class SMCLaw(ComputedTorqueLaw):
     """
 
     name = 'smc'
+    surface_gain = 'lam'        # the name of the surface gain in this law's table (gains.py)
 
-    def __init__(self, model, effort_limit, lam=10.3064, ks=1.0, eta=0.2, switching='sat', boundary=0.02):
+    def __init__(self, model, effort_limit, lam=DEFAULT_GAINS['smc']['lam'], ks=DEFAULT_GAINS['smc']['ks'],
+                 eta=DEFAULT_GAINS['smc']['eta'], switching=DEFAULT_GAINS['smc']['switching'],
+                 boundary=DEFAULT_GAINS['smc']['boundary']):
         super().__init__(model, effort_limit)
-        self.lam = _vec(lam, 'lambda', positive=True)
-        self.ks = _vec(ks, 'ks')
-        self.eta = _vec(eta, 'eta')
-        if switching not in SWITCHING:
-            raise GainError(f'unknown switching function {switching!r}; valid: {", ".join(SWITCHING)}')
-        if not boundary > 0:
-            raise GainError(f'boundary must be > 0 rad/s, got {boundary}')
-        self.switching, self.boundary = switching, float(boundary)
+        law = self.name
+        self.lam = gain(law, self.surface_gain).check(lam, law)
+        self.ks = gain(law, 'ks').check(ks, law)
+        self.eta = gain(law, 'eta').check(eta, law)
+        self.switching = gain(law, 'switching').check(switching, law)
+        self.boundary = float(gain(law, 'boundary').check(boundary, law)[0])
         self._lam, self._ks, self._eta = self.lam.tolist(), self.ks.tolist(), self.eta.tolist()
         self._prepare_kernel([self.lam, self.ks, self.eta], self.switching, self.boundary)
 
@@ -263,13 +249,16 @@ class FOSMCLaw(SMCLaw):
     """
 
     name = 'fosmc'
+    surface_gain = 'kp'
 
-    def __init__(self, model, effort_limit, kp=68.2263, alpha=0.2327, ks=1.0, eta=0.2,
-                 switching='sat', boundary=0.02):
+    def __init__(self, model, effort_limit, kp=DEFAULT_GAINS['fosmc']['kp'], alpha=DEFAULT_GAINS['fosmc']['alpha'],
+                 ks=DEFAULT_GAINS['fosmc']['ks'], eta=DEFAULT_GAINS['fosmc']['eta'],
+                 switching=DEFAULT_GAINS['fosmc']['switching'], boundary=DEFAULT_GAINS['fosmc']['boundary']):
+        if np.ndim(alpha) != 0:
+            raise GainError(f'fosmc gain alpha = {alpha!r}: one order for all joints')
+        alpha = float(gain('fosmc', 'alpha').check(alpha, 'fosmc')[0])
         super().__init__(model, effort_limit, lam=kp, ks=ks, eta=eta, switching=switching, boundary=boundary)
-        if not (0.0 < float(alpha) < 1.0):
-            raise GainError(f'alpha must be in (0, 1), got {alpha}')
-        self.alpha = float(alpha)
+        self.alpha = alpha
 
     @property
     def kp(self):
@@ -287,12 +276,6 @@ LAWS = {'pd': PDLaw, 'smc': SMCLaw, 'fosmc': FOSMCLaw}
 
 
 def make_law(kind: str, model: JointSpaceModel, effort_limit: float, **gains) -> ComputedTorqueLaw:
-    """Build a law by name; unknown names and unknown gain names are refused."""
-    if kind not in LAWS:
-        raise GainError(f'unknown controller type {kind!r}; valid: {", ".join(LAWS)}')
-    import inspect
-    allowed = set(inspect.signature(LAWS[kind].__init__).parameters) - {'self', 'model', 'effort_limit'}
-    unknown = set(gains) - allowed
-    if unknown:
-        raise GainError(f'{kind}: unknown gain(s) {sorted(unknown)}; valid: {sorted(allowed)}')
+    """Build a law by name; unknown names and unknown gain names (gains.GAINS) are refused."""
+    check_gains(kind, gains)
     return LAWS[kind](model, effort_limit, **gains)

@@ -21,7 +21,6 @@ true velocity minus the reference velocity (not a differentiated signal).
 from __future__ import annotations
 
 import dataclasses
-import json
 
 import numpy as np
 
@@ -83,7 +82,3 @@ def format_table(m: Metrics, title: str = '') -> str:
     out.append(f'  {"global norm":<18}{m.global_norm:>13.4e}  (SI)   {m.global_norm_mm:.4f} (mm, mm/s)')
     out.append(f'  samples: {m.samples}')
     return '\n'.join(out)
-
-
-def to_json(m: Metrics, **context) -> str:
-    return json.dumps({**context, **m.as_dict()}, indent=2, sort_keys=True)

@@ -83,6 +83,9 @@ def load_model_file(robot: DeltaRobot, path: str | pathlib.Path) -> JointSpaceMo
     raise ValueError(f'model file {path}: unknown model {kind!r}; valid: lumped, paper')
 
 
+MODEL_KINDS = ('nominal', 'identified', 'paper')
+
+
 def make_model(robot: DeltaRobot, kind: str = 'nominal', path: str | None = None) -> JointSpaceModel:
     """'nominal', or 'identified' / 'paper' read from ``path``."""
     if kind == 'nominal':
@@ -91,4 +94,4 @@ def make_model(robot: DeltaRobot, kind: str = 'nominal', path: str | None = None
         if not path:
             raise ValueError(f'model {kind!r} needs a parameter file (written by delta_ident)')
         return load_model_file(robot, path)
-    raise ValueError(f'unknown model {kind!r}; valid: nominal, identified, paper')
+    raise ValueError(f'unknown model {kind!r}; valid: {", ".join(MODEL_KINDS)}')

@@ -16,37 +16,52 @@ import sys
 
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from delta_node_common.main import run_node
+from delta_node_common.parameters import Param, ParameterError, declare
 from delta_description import load_robot
 from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE
 from delta_node_common.qos import stack_qos
-from delta_description.trajectories import DEFAULT_DURATION, resolve_name, sample, trajectory_names
+from delta_description.trajectories import DEFAULT_DURATION, TRAJECTORY_CHOICES, resolve_name, sample
 from delta_description.chunks import REFERENCE_LAYOUT, encode, stamp_ns
 from delta_msgs.msg import TrackingReferenceChunk
+
+
+# the trajectory node's parameters, written once (delta_node_common.parameters)
+PARAMETERS = (
+    Param('trajectory', 'spiral1', 'the reference trajectory (spiral1..3, or 1..3)', choices=TRAJECTORY_CHOICES),
+    Param('duration', DEFAULT_DURATION, 'length of the reference', 's', low=0.0, open_low=True, high=86_400.0),
+    Param('period', 1e-3, 'sample spacing (the control period)', 's', low=1e-5, high=1.0),
+    Param('lookahead', 1.0, 'how far ahead of /clock to publish (at least one period)', 's',
+          low=0.0, open_low=True, high=3600.0),
+    Param('chunk', 50, 'samples per message', low=1, high=100_000),
+    Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
+)
+
+
+def _lookahead_covers_a_period(params) -> str | None:
+    values = {p.name: p.value for p in params}
+    if 'lookahead' in values and 'period' in values and values['lookahead'] < values['period']:
+        return f'lookahead = {values["lookahead"]} s is shorter than the period {values["period"]} s'
+    return None
 
 
 class TrajectoryNode(Node):
     def __init__(self):
         super().__init__(TRAJECTORY_NODE)
-        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
-        self.declare_parameter('trajectory', 'spiral1', ro(f'one of {", ".join(trajectory_names())} (or 1, 2, 3)'))
-        self.declare_parameter('duration', DEFAULT_DURATION, ro('s'))
-        self.declare_parameter('period', 1e-3, ro('sample spacing, s (the control period)'))
-        self.declare_parameter('lookahead', 1.0, ro('how far ahead of /clock to publish, s'))
-        self.declare_parameter('chunk', 50, ro('samples per message'))
-        self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
-        self.name_ = resolve_name(self.get_parameter('trajectory').value)
-        self.duration = float(self.get_parameter('duration').value)
-        self.period = float(self.get_parameter('period').value)
-        self.lookahead = float(self.get_parameter('lookahead').value)
-        self.chunk = int(self.get_parameter('chunk').value)
-        if not (self.duration > 0 and self.period > 0 and self.lookahead >= self.period and self.chunk >= 1):
-            raise ValueError('need duration > 0, period > 0, lookahead >= period and chunk >= 1')
-        self.robot = load_robot(self.get_parameter('robot_file').value or None)
+        values = declare(self, PARAMETERS)
+        reason = _lookahead_covers_a_period([Parameter(n, value=v) for n, v in values.items()])
+        if reason:
+            raise ParameterError(reason)
+        self.name_ = resolve_name(values['trajectory'])
+        self.duration = float(values['duration'])
+        self.period = float(values['period'])
+        self.lookahead = float(values['lookahead'])
+        self.chunk = values['chunk']
+        self.robot = load_robot(values['robot_file'] or None)
         self.period_ns = int(round(self.period * 1e9))
         self.last_index = int(round(self.duration / self.period))
         self.next_index = 0

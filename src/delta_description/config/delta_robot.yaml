@@ -44,3 +44,7 @@ joint_limits:
   upper: 1.5                 # rad (arm below horizontal)
 
 gravity: 9.81                # m/s^2, along -z of the base frame
+
+# Home: the platform position (base frame, m) the plant starts at by default and
+# the centre of spiral 1.
+home_position: [0.0, 0.0, -0.285]

@@ -234,16 +234,6 @@ class ModelTerms:
     F: tuple            # 3, N m (friction at qd)
 
 
-def _inv3(m):
-    (a, b, c), (d, e, f), (g, h, i) = m
-    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
-    det = a * A + b * B + c * C
-    inv = 1.0 / det
-    return ((A * inv, (c * h - b * i) * inv, (b * f - c * e) * inv),
-            (B * inv, (a * i - c * g) * inv, (c * d - a * f) * inv),
-            (C * inv, (b * g - a * h) * inv, (a * e - b * d) * inv)), det
-
-
 def _terms(model: DeltaDynamics, q, qd) -> ModelTerms:
     robot, P = model.robot, model.params
     q0, q1, q2 = float(q[0]), float(q[1]), float(q[2])

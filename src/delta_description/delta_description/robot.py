@@ -51,6 +51,7 @@ class DeltaRobot:
     joint_lower: float                        # rad
     joint_upper: float                        # rad
     gravity: float                            # m/s^2
+    home_position: tuple[float, float, float]  # platform position at home, m (base frame)
 
     @property
     def c(self) -> float:
@@ -137,6 +138,7 @@ def robot_from_dict(tree: Mapping[str, Any]) -> DeltaRobot:
         joint_lower=num('joint_limits.lower'),
         joint_upper=num('joint_limits.upper'),
         gravity=num('gravity'),
+        home_position=triple('home_position'),
     )
     robot.validate()
     return robot

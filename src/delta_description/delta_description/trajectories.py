@@ -64,6 +64,7 @@ TRAJECTORIES: dict[str, TaskSpaceFunction] = {
 }
 # The paper numbers them 1, 2, 3.
 ALIASES = {'1': 'spiral1', '2': 'spiral2', '3': 'spiral3'}
+TRAJECTORY_CHOICES = tuple(sorted(TRAJECTORIES)) + tuple(ALIASES)   # every name resolve_name accepts
 
 
 def register_trajectory(name: str, func: TaskSpaceFunction) -> None:
@@ -134,4 +135,4 @@ def sample_grid(robot: DeltaRobot, name: str | int, duration: float = DEFAULT_DU
 
 
 __all__ = ['TRAJECTORIES', 'Reference', 'sample', 'sample_grid', 'register_trajectory',
-           'resolve_name', 'trajectory_names', 'DEFAULT_DURATION', 'fkine']
+           'resolve_name', 'trajectory_names', 'TRAJECTORY_CHOICES', 'DEFAULT_DURATION', 'fkine']

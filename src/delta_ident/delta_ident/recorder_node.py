@@ -25,34 +25,40 @@ import pathlib
 import sys
 
 import rclpy  # noqa: F401 - ROS node module
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from delta_node_common.main import run_node
+from delta_node_common.parameters import Param, ParameterError, declare
+from delta_description import exit_codes
 from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES
 from delta_node_common.qos import stack_qos
 
-from .bags import BagWriter
+from .bags import STORAGES, BagWriter
 
-EXIT_WRITE_FAILED = 4
+EXIT_WRITE_FAILED = exit_codes.WRITE_FAILED
 CHECKPOINT_S = 1.0          # how often what was recorded is put on disk (s)
+
+
+# the recorder's parameters, written once (delta_node_common.parameters)
+PARAMETERS = (
+    Param('output', '', 'bag folder to create (required; must not exist)'),
+    Param('storage', 'mcap', 'rosbag2 storage format', choices=tuple(STORAGES)),
+    Param('topics', tuple(TOPIC_TYPES), "topics to record (any of the stack's)"),
+)
 
 
 class RecorderNode(Node):
     def __init__(self):
         super().__init__(RECORDER_NODE)
-        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
-        self.declare_parameter('output', '', ro('bag folder to create (must not exist)'))
-        self.declare_parameter('storage', 'mcap', ro('mcap or sqlite3'))
-        self.declare_parameter('topics', list(TOPIC_TYPES), ro('topics to record'))
-        output = self.get_parameter('output').value
+        values = declare(self, PARAMETERS)
+        output = values['output']
         if not output:
-            raise ValueError('parameter output (the bag folder) is required')
-        topics = list(self.get_parameter('topics').value)
+            raise ParameterError('output = \'\' is not allowed: the bag folder to create is required')
+        topics = list(values['topics'])
         unknown = [t for t in topics if t not in TOPIC_TYPES]
         if unknown:
-            raise ValueError(f'cannot record {unknown}: known topics are {sorted(TOPIC_TYPES)}')
-        self.writer = BagWriter(pathlib.Path(output), self.get_parameter('storage').value)
+            raise ParameterError(f'topics: cannot record {unknown}: known topics are {sorted(TOPIC_TYPES)}')
+        self.writer = BagWriter(pathlib.Path(output), values['storage'])
         self.counts = {t: 0 for t in topics}
         self.failed = None
         self.stop_wall_ns = None            # set at SIGINT/SIGTERM: drain what was sent before

@@ -9,7 +9,8 @@ string controller_type
 
 float64[3] error              # e = theta - theta_d, rad
 float64[3] error_rate         # de/dt = theta_dot - theta_dot_d, rad/s
-# Sliding surface s (rad/s). pd: s = de/dt + Kp e is still reported for comparison.
+# Sliding surface s (rad/s): smc s = de/dt + lambda e, fosmc s = de/dt + D^alpha e + Kp e; pd reports
+# s = de/dt + (Kp/Kd) e (the PD error dynamics e'' + Kd e' + Kp e = 0 divided by Kd) for comparison.
 float64[3] sliding_surface
 # Fractional term D^alpha e (Caputo), rad/s^alpha; zero for pd and smc.
 float64[3] fractional_term

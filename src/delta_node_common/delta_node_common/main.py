@@ -25,8 +25,11 @@ from typing import Callable
 import rclpy
 from rclpy.executors import ExternalShutdownException
 
+from delta_description import exit_codes
+
 from delta_node_common.fast_spin import spin_fast
 from delta_node_common.middleware import use_middleware_defaults
+from delta_node_common.parameters import ParameterError
 from delta_node_common.startup import DEBUG_ENV, debug, install_problem
 
 
@@ -68,6 +71,9 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         pass
     except SystemExit as exc:
         status = int(exc.code or 0)
+    except ParameterError as exc:       # a start-up value: one line naming it and what is allowed
+        print(f'{name}: bad parameter: {exc}', file=sys.stderr)
+        status = exit_codes.BAD_PARAMETER
     except Exception as exc:  # noqa: BLE001 - one clear line, non-zero exit
         if debug():
             import traceback
@@ -77,7 +83,7 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
             print(f'{name}: cannot start: {line}', file=sys.stderr)
         else:
             print(f'{name}: {type(exc).__name__}: {exc} (set {DEBUG_ENV}=1 for the traceback)', file=sys.stderr)
-        status = 1
+        status = exit_codes.ERROR
     finally:
         if node is not None:
             if on_close is not None:

@@ -201,7 +201,7 @@ class DeltaPlant:
     def reset(self, q=None, qd=None) -> None:
         """Put the whole mechanism in a closed-loop-consistent state (default: home, at rest)."""
         robot, c = self.robot, self._client
-        q = ikine(robot, [0.0, 0.0, -0.285]) if q is None else np.asarray(q, dtype=float)
+        q = ikine(robot, robot.home_position) if q is None else np.asarray(q, dtype=float)
         qd = np.zeros(3) if qd is None else np.asarray(qd, dtype=float)
         p = fkine(robot, q)
         pd = jacob(robot, q, p) @ qd

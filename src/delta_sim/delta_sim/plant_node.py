@@ -45,70 +45,70 @@ import time
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
 from builtin_interfaces.msg import Time
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from delta_node_common.main import run_node
-from delta_description import load_robot
+from delta_node_common.parameters import Param, declare
+from delta_description import exit_codes, load_robot
 from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
 from delta_description.names import CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE, SCENARIOS
 from delta_node_common.qos import header_stamp_ns, stack_qos
-from delta_description.trajectories import resolve_name, sample
+from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
 from .plant import DeltaPlant, PlantDiverged
 from .scenarios import Sensor, scenario as make_scenario
 
-EXIT_DIVERGED = 3
+EXIT_DIVERGED = exit_codes.DIVERGED
 LOOP_CHECK_EVERY = 10   # steps between loop-closure checks (each costs ~50 us)
 TRUTH_FLUSH_S = 0.02    # lockstep: publish a partial ground-truth chunk once the loop is idle this long (wall, s)
+
+
+MODES = ('lockstep', 'realtime')
+
+# the plant's parameters, written once (delta_node_common.parameters)
+PARAMETERS = (
+    Param('mode', 'lockstep', 'lockstep (sim time, one step per command) or realtime (wall clock)', choices=MODES),
+    Param('period', 1e-3, 'control period', 's', low=1e-5, high=1.0),
+    Param('scenario', 'nominal', "the paper's scenario: disturbance, payload, sensor noise", choices=SCENARIOS),
+    Param('seed', 0, 'seed of the sensor noise', low=0),
+    Param('start_trajectory', 'spiral1', "the robot starts at rest at this trajectory's first pose",
+          choices=TRAJECTORY_CHOICES),
+    Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
+    Param('clock_every', 10, 'publish /clock every this many steps (10: 100 Hz at 1 kHz); stamps, not /clock, '
+          'pace the control loop', low=1, high=100_000),
+    Param('truth_chunk', 20, 'ground-truth samples per message (20: 50 Hz at 1 kHz)', low=1, high=10_000),
+    Param('limit_effort', True, "saturate commands at the robot file's effort limit"),
+    Param('max_loop_error', 1e-3, 'stop as diverged above this loop-closure error', 'm', low=0.0, open_low=True),
+    Param('stats_file', '', 'realtime: write deadline and latency statistics (JSON) here at exit'),
+    Param('watchdog_periods', 3, 'realtime: zero torque after this many periods without a valid command',
+          'periods', settable=True, low=1, high=100_000),
+    Param('resend_timeout', 1.0, 'lockstep: republish an unanswered state after this long (wall clock)', 's',
+          settable=True, low=1e-3, high=3600.0),
+)
 
 
 class PlantNode(Node):
     def __init__(self):
         super().__init__(PLANT_NODE)
-        ro = lambda text: ParameterDescriptor(description=text, read_only=True)
-        self.declare_parameter('mode', 'lockstep', ro('lockstep (sim time, one step per command) or realtime'))
-        self.declare_parameter('period', 1e-3, ro('control period, s'))
-        self.declare_parameter('scenario', 'nominal', ro(f'one of {", ".join(SCENARIOS)}'))
-        self.declare_parameter('seed', 0, ro('seed of the sensor noise'))
-        self.declare_parameter('start_trajectory', 'spiral1',
-                               ro('the robot starts at rest at this trajectory\'s first pose'))
-        self.declare_parameter('robot_file', '', ro('robot YAML (empty: the reference robot)'))
-        self.declare_parameter('clock_every', 10, ro('publish /clock every this many steps (10: 100 Hz at 1 kHz); '
-                                                     'stamps, not /clock, pace the control loop'))
-        self.declare_parameter('truth_chunk', 20, ro('ground-truth samples per message (20: 50 Hz at 1 kHz)'))
-        self.declare_parameter('limit_effort', True, ro('saturate commands at the robot file\'s effort limit'))
-        self.declare_parameter('max_loop_error', 1e-3, ro('stop as diverged above this loop-closure error, m'))
-        self.declare_parameter('watchdog_periods', 3, ParameterDescriptor(
-            description='realtime: zero torque after this many periods without a valid command'))
-        self.declare_parameter('stats_file', '', ro('realtime: write deadline and latency statistics (JSON) here at exit'))
-        self.declare_parameter('resend_timeout', 1.0, ParameterDescriptor(
-            description='lockstep: republish an unanswered state after this many seconds (wall)'))
-        self.add_on_set_parameters_callback(self._on_set_parameters)
-
-        mode = self.get_parameter('mode').value
-        if mode not in ('lockstep', 'realtime'):
-            raise ValueError(f'mode must be lockstep or realtime, got {mode!r}')
-        self.mode = mode
-        self.period = float(self.get_parameter('period').value)
-        scen = self.get_parameter('scenario').value
-        robot_file = self.get_parameter('robot_file').value or None
+        values = declare(self, PARAMETERS)
+        self.mode = mode = values['mode']
+        self.period = float(values['period'])
+        scen = values['scenario']
+        robot_file = values['robot_file'] or None
         self.robot = load_robot(robot_file)
-        plant_cfg, sensor_cfg = make_scenario(scen, self.period, int(self.get_parameter('seed').value))
-        plant_cfg = dataclasses.replace(plant_cfg, limit_effort=bool(self.get_parameter('limit_effort').value),
-                                        max_loop_error=float(self.get_parameter('max_loop_error').value))
+        plant_cfg, sensor_cfg = make_scenario(scen, self.period, values['seed'])
+        plant_cfg = dataclasses.replace(plant_cfg, limit_effort=values['limit_effort'],
+                                        max_loop_error=float(values['max_loop_error']))
         self.plant = DeltaPlant(self.robot, plant_cfg)
         self.sensor = Sensor(sensor_cfg, self.period)
-        start = resolve_name(self.get_parameter('start_trajectory').value)
+        start = resolve_name(values['start_trajectory'])
         self.plant.reset(sample(self.robot, start, [0.0]).q[0])
         self.period_ns = int(round(self.period * 1e9))
-        self.clock_every = int(self.get_parameter('clock_every').value)
-        if self.clock_every < 1:
-            raise ValueError(f'clock_every must be >= 1, got {self.clock_every}')
+        self.clock_every = values['clock_every']
 
         self.command = np.zeros(3)          # last valid command
         self.command_stamp = None           # wall time it arrived (monotonic)
@@ -159,14 +159,6 @@ class PlantNode(Node):
                                f'start pose of {start}')
 
     # -- parameters ------------------------------------------------------------
-    def _on_set_parameters(self, params):
-        for p in params:
-            if p.name == 'watchdog_periods' and not (isinstance(p.value, int) and p.value >= 1):
-                return SetParametersResult(successful=False, reason='watchdog_periods must be an integer >= 1')
-            if p.name == 'resend_timeout' and not (isinstance(p.value, float) and p.value > 0):
-                return SetParametersResult(successful=False, reason='resend_timeout must be a float > 0 s')
-        return SetParametersResult(successful=True)
-
     # -- commands --------------------------------------------------------------
     def _valid(self, msg: Float64MultiArray):
         data = msg.data
