@@ -83,6 +83,7 @@ run: env
 	$(PY) scripts/bringup.py
 
 test: env
+	$(VENV)/bin/ruff check .
 	$(PY) -m pytest
 
 test-stress:

@@ -31,6 +31,6 @@ def run():
         warm = 10_000 if kind == 'gl' else 1000
         for k in range(warm):
             op.update(np.full(3, 1e-3 * k))
-        cost = median_seconds(lambda: op.update(np.ones(3)), repeat=5, number=200)
+        cost = median_seconds(lambda op=op: op.update(np.ones(3)), repeat=5, number=200)
         rows.append(dict(name=f'fractional step: {label}', value=cost * 1e6, unit='us', target='', ok=None))
     return rows

@@ -3,7 +3,6 @@ import pathlib
 import sys
 import time
 
-import numpy as np
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from _timing import median_seconds  # noqa: E402

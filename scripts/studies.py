@@ -11,7 +11,6 @@
     scripts/studies.py [--out results] [--duration 10] [--workers N | --scheduler ADDR]
 """
 import argparse
-import dataclasses
 import pathlib
 import sys
 import time

@@ -3,7 +3,7 @@ import time
 
 # Every wait in the tests is for a condition (a message, a match, a node's own signal); the
 # timeout only bounds a hang, so it is generous enough for a heavily loaded machine.
-HANG_TIMEOUT = 180.0
+from delta_bringup.graph import HANG_TIMEOUT_S as HANG_TIMEOUT  # noqa: E402
 
 from rclpy.executors import SingleThreadedExecutor
 

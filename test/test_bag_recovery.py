@@ -7,6 +7,8 @@ import sys
 import numpy as np
 import pytest
 
+from delta_description import exit_codes
+
 from delta_ident.bags import BagError, BagWriter, read_bag, recover_bag, salvage
 from delta_ident.typestore import typestore
 
@@ -83,4 +85,4 @@ def test_recovery_refuses_what_it_cannot_use(tmp_path):
         salvage(junk)
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'recover_bag.py'), str(junk), str(tmp_path / 'o')],
                          capture_output=True, text=True)
-    assert res.returncode == 2 and 'not an MCAP file' in res.stderr and 'Traceback' not in res.stderr
+    assert res.returncode == exit_codes.BAD_INPUT and 'not an MCAP file' in res.stderr and 'Traceback' not in res.stderr

@@ -8,8 +8,9 @@ import subprocess
 import sys
 import time
 
-import numpy as np
 import pytest
+
+from delta_description import exit_codes
 
 from delta_sim.offline import run_offline
 from delta_bringup.processes import child_processes as children_of, pid_alive
@@ -58,7 +59,7 @@ def test_unknown_choices_are_refused_with_the_valid_ones():
     for args, valid in ((['--controller', 'lqr'], 'fosmc'), (['--trajectory', '7'], "'1'"),
                         (['--scenario', 'storm'], 'payload')):
         res = subprocess.run(BRINGUP + args, capture_output=True, text=True, timeout=300)
-        assert res.returncode == 2 and valid in res.stderr, res.stderr
+        assert res.returncode == exit_codes.USAGE and valid in res.stderr, res.stderr
 
 
 def test_a_node_dying_mid_run_stops_bringup_naming_it(tmp_path):
@@ -132,7 +133,7 @@ def test_bag_of_a_bringup_run_gives_the_printed_metrics(tmp_path):
 def test_analyze_bag_refuses_a_broken_bag(tmp_path):
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'analyze_bag.py'), str(tmp_path)],
                          capture_output=True, text=True, timeout=300)
-    assert res.returncode == 2 and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
+    assert res.returncode == exit_codes.BAD_INPUT and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
 
 
 def test_a_realtime_run_completes_with_metrics(tmp_path):

@@ -102,7 +102,7 @@ def test_lockstep_one_answer_per_state_bumpless_switch_and_bad_input(ros_graph):
             rig.send_state(k, q, qd)                    # a duplicate stamp: dropped
         expected.append(offline.compute(q, qd, REF.q[k], REF.qd[k], REF.qdd[k]).tau)
         shadow_tau.append(shadow.compute(q, qd, REF.q[k], REF.qd[k], REF.qdd[k]).tau)
-        spin_until(ros_graph, lambda: len(rig.commands.messages) == k + 1 and len(rig.states.messages) == k + 1,
+        spin_until(ros_graph, lambda k=k: len(rig.commands.messages) == k + 1 and len(rig.states.messages) == k + 1,
                    what=f'the answer to state {k}')
     got = np.array([m.data for m in rig.commands.messages])
     assert got.shape == (120, 3)                        # exactly one command per (valid, new) state
@@ -159,7 +159,7 @@ def test_bad_reference_chunks_are_dropped_and_counted(ros_graph):
     for k in range(0, 35):
         q, qd = states_for(k)
         rig.send_state(k, q, qd)
-        spin_until(ros_graph, lambda: len(rig.commands.messages) == k + 1, what=f'the answer to state {k}')
+        spin_until(ros_graph, lambda k=k: len(rig.commands.messages) == k + 1, what=f'the answer to state {k}')
     got = np.array([m.data for m in rig.commands.messages])
     zero = np.all(got == 0.0, axis=1)
     # the non-finite sample and the two dropped chunks have no reference: zero effort, never NaN

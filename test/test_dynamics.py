@@ -166,7 +166,7 @@ def test_paper_regressor_with_instantaneous_multipliers_is_exact():
 
 
 def test_paper_regressor_structure_matches_eq16():
-    q = np.array([0.1, 0.2, 0.3]); qdd = np.array([1.0, 2.0, 3.0]); p = np.array([0.01, 0.02, -0.3])
+    q, qdd, p = np.array([0.1, 0.2, 0.3]), np.array([1.0, 2.0, 3.0]), np.array([0.01, 0.02, -0.3])
     Y = R.paper_regressor(q, qdd, p)
     assert Y[0, 0] == 1.0 and Y[1, 0] == 2.0 and Y[2, 0] == 3.0      # y11, y21, y31
     assert Y[1, 7] == pytest.approx(-0.02 * np.sin(0.2))              # y28 corrected: -y sin(theta2)

@@ -1,12 +1,10 @@
 """Foundation: custom messages across processes and through bags; the harness cleans up."""
-import pathlib
 import subprocess
 import sys
 import time
 
 import numpy as np
 import pytest
-import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from delta_node_common.qos import stack_qos
 

@@ -2,6 +2,8 @@
 import numpy as np
 import pytest
 
+from delta_description import exit_codes
+
 from delta_sim.offline import run_offline
 from delta_description import DeltaDynamics, load_robot
 from delta_description.regressors import physical_regressor, stack_rows
@@ -135,7 +137,7 @@ def test_identify_cli_refuses_bags_it_cannot_use(tmp_path):
     empty.mkdir()
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'identify.py'), str(empty)],
                          capture_output=True, text=True, timeout=300)
-    assert res.returncode == 2 and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
+    assert res.returncode == exit_codes.BAD_INPUT and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
     # a valid bag without /joint_states is refused naming what is missing
     bag = tmp_path / 'clock_only'
     w = BagWriter(bag)
@@ -145,4 +147,4 @@ def test_identify_cli_refuses_bags_it_cannot_use(tmp_path):
     w.close()
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'identify.py'), str(bag)],
                          capture_output=True, text=True, timeout=300)
-    assert res.returncode == 2 and '/joint_states' in res.stderr and 'Traceback' not in res.stderr
+    assert res.returncode == exit_codes.BAD_INPUT and '/joint_states' in res.stderr and 'Traceback' not in res.stderr

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from delta_control.laws import FOSMCLaw, PDLaw, TrackingMemory
+from delta_control.laws import FOSMCLaw, TrackingMemory
 from delta_control.models import make_model
 from delta_description import DeltaDynamics, ikine, load_robot
 from delta_sim.plant import DeltaPlant, PlantConfig, PlantDiverged, paper_disturbance

@@ -1,6 +1,8 @@
 """delta_plant through the real topics: a gravity commander holds the robot still."""
 import numpy as np
 import pytest
+
+from delta_description import exit_codes
 from std_msgs.msg import Float64MultiArray
 
 from delta_description import ikine, load_robot
@@ -21,8 +23,8 @@ def test_gravity_commander_holds_the_robot(ros_graph, mode):
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     ros_graph.wait_for_nodes('delta_plant', 'delta_test_gravity_commander')
     # wait for what is asserted below: 800 steps of ground truth and the plant's joint states
-    spin_until(ros_graph, lambda: len(truth) >= 800 and len(states.messages) > 0,
-               what='800 plant steps and a joint state')
+    spin_until(ros_graph, lambda: len(truth) >= 800 and any(stamp_s(m) >= 0.5 for m in states.messages),
+               what='800 plant steps and a joint state from after 0.5 s')
     q0 = ikine(ROBOT, [0.0, 0.0, -0.285])          # spiral1's start pose
     gt = truth.series()
     tol = 1e-6 if mode == 'lockstep' else 2e-3    # realtime: late commands meet the watchdog
@@ -31,7 +33,7 @@ def test_gravity_commander_holds_the_robot(ros_graph, mode):
     assert gt['loop_closure_error'][-1] < 1e-6
     stamps = gt.t
     assert np.all(np.diff(stamps) > 0)
-    js = states.messages[-1]
+    js = max(states.messages, key=stamp_s)      # (the inbox is not sorted: a late match delivers history)
     assert list(js.name) == list(ROBOT.joint_names)
     assert all(np.isfinite(js.effort)) and js.effort[0] < 0           # holding torque pushes the arm up
     if mode == 'lockstep':
@@ -97,6 +99,6 @@ def test_a_diverging_simulation_stops_the_node_with_a_clear_error(ros_graph):
             pub.publish(Float64MultiArray(data=[5e4, -5e4, 5e4]))
         return not plant.alive()
     spin_until(ros_graph, push, what='the plant to stop')
-    assert plant.popen.returncode == 3
+    assert plant.popen.returncode == exit_codes.DIVERGED
     log = plant.log_tail(50)
     assert 'diverged' in log and 'Traceback' not in log

@@ -1,7 +1,6 @@
 """delta_recorder: complete bags when signalled mid-run; bringup --record; clear errors."""
 import signal
 
-import numpy as np
 import pytest
 
 from delta_ident.bags import BagError, read_bag, require_topics

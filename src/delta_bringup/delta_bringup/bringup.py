@@ -37,7 +37,6 @@ LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control l
 
 TRAJECTORY_CHOICES = ('1', '2', '3')
 OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
-START_TIMEOUT_S = 180.0      # bounds the wait for every node to join the graph (a loaded host starts slowly)
 
 
 
@@ -284,7 +283,7 @@ def run(args) -> int:
                     return 'interrupted'
                 return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
 
-            wait_for_nodes(node, cmds, timeout=START_TIMEOUT_S, abort=abort_reason)
+            wait_for_nodes(node, cmds, abort=abort_reason)
             # the observer drains its queues every OBSERVE_PERIOD_S instead of waking for each
             # message: on two cores every wake-up is taken from the lockstep loop; the writers'
             # history keeps the chunks meanwhile

@@ -8,6 +8,11 @@ import rclpy
 from rclpy.node import Node
 
 
+# What is awaited here is an event (a node or an endpoint joining); the timeout only bounds a hang,
+# so it is generous: a loaded machine starts processes slowly.
+HANG_TIMEOUT_S = 180.0
+
+
 class GraphTimeout(TimeoutError):
     """What was awaited did not appear in the graph in time; the message says what is missing."""
 
@@ -31,7 +36,7 @@ def _spin_until(node: Node, done: Callable[[], bool], timeout: float, describe: 
         executor.remove_node(node)
 
 
-def wait_for_nodes(node: Node, names: Iterable[str], timeout: float = 20.0,
+def wait_for_nodes(node: Node, names: Iterable[str], timeout: float = HANG_TIMEOUT_S,
                    abort: Callable[[], str | None] | None = None) -> None:
     """Block until every node name (without namespace) is discovered.
 
@@ -47,7 +52,7 @@ def wait_for_nodes(node: Node, names: Iterable[str], timeout: float = 20.0,
 
 
 def wait_for_topic(node: Node, topic: str, publishers: int = 1, subscribers: int = 0,
-                   timeout: float = 20.0) -> None:
+                   timeout: float = HANG_TIMEOUT_S) -> None:
     """Block until ``topic`` has at least this many publishers and subscribers."""
     def ok() -> bool:
         return (node.count_publishers(topic) >= publishers

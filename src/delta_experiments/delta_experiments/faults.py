@@ -21,6 +21,8 @@ from contextlib import contextmanager
 
 import numpy as np
 
+from delta_description import exit_codes
+
 BRINGUP = [sys.executable, '-m', 'delta_bringup.bringup']
 # the suite drives the checkout's own scripts and test nodes (it is a developer tool of the repo)
 REPO = pathlib.Path(__file__).resolve().parents[3]
@@ -161,7 +163,7 @@ def fault_malformed_states() -> FaultResult:
             if k % 10 == 7:
                 state(k, ref.q[k])              # duplicate stamp
                 state(k - 3, ref.q[k - 3])      # out of order
-            spin_until(lambda: len(cmds) >= valid, timeout=120)
+            spin_until(lambda valid=valid: len(cmds) >= valid, timeout=120)
         spin_until(lambda: False, timeout=0.3)   # let any wrong extra answer arrive
         data = np.array([c.data for c in cmds]) if cmds else np.zeros((0, 3))
         finite = bool(np.all(np.isfinite(data)))
@@ -264,9 +266,13 @@ def fault_controller_inputs_stop() -> FaultResult:
             js = JointState(name=list(robot.joint_names), position=list(ref.q[min(k, len(ref) - 1)]),
                             velocity=[0.0, 0.0, 0.0])
             js.header.stamp.sec, js.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
-            pub_js.publish(js)
-            states_stopped = time.monotonic()         # (after the loop: when the last state went out)
-            spin_until(lambda: k * 1_000_000 in answered, timeout=60)     # its answer, by stamp
+            # its answer, by stamp; the state is sent again while unanswered: the first ones can
+            # reach the controller before the reference does (then they get no answer)
+            deadline = time.monotonic() + 120
+            while k * 1_000_000 not in answered and time.monotonic() < deadline:
+                pub_js.publish(js)
+                states_stopped = time.monotonic()     # (after the loop: when the last state went out)
+                spin_until(lambda k=k: k * 1_000_000 in answered, timeout=0.2)
             if k >= refs_until and zero_from is None and answered.get(k * 1_000_000) == [0.0, 0.0, 0.0]:
                 zero_from = k
         spin_until(lambda: False, timeout=0.05)   # late commands of the last states
@@ -562,7 +568,7 @@ def fault_diverging_plant() -> FaultResult:
         spin_until(push, timeout=120)
         elapsed = time.monotonic() - t0
         code, log = plant.popen.returncode, plant.log_tail(20)
-    ok = code == 3 and 'diverged' in log and 'Traceback' not in log
+    ok = code == exit_codes.DIVERGED and 'diverged' in log and 'Traceback' not in log
     return FaultResult('diverging plant (5e4 N m with limiting off)', 'the plant stops with a clear error, exit 3',
                        f'exit {code} after {elapsed:.2f} s: {[l for l in log.splitlines() if "diverged" in l][-1:]}',
                        'n/a', elapsed, ok)

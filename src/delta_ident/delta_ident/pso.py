@@ -101,7 +101,7 @@ def pso(cost: Callable, lower, upper, particles: int = 40, iterations: int = 200
         bar = tqdm(total=iterations, desc=label, file=sys.stderr, leave=False)
     stopped_early = False
     it = 0
-    for it in range(1, iterations + 1):
+    for it in range(1, iterations + 1):  # noqa: B007 - the last count is returned
         r1, r2 = rng.uniform(size=(2, particles, dim))
         V = w * V + c1 * r1 * (P - X) + c2 * r2 * (P[g] - X)
         V = np.clip(V, -vmax * width, vmax * width)

@@ -95,7 +95,7 @@ class RecorderNode(Node):
         except OSError as exc:
             self.failed = f'cannot write to the bag: {exc}'
             self.get_logger().error(self.failed)
-            raise SystemExit(EXIT_WRITE_FAILED)
+            raise SystemExit(EXIT_WRITE_FAILED) from exc
 
     def close(self) -> None:
         try:

@@ -38,11 +38,11 @@ import ctypes
 
 import numpy as np
 
-_libc = ctypes.CDLL(None)
-
 from delta_description import DeltaRobot, fkine, ikine, jacob
 from delta_description.kinematics import chain_frames, elbow_positions
 from delta_description.urdf import urdf
+
+_libc = ctypes.CDLL(None)
 
 @contextlib.contextmanager
 def _quiet_stdout():
