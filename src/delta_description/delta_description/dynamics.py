@@ -36,7 +36,8 @@ import math
 
 import numpy as np
 
-from .kinematics import (SINGULAR_TOL, SingularityError, WorkspaceError, _unbatch, as_batch,
+from .kinematics import (SINGULAR_TOL, SingularityError, WorkspaceError, _unbatch, as_batch, one_pose, pose_floats,
+                         scalar_constants,
                          chain_frames, differential_kinematics, jacob)
 from .robot import DeltaRobot
 
@@ -110,9 +111,53 @@ class DeltaDynamics:
         p = dataclasses.replace(self.params, platform_mass=self.params.platform_mass + payload)
         return DeltaDynamics(self.robot, p)
 
+    # -- one pose: the scalar path (kinematics.one_pose) ------------------
+    def _one(self, q, qd=None, payload: float = 0.0):
+        """terms_core at one pose: (p, pd, J, Jdot, M, C, G, F) as flat tuples; raises like the batch path."""
+        q0, q1, q2 = pose_floats(q, 'q')
+        w0, w1, w2 = (0.0, 0.0, 0.0) if qd is None else pose_floats(qd, 'qd')
+        P = self.params
+        mt = P.platform_mass + payload
+        status, chain, *out = terms_core(*scalar_constants(self.robot), P.arm_inertia, mt, P.gravity_moment,
+                                         mt * P.gravity, P.viscous, P.coulomb, q0, q1, q2, w0, w1, w2)
+        if status:
+            raise_terms_error(status, chain, (q0, q1, q2))
+        return out
+
+    def _rne_one(self, q, qd, qdd, payload, f_ext, terms=None) -> np.ndarray:
+        _, _, J, Jd, _, _, G, F = self._one(q, qd, payload) if terms is None else terms
+        a0, a1, a2 = pose_floats(qdd, 'qdd')
+        w0, w1, w2 = pose_floats(qd, 'qd')
+        mt = self.params.platform_mass + payload
+        # platform force m_t (J qdd + Jdot qd) (the gravity part is in G) - f_ext
+        f = [mt * (J[3 * r] * a0 + J[3 * r + 1] * a1 + J[3 * r + 2] * a2
+                   + Jd[3 * r] * w0 + Jd[3 * r + 1] * w1 + Jd[3 * r + 2] * w2) for r in range(3)]
+        if f_ext is not None:
+            e = pose_floats(f_ext, 'f_ext')
+            f = [f[r] - e[r] for r in range(3)]
+        Ia = self.params.arm_inertia
+        return [Ia * a + G[i] + F[i] + J[i] * f[0] + J[3 + i] * f[1] + J[6 + i] * f[2]
+                for i, a in enumerate((a0, a1, a2))]
+
+    def _accel_one(self, q, qd, tau, payload, f_ext) -> np.ndarray:
+        terms = self._one(q, qd, payload)
+        bias = self._rne_one(q, qd, (0.0, 0.0, 0.0), payload, f_ext, terms)
+        t = pose_floats(tau, 'tau')
+        r = [t[i] - bias[i] for i in range(3)]
+        (m00, m01, m02, m10, m11, m12, m20, m21, m22) = terms[4]
+        # M is symmetric positive definite: Cramer's rule on 3x3 is exact enough and cheap
+        c00, c01, c02 = m11 * m22 - m12 * m21, m02 * m21 - m01 * m22, m01 * m12 - m02 * m11
+        c10, c11, c12 = m12 * m20 - m10 * m22, m00 * m22 - m02 * m20, m02 * m10 - m00 * m12
+        c20, c21, c22 = m10 * m21 - m11 * m20, m01 * m20 - m00 * m21, m00 * m11 - m01 * m10
+        det = m00 * c00 + m01 * c10 + m02 * c20
+        return np.array([(c00 * r[0] + c01 * r[1] + c02 * r[2]) / det, (c10 * r[0] + c11 * r[1] + c12 * r[2]) / det,
+                         (c20 * r[0] + c21 * r[1] + c22 * r[2]) / det])
+
     # -- batch (numpy) ---------------------------------------------------
     def inertia(self, q) -> np.ndarray:
         """M(theta), kg m^2: (3, 3) or (N, 3, 3)."""
+        if one_pose(q):
+            return np.array(self._one(q)[4]).reshape(3, 3)
         qb, single = as_batch(q, 'q')
         J = jacob(self.robot, qb)
         M = self.params.platform_mass * np.einsum('nki,nkj->nij', J, J)
@@ -121,6 +166,8 @@ class DeltaDynamics:
 
     def coriolis(self, q, qd) -> np.ndarray:
         """C(theta, theta_dot) = m_t J^T dJ/dt, kg m^2/s: (3, 3) or (N, 3, 3)."""
+        if one_pose(q) and one_pose(qd):
+            return np.array(self._one(q, qd)[5]).reshape(3, 3)
         qb, single = as_batch(q, 'q')
         qdb, _ = as_batch(qd, 'qd')
         _, J, Jd, _, _ = differential_kinematics(self.robot, qb, qdb)
@@ -128,6 +175,8 @@ class DeltaDynamics:
 
     def gravload(self, q) -> np.ndarray:
         """G(theta), N m: (3,) or (N, 3)."""
+        if one_pose(q):
+            return np.array(self._one(q)[6])
         qb, single = as_batch(q, 'q')
         J = jacob(self.robot, qb)
         P = self.params
@@ -146,6 +195,8 @@ class DeltaDynamics:
         the platform mass and f_ext (N, base frame, on the platform) an
         external force: shape (3,) or (N, 3).
         """
+        if one_pose(q) and one_pose(qd) and one_pose(qdd) and (f_ext is None or one_pose(f_ext)):
+            return np.array(self._rne_one(q, qd, qdd, payload, f_ext))
         qb, single = as_batch(q, 'q')
         qdb, _ = as_batch(qd, 'qd')
         qddb, _ = as_batch(qdd, 'qdd')
@@ -163,13 +214,21 @@ class DeltaDynamics:
 
     def accel(self, q, qd, tau, payload: float = 0.0, f_ext=None) -> np.ndarray:
         """Forward dynamics: theta_ddot (rad/s^2) = M^-1 (tau - C qd - G - F + J^T f_ext)."""
+        if one_pose(q) and one_pose(qd) and one_pose(tau) and (f_ext is None or one_pose(f_ext)):
+            return self._accel_one(q, qd, tau, payload, f_ext)
         qb, single = as_batch(q, 'q')
         qdb, _ = as_batch(qd, 'qd')
         taub, _ = as_batch(tau, 'tau')
-        bias = self.rne(qb, qdb, np.zeros_like(qb), payload, f_ext)
-        J = jacob(self.robot, qb)
-        mt = self.params.platform_mass + payload
-        M = self.params.arm_inertia * np.eye(3)[None] + mt * np.einsum('nki,nkj->nij', J, J)
+        P = self.params
+        mt = P.platform_mass + payload
+        _, J, Jd, _, _ = differential_kinematics(self.robot, qb, qdb)
+        # bias: rne at qdd = 0, with the Jacobians computed once
+        force = mt * np.einsum('nij,nj->ni', Jd, qdb)
+        force[:, 2] += mt * P.gravity
+        if f_ext is not None:
+            force -= as_batch(f_ext, 'f_ext')[0]
+        bias = -P.gravity_moment * np.cos(qb) + np.einsum('nki,nk->ni', J, force) + self.friction(qdb)
+        M = P.arm_inertia * np.eye(3)[None] + mt * np.einsum('nki,nkj->nij', J, J)
         qdd = np.linalg.solve(M, (taub - bias)[:, :, None])[:, :, 0]
         return _unbatch(qdd, single)
 

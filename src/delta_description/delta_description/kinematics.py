@@ -39,6 +39,8 @@ and wrong shapes raise; nothing returns NaN silently.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .robot import DeltaRobot
@@ -81,6 +83,85 @@ def as_batch(x, name: str = 'x', width: int = 3) -> tuple[np.ndarray, bool]:
 
 def _unbatch(arr: np.ndarray, single: bool) -> np.ndarray:
     return arr[0] if single else arr
+
+
+# -- one pose: the scalar path ------------------------------------------------
+# A single pose (shape (3,)) goes through plain-float code (dynamics.terms_core, the source the
+# controller's compiled tick runs) instead of the numpy batch machinery, which costs ~100x more
+# for one sample. Same results to 1e-12 (tests), same exceptions.
+
+def one_pose(x) -> bool:
+    """True when ``x`` is a single 3-vector (the scalar path), False for a batch."""
+    if isinstance(x, np.ndarray):
+        return x.ndim == 1
+    return isinstance(x, (list, tuple)) and len(x) == 3 and not isinstance(x[0], (list, tuple, np.ndarray))
+
+
+def pose_floats(x, name: str) -> tuple[float, float, float]:
+    """Three finite floats from a single pose; ValueError like :func:`as_batch` otherwise."""
+    if len(x) != 3:
+        raise ValueError(f'{name} must have shape (3,) or (N, 3), got {np.shape(x)}')
+    x0, x1, x2 = float(x[0]), float(x[1]), float(x[2])
+    if not math.isfinite(x0 + x1 + x2):
+        raise ValueError(f'{name} holds NaN or inf (sample 0: {[x0, x1, x2]})')
+    return x0, x1, x2
+
+
+_SCALAR_CONSTANTS: dict[int, tuple] = {}
+
+
+def scalar_constants(robot: DeltaRobot) -> tuple:
+    """(a, b, c, u0x, u0y, u1x, u1y, u2x, u2y) of ``robot`` as floats, cached per robot object."""
+    entry = _SCALAR_CONSTANTS.get(id(robot))
+    if entry is None or entry[0] is not robot:
+        u, _ = chain_frames(robot)
+        consts = (float(robot.upper_arm_length), float(robot.lower_arm_length), float(robot.c),
+                  *(float(v) for row in u for v in row[:2]))
+        entry = _SCALAR_CONSTANTS[id(robot)] = (robot, consts)
+    return entry[1]
+
+
+def _pose_terms(robot: DeltaRobot, q, qd=None):
+    """terms_core for one pose with the kinematic outputs only: (status, chain, p, pd, J, Jdot)."""
+    from .dynamics import terms_core
+    q0, q1, q2 = pose_floats(q, 'q')
+    w0, w1, w2 = (0.0, 0.0, 0.0) if qd is None else pose_floats(qd, 'qd')
+    out = terms_core(*scalar_constants(robot), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, q0, q1, q2, w0, w1, w2)
+    return out[:6], (q0, q1, q2)
+
+
+def _raise_terms(status, chain, q):
+    from .dynamics import raise_terms_error
+    raise_terms_error(status, chain, q)
+
+
+def _ikine_one(robot: DeltaRobot, p) -> np.ndarray:
+    """:func:`ikine` of one point in plain floats (the same closed form, chain by chain)."""
+    px, py, pz = pose_floats(p, 'p')
+    a, b, c, *uv = scalar_constants(robot)
+    theta = []
+    for chain in range(3):
+        ux, uy = uv[2 * chain], uv[2 * chain + 1]
+        A = px * ux + py * uy - c                    # p . u_i - c
+        y = -px * uy + py * ux                       # p . v_i, v_i = z x u_i
+        E, F = -2.0 * a * A, 2.0 * a * pz
+        K = b * b - a * a - A * A - y * y - pz * pz
+        rho = math.hypot(E, F)
+        ratio = K / rho if rho > 0 else math.inf
+        if not abs(ratio) <= 1.0 - SINGULAR_TOL:
+            raise WorkspaceError(
+                f'point p = {[px, py, pz]} m is out of reach of chain {chain + 1} '
+                f'(|K|/rho = {abs(ratio):.6f}, must stay below {1 - SINGULAR_TOL})',
+                point=(px, py, pz), chain=chain + 1)
+        t = math.atan2(F, E) + math.acos(ratio)
+        t = (t + math.pi) % (2.0 * math.pi) - math.pi
+        if t < robot.joint_lower or t > robot.joint_upper:
+            raise WorkspaceError(
+                f'point p = {[px, py, pz]} m needs theta_{chain + 1} = {t:.4f} rad, '
+                f'outside the joint limits [{robot.joint_lower}, {robot.joint_upper}]',
+                point=(px, py, pz), chain=chain + 1)
+        theta.append(t)
+    return np.array(theta)
 
 
 def chain_frames(robot: DeltaRobot) -> tuple[np.ndarray, np.ndarray]:
@@ -129,6 +210,8 @@ def ikine(robot: DeltaRobot, p) -> np.ndarray:
     reach of a chain or too close to its boundary, and when the solution leaves
     the joint limits.
     """
+    if one_pose(p):
+        return _ikine_one(robot, p)
     pb, single = as_batch(p, 'p')
     u, v = chain_frames(robot)
     a, b, c = robot.upper_arm_length, robot.lower_arm_length, robot.c
@@ -167,6 +250,14 @@ def fkine(robot: DeltaRobot, q) -> np.ndarray:
     C_i. q: shape (3,) or (N, 3). Raises :class:`WorkspaceError` when the
     spheres do not meet (the arms cannot close) or the centres are collinear.
     """
+    if one_pose(q):
+        from .dynamics import TERMS_ELBOWS_ON_A_LINE, TERMS_NO_CLOSURE, TERMS_OK
+        (status, chain, p, *_), qf = _pose_terms(robot, q)
+        if status in (TERMS_ELBOWS_ON_A_LINE, TERMS_NO_CLOSURE):     # as the batch path below
+            _raise_terms(status, chain, qf)
+        if status == TERMS_OK:
+            return np.array(p)
+        # at a singularity terms_core stops before p, which fkine still defines: the batch path
     qb, single = as_batch(q, 'q')
     b = robot.lower_arm_length
     C = elbow_centres(robot, qb)
@@ -257,6 +348,11 @@ def jacob(robot: DeltaRobot, q, p=None) -> np.ndarray:
     p may be given (the fkine of q) to save the forward kinematics.
     Raises :class:`SingularityError` at serial or parallel singularities.
     """
+    if one_pose(q):
+        (status, chain, _, _, J, _), qf = _pose_terms(robot, q)
+        if status:
+            _raise_terms(status, chain, qf)
+        return np.array(J).reshape(3, 3)
     qb, single = as_batch(q, 'q')
     pb = None if p is None else as_batch(p, 'p')[0]
     J = differential_kinematics(robot, qb, None, pb)[1]
@@ -269,6 +365,11 @@ def jacob_dot(robot: DeltaRobot, q, qd, p=None) -> np.ndarray:
     dJ/dt = A^-1 (dB/dt - dA/dt J), linear in qd (rad/s). The J-dot-theta-dot
     term of p_ddot = J theta_ddot + Jdot theta_dot is ``jacob_dot(q, qd) @ qd``.
     """
+    if one_pose(q) and one_pose(qd):
+        (status, chain, _, _, _, Jd), qf = _pose_terms(robot, q, qd)
+        if status:
+            _raise_terms(status, chain, qf)
+        return np.array(Jd).reshape(3, 3)
     qb, single = as_batch(q, 'q')
     qdb, _ = as_batch(qd, 'qd')
     if qdb.shape != qb.shape:
