@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from delta_description import DeltaDynamics, SingularityError, WorkspaceError, fkine, ikine, jacob, jacob_dot, load_robot
+from delta_description import DeltaDynamics, WorkspaceError, fkine, ikine, jacob, jacob_dot, load_robot
 from delta_description import kinematics as K
 
 ROBOT = load_robot()
@@ -29,7 +29,7 @@ def test_every_function_on_one_pose_equals_the_batch_path(as_list):
     for i in range(len(q)):
         one = (lambda x: x.tolist()) if as_list else (lambda x: x)
         pi, qi, qdi, qddi, fi = (one(x[i]) for x in (p, q, qd, qdd, f))
-        row = lambda x: x[i:i + 1]
+        row = lambda x, i=i: x[i:i + 1]
         pairs = [
             (ikine(ROBOT, pi), ikine(ROBOT, row(p))[0]),
             (fkine(ROBOT, qi), fkine(ROBOT, row(q))[0]),
