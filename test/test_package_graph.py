@@ -35,9 +35,12 @@ RUN_DEPENDS = ('depend', 'exec_depend')
 
 def dynamic_imports() -> dict[str, set[str]]:
     """Imports made by name at run time, which ast cannot see: the recorder imports the message
-    package of every topic it records (``names.TOPIC_TYPES``)."""
+    package of every topic it records (``names.TOPIC_TYPES``); bringup runs each node's module
+    (``bringup.NODE_MODULES``)."""
+    from delta_bringup.bringup import NODE_MODULES
     from delta_description.names import TOPIC_TYPES
-    return {'delta_ident': {t.split('/')[0] for t in TOPIC_TYPES.values()}}
+    return {'delta_ident': {t.split('/')[0] for t in TOPIC_TYPES.values()},
+            'delta_bringup': {m.split('.')[0] for m in NODE_MODULES.values()}}
 
 
 def packages(src: pathlib.Path = SRC) -> dict[str, pathlib.Path]:

@@ -10,7 +10,10 @@
   <exec_depend>delta_control</exec_depend>
   <exec_depend>delta_description</exec_depend>
   <exec_depend>delta_msgs</exec_depend>
+  <exec_depend>delta_ident</exec_depend>
   <exec_depend>delta_node_common</exec_depend>
+  <exec_depend>delta_sim</exec_depend>
+  <exec_depend>delta_viz</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 

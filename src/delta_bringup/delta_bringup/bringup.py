@@ -25,7 +25,7 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE
 from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
@@ -59,6 +59,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--gains-file', default='', help='YAML gains for the controller')
     ap.add_argument('--log-dir', help='where the nodes write their logs (default: a temporary folder, removed '
                                       'after a successful run unless --keep-logs)')
+    ap.add_argument('--markers', action='store_true',
+                    help='also start delta_markers: /robot_description and /delta/markers for RViz / Foxglove')
     ap.add_argument('--keep-logs', action='store_true', help='keep the temporary log folder after a successful run')
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
     ap.add_argument('--cpus', default='loop', choices=('loop', 'none'),
@@ -202,6 +204,10 @@ def metrics_from_series(truth, ref, n: int | None = None):
                             T('applied_effort', inext)), int(ks.size)
 
 
+# the module each node runs as (python -m): bringup's run-time dependencies (package.xml)
+NODE_MODULES = {PLANT_NODE: 'delta_sim.plant_node', CONTROLLER_NODE: 'delta_control.controller_node',
+                TRAJECTORY_NODE: 'delta_control.trajectory_node', RECORDER_NODE: 'delta_ident.recorder_node',
+                MARKERS_NODE: 'delta_viz.markers_node'}
 DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
 
 
@@ -220,18 +226,20 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
     mode = 'realtime' if args.realtime else 'lockstep'
     traj = resolve_name(args.trajectory)
     cmds = {
-        PLANT_NODE: [py, '-m', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}',
+        PLANT_NODE: [py, '-m', NODE_MODULES[PLANT_NODE], '--ros-args', '-p', f'mode:={mode}',
                      '-p', f'period:={period}', '-p', f'scenario:={args.scenario}', '-p', f'seed:={args.seed}',
                      '-p', f'start_trajectory:={traj}']
                     + (['-p', f'stats_file:={args.realtime_stats}'] if args.realtime_stats else []),
-        CONTROLLER_NODE: [py, '-m', 'delta_control.controller_node', '--ros-args', '-p', f'mode:={mode}',
+        CONTROLLER_NODE: [py, '-m', NODE_MODULES[CONTROLLER_NODE], '--ros-args', '-p', f'mode:={mode}',
                           '-p', f'period:={period}', '-p', f'controller_type:={args.controller}']
                          + (['-p', f'gains_file:={args.gains_file}'] if args.gains_file else []),
-        TRAJECTORY_NODE: [py, '-m', 'delta_control.trajectory_node', '--ros-args', '-p', f'trajectory:={traj}',
+        TRAJECTORY_NODE: [py, '-m', NODE_MODULES[TRAJECTORY_NODE], '--ros-args', '-p', f'trajectory:={traj}',
                           '-p', f'duration:={args.duration}', '-p', f'period:={period}'],
     }
+    if args.markers:
+        cmds[MARKERS_NODE] = [py, '-m', NODE_MODULES[MARKERS_NODE]]
     if args.record:
-        cmds[RECORDER_NODE] = [py, '-m', 'delta_ident.recorder_node', '--ros-args', '-p', f'output:={args.record}']
+        cmds[RECORDER_NODE] = [py, '-m', NODE_MODULES[RECORDER_NODE], '--ros-args', '-p', f'output:={args.record}']
     return cmds
 
 

@@ -12,12 +12,15 @@ REFERENCE = '/delta/reference'                      # delta_msgs/TrackingReferen
 CONTROLLER_STATE = '/delta/controller_state'        # delta_msgs/ControllerState
 GROUND_TRUTH = '/delta/ground_truth'                # delta_msgs/PlantGroundTruthChunk (chunks.py)
 CLOCK = '/clock'                                    # rosgraph_msgs/Clock
+ROBOT_DESCRIPTION = '/robot_description'            # std_msgs/String, the URDF (transient-local, once)
+MARKERS = '/delta/markers'                          # visualization_msgs/MarkerArray, the robot for viewers
 
 # Node names
 PLANT_NODE = 'delta_plant'
 CONTROLLER_NODE = 'delta_controller'
 TRAJECTORY_NODE = 'delta_trajectory'
 RECORDER_NODE = 'delta_recorder'
+MARKERS_NODE = 'delta_markers'
 
 # Message type names as rosbag2 / ROS 2 spell them
 TOPIC_TYPES = {
@@ -27,6 +30,8 @@ TOPIC_TYPES = {
     CONTROLLER_STATE: 'delta_msgs/msg/ControllerState',
     GROUND_TRUTH: 'delta_msgs/msg/PlantGroundTruthChunk',
     CLOCK: 'rosgraph_msgs/msg/Clock',
+    ROBOT_DESCRIPTION: 'std_msgs/msg/String',
+    MARKERS: 'visualization_msgs/msg/MarkerArray',
 }
 
 CONTROLLER_TYPES = ('pd', 'smc', 'fosmc')

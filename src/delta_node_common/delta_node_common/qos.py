@@ -2,7 +2,7 @@
 :mod:`delta_description.names` (which stays plain strings)."""
 from __future__ import annotations
 
-from delta_description.names import GROUND_TRUTH, REFERENCE
+from delta_description.names import GROUND_TRUTH, MARKERS, REFERENCE
 
 # History depth of every topic of the stack (reliable, keep-last). Deep, so that a
 # slower observer (bringup, the recorder) loses nothing while the lockstep loop runs
@@ -12,10 +12,15 @@ QOS_DEPTH = 10000
 # 20-50 samples are 20-50 s of the run, and the history stops growing after that long
 CHUNK_QOS_DEPTH = 1000
 CHUNKED_TOPICS = (REFERENCE, GROUND_TRUTH)
+# The markers: a late viewer needs the last few frames only (each holds the paths drawn so far)
+MARKERS_QOS_DEPTH = 30
 
 
 def qos_depth(topic: str | None) -> int:
-    """The history depth of one of the stack's topics (QOS_DEPTH, or CHUNK_QOS_DEPTH for chunks)."""
+    """The history depth of one of the stack's topics (QOS_DEPTH; CHUNK_QOS_DEPTH for chunks,
+    MARKERS_QOS_DEPTH for the markers)."""
+    if topic == MARKERS:
+        return MARKERS_QOS_DEPTH
     return CHUNK_QOS_DEPTH if topic in CHUNKED_TOPICS else QOS_DEPTH
 
 

@@ -1,0 +1,64 @@
+"""The robot for viewers: marker geometry from the kinematics, and the delta_markers node."""
+import numpy as np
+import pytest
+
+from delta_description import fkine, ikine, load_robot
+from delta_description.kinematics import chain_frames, elbow_positions
+from delta_description.markers import robot_segments
+
+ROBOT = load_robot()
+
+
+@pytest.mark.parametrize('p', [[0.0, 0.0, -0.285], [0.05, -0.03, -0.31], [-0.07, 0.06, -0.26]])
+def test_every_link_ends_where_the_kinematics_put_it(p):
+    q = ikine(ROBOT, p)
+    s = robot_segments(ROBOT, q)
+    u, v = chain_frames(ROBOT)
+    elbows, motors = elbow_positions(ROBOT, q), ROBOT.base_radius * u
+    attach = fkine(ROBOT, q) + ROBOT.platform_radius * u
+    assert np.allclose(s['upper_arms'][:, 0], motors, atol=1e-9) and np.allclose(s['upper_arms'][:, 1], elbows, atol=1e-9)
+    assert np.allclose(np.linalg.norm(s['upper_arms'][:, 1] - s['upper_arms'][:, 0], axis=1), ROBOT.upper_arm_length,
+                       atol=1e-9)
+    # the rods: elbow to attachment, +-w/2 along the motor axis, each of length b (the loops close)
+    mid = 0.5 * (s['rods'][:3] + s['rods'][3:])
+    assert np.allclose(mid[:, 0], elbows, atol=1e-9) and np.allclose(mid[:, 1], attach, atol=1e-9)
+    assert np.allclose(np.linalg.norm(s['rods'][:, 1] - s['rods'][:, 0], axis=1), ROBOT.lower_arm_length, atol=1e-9)
+    assert np.allclose(s['rods'][:3, 0] - s['rods'][3:, 0], ROBOT.parallelogram_width * v, atol=1e-9)
+    assert np.allclose(s['platform'][:, 0], attach, atol=1e-9) and np.allclose(s['base'][:, 0, 2], 0.0)
+    assert np.allclose(s['platform'][:, 0].mean(axis=0), p, atol=1e-9)      # the platform centre is p
+
+
+@pytest.mark.ros
+def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph):
+    from std_msgs.msg import String
+    from visualization_msgs.msg import MarkerArray
+
+    from conftest import TEST_NODES
+    from delta_node_common.qos import stack_qos
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    from rosutil import Inbox, spin_until, truth_inbox
+    truth = truth_inbox(ros_graph)
+    markers = Inbox(ros_graph, MarkerArray, '/delta/markers', stack_qos(topic='/delta/markers'))
+    description = Inbox(ros_graph, String, '/robot_description', QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    ros_graph.start_module('markers', 'delta_viz.markers_node')
+    ros_graph.start_module('plant', 'delta_sim.plant_node')
+    ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
+    ros_graph.wait_for_nodes('delta_markers', 'delta_plant')
+    spin_until(ros_graph, lambda: len(markers.messages) >= 10 and description.messages and len(truth) >= 400,
+               what='10 marker frames, the robot description and 400 steps')
+    assert '<robot name=' in description.messages[0].data
+    gt = truth.series()
+    frames = sorted(markers.messages, key=lambda m: m.markers[0].header.stamp.nanosec)
+    stamps = np.array([m.markers[0].header.stamp.nanosec for m in frames]) * 1e-9
+    assert np.all(np.diff(stamps) >= 0.033 - 1e-9) and np.all(np.diff(stamps) <= 0.034 + 1e-9)   # 1/30 s on a 1 ms grid
+    for frame, t in zip(frames, stamps):
+        by_ns = {m.ns: m for m in frame.markers}
+        assert set(by_ns) == {'base', 'upper_arms', 'rods', 'platform', 'reference', 'travelled'}
+        assert all(m.header.frame_id == 'delta_base' for m in frame.markers)
+        k = int(np.argmin(np.abs(gt.t - t)))
+        assert abs(gt.t[k] - t) < 1e-9
+        expected = robot_segments(ROBOT, gt['joint_position'][k], gt['ee_position'][k])
+        for part in ('base', 'upper_arms', 'rods', 'platform'):
+            pts = np.array([[p.x, p.y, p.z] for p in by_ns[part].points])
+            assert np.allclose(pts, expected[part].reshape(-1, 3), atol=1e-9), part
