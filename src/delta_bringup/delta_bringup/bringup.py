@@ -63,9 +63,10 @@ def parse_args(argv=None) -> argparse.Namespace:
                     help='also start delta_markers: /robot_description and /delta/markers for RViz / Foxglove')
     ap.add_argument('--keep-logs', action='store_true', help='keep the temporary log folder after a successful run')
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
-    ap.add_argument('--cpus', default='loop', choices=('loop', 'none'),
-                    help='loop: plant and controller share one CPU, the other processes use the rest '
-                         '(faster on a small machine, see docs/performance.md); none: no pinning')
+    ap.add_argument('--cpus', default=None, choices=('loop', 'none'),
+                    help='loop: plant and controller share one CPU, the other processes use the rest; '
+                         'none: no pinning. Default: loop in lockstep (1.7x faster), none in realtime (fewer '
+                         'missed periods); measured by make bench, see docs/performance.md')
     ap.add_argument('--no-cpu-latency-qos', action='store_true',
                     help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/performance.md)')
     ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
@@ -211,6 +212,11 @@ NODE_MODULES = {PLANT_NODE: 'delta_sim.plant_node', CONTROLLER_NODE: 'delta_cont
 DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
 
 
+def default_cpus(args) -> str:
+    """The CPU placement: --cpus, or the measured best of the mode (loop in lockstep, none in realtime)."""
+    return args.cpus or ('none' if args.realtime else 'loop')
+
+
 def announced_domain(stderr) -> int | None:
     """Read bringup's stderr (a text stream) up to the line that names its domain; the domain id,
     or None if bringup ended first. Lets a test or tool join a running bringup's graph."""
@@ -257,7 +263,7 @@ def run(args) -> int:
         stop['signal'] = signum
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
 
-    plan = cpu_plan(args.cpus)
+    plan = cpu_plan(default_cpus(args))
     own_cpus = os.sched_getaffinity(0)
     if plan.others:
         os.sched_setaffinity(0, plan.others)       # bringup itself (and its middleware threads) too
