@@ -122,6 +122,24 @@ def read_bag(path, topics=None) -> dict[str, TopicData]:
     return out
 
 
+def raw_messages(path, topics=None) -> tuple[dict[str, str], list[tuple[int, str, bytes]]]:
+    """The serialized messages of a bag as recorded: ({topic: type}, [(time ns, topic, CDR bytes)])
+    in time order (for a player: no deserialization). BagError as :func:`read_bag`."""
+    path = pathlib.Path(path)
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    try:
+        with Reader(path) as reader:
+            conns = [c for c in reader.connections if topics is None or c.topic in topics]
+            types = {c.topic: c.msgtype for c in conns}
+            messages = [(t, conn.topic, bytes(data)) for conn, t, data in
+                        (reader.messages(connections=conns) if conns else ())]
+    except Exception as exc:  # noqa: BLE001 - rosbags/mcap/sqlite raise many types for broken files
+        raise BagError(f'{path}: cannot read the bag ({type(exc).__name__}: {exc})') from exc
+    messages.sort(key=lambda m: m[0])
+    return types, messages
+
+
 def chunk_series(data: dict, topic: str, layout: dict, period_ns: int | None = None):
     """The samples of a chunked topic of ``read_bag``'s result as one Series (delta_description.chunks);
     BagError when the topic is absent, a chunk is malformed or (``period_ns``) the period differs."""

@@ -28,6 +28,7 @@ import rclpy  # noqa: F401 - ROS node module
 from rclpy.node import Node
 
 from delta_node_common.main import run_node
+from delta_node_common.messages import message_class
 from delta_node_common.parameters import Param, ParameterError, declare
 from delta_description import exit_codes
 from delta_description.names import CLOCK, RECORDER_NODE, TOPIC_TYPES
@@ -66,7 +67,7 @@ class RecorderNode(Node):
         for topic in topics:
             msgtype = TOPIC_TYPES[topic]
             self.writer.add_topic(topic, msgtype)
-            self.create_subscription(_ros_type(msgtype), topic,
+            self.create_subscription(message_class(msgtype), topic,
                                      lambda data, info, t=topic: self._write(t, data, info['source_timestamp']),
                                      stack_qos(latched=topic != CLOCK, topic=topic), raw=True)   # /clock is volatile
         # a killed recorder (SIGKILL, power loss) loses at most the last CHECKPOINT_S of messages:
@@ -105,12 +106,6 @@ class RecorderNode(Node):
         total = sum(self.counts.values())
         print(f'{RECORDER_NODE}: wrote {total} messages: ' +
               ', '.join(f'{t} {n}' for t, n in self.counts.items()), file=sys.stderr)
-
-
-def _ros_type(msgtype: str):
-    pkg, _, name = msgtype.split('/')
-    module = __import__(f'{pkg}.msg', fromlist=[name])
-    return getattr(module, name)
 
 
 def spin_until_signal_then_drain(node: RecorderNode, quiet_s: float = 0.3, max_drain_s: float = 10.0) -> None:

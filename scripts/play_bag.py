@@ -1,0 +1,72 @@
+#!/usr/bin/env python3
+"""Play a recorded bag back on its topics, with the recorded timing (``ros2 bag play`` stands in).
+
+    scripts/play_bag.py BAG [--rate R] [--loop] [--topics T ...] [--start S] [--clock] [--wait-subscribers]
+                        [--domain-id N]
+
+Subscribers see the run as if it were live: ``ros2 topic echo``, RViz or Foxglove on
+``/delta/markers``, or nodes. Without ``--domain-id`` it plays on ROS_DOMAIN_ID of the
+environment (the stack's own runs use private domains), on this host only unless
+DELTA_NETWORK=1. Ctrl-C stops it cleanly. See delta_bringup/player.py.
+"""
+import argparse
+import signal
+import sys
+
+from delta_description import exit_codes
+from delta_ident.bags import BagError
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('bag')
+    ap.add_argument('--rate', type=float, default=1.0, help='x the recorded pace (default 1)')
+    ap.add_argument('--loop', action='store_true', help='play again from the start when done')
+    ap.add_argument('--topics', nargs='+', help='only these topics (default: all)')
+    ap.add_argument('--start', type=float, default=0.0, help='skip the first S seconds of the bag')
+    ap.add_argument('--clock', action='store_true', help='publish /clock from the bag time (not the recorded one)')
+    ap.add_argument('--wait-subscribers', action='store_true',
+                    help='start only when every topic has a subscriber (else: at once, as ros2 bag play)')
+    ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID to play on (default: the environment\'s)')
+    args = ap.parse_args(argv)
+    if not args.rate > 0:
+        ap.error('--rate must be > 0')
+    from delta_bringup.player import Player, load
+    try:
+        types, messages = load(args.bag, args.topics, args.start)
+    except BagError as exc:
+        print(f'play_bag: {exc}', file=sys.stderr)
+        return exit_codes.BAD_INPUT
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+
+    from delta_node_common.middleware import use_middleware_defaults
+    use_middleware_defaults()
+    stop = {'flag': False}
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, lambda *_: stop.update(flag=True))
+    rclpy.init(domain_id=args.domain_id, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    node = rclpy.create_node('delta_bag_player')
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    try:
+        player = Player(node, types, clock=args.clock)
+        print(f'play_bag: {len(messages)} messages on {len(player.publishers)} topics from {args.bag}', file=sys.stderr)
+        while args.wait_subscribers and not stop['flag'] and not player.subscribed():
+            executor.spin_once(timeout_sec=0.05)        # discovery events wake it; the timeout bounds a poll
+        while True:
+            sent = player.play(messages, args.rate, stop=lambda: stop['flag'],
+                               spin_once=lambda t: executor.spin_once(timeout_sec=t))
+            print(f'play_bag: sent {sent} messages', file=sys.stderr)
+            if not args.loop or stop['flag']:
+                break
+        if not stop['flag'] and not player.wait_for_delivery():
+            print('play_bag: a subscriber did not acknowledge everything within 30 s', file=sys.stderr)
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return exit_codes.INTERRUPTED if stop['flag'] else exit_codes.OK
+
+
+if __name__ == '__main__':
+    sys.exit(main())
