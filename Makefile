@@ -12,6 +12,9 @@
 # in .venv/ and reruns only when its inputs change.
 
 SHELL := /bin/bash
+# set by the ROS wheels' bootstrapper of whatever venv started make: .venv's interpreter must
+# re-exec with its own library path, not skip it
+unexport _ROS_WHEELS_BOOTSTRAP_COMPLETE
 .SHELLFLAGS := -eu -o pipefail -c
 .DEFAULT_GOAL := help
 

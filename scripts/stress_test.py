@@ -22,6 +22,9 @@ import time
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 BUSY_LOOP = 'while True:\n    pass\n'
+# what the ROS wheels' bootstrapper set for *this* venv's interpreter: the clone's venv must set its own
+# (a child that inherits them loads this checkout's ROS libraries, and skips its own re-exec)
+INHERITED = ('LD_LIBRARY_PATH', '_ROS_WHEELS_BOOTSTRAP_COMPLETE', 'VIRTUAL_ENV', 'PYTHONPATH', 'AMENT_PREFIX_PATH')
 
 
 def main(argv=None) -> int:
@@ -46,7 +49,9 @@ def main(argv=None) -> int:
             t0 = time.monotonic()
             log = root / f'run{run}.log'
             with open(log, 'wb') as fh:
-                code = subprocess.run(['make', 'test'], cwd=clone, stdout=fh, stderr=subprocess.STDOUT).returncode
+                env = {k: v for k, v in os.environ.items() if k not in INHERITED}
+                code = subprocess.run(['make', 'test'], cwd=clone, env=env, stdout=fh,
+                                      stderr=subprocess.STDOUT).returncode
             elapsed = time.monotonic() - t0
             summary = next((line for line in reversed(log.read_text(errors='replace').splitlines())
                             if ' passed' in line or ' failed' in line or 'error' in line.lower()), '')
