@@ -128,6 +128,20 @@ def test_bag_of_a_bringup_run_gives_the_printed_metrics(tmp_path):
             continue
         assert ros_value(a, key) == pytest.approx(value, rel=1e-12), key
     assert (tmp_path / 'fig' / 'run.png').stat().st_size > 10_000
+    # replay regression on the same bag: the recorded law gives the recorded torques, another one differs
+    replay = [sys.executable, str(REPO / 'scripts' / 'replay_compare.py'), str(bag)]
+    same = subprocess.run(replay, capture_output=True, text=True, timeout=120)
+    assert same.returncode == 0 and 'recorded pd, replayed pd' in same.stdout, same.stderr
+    assert max(replay_max_differences(same.stdout)) <= 1e-12, same.stdout
+    other = subprocess.run(replay + ['--controller', 'smc', '--figure', str(tmp_path / 'diff.png')],
+                           capture_output=True, text=True, timeout=120)
+    assert other.returncode == 0 and min(replay_max_differences(other.stdout)) > 1e-6, other.stdout
+    assert (tmp_path / 'diff.png').stat().st_size > 10_000
+
+
+def replay_max_differences(table: str) -> list[float]:
+    return [float(line.split('|')[2]) for line in table.splitlines() if line.startswith('| ') and
+            line.split('|')[1].strip().isdigit()]
 
 
 def test_analyze_bag_refuses_a_broken_bag(tmp_path):
