@@ -124,3 +124,16 @@ def test_config_refuses_nonsense():
         PlantConfig(period=0.0)
     with pytest.raises(ValueError, match='payload'):
         PlantConfig(payload=-1.0)
+
+
+def test_latency_statistics_percentiles_misses_and_windows():
+    from delta_sim.latency import LatencyStats
+    stats = LatencyStats()
+    for i in range(1000):                       # latencies 0..999 us over 20 s of sim time
+        stats.tick(previous_unanswered=i % 10 == 0)
+        stats.record(i * 1e-6, sim_time_s=0.02 * i)
+    s = stats.summary()
+    assert s['ticks'] == 1000 and s['deadline_misses'] == 100
+    assert abs(s['latency_p50_s'] - 500e-6) <= 1.5e-6 and abs(s['latency_p99_s'] - 990e-6) <= 1.5e-6
+    assert s['latency_max_s'] == pytest.approx(999e-6) and set(s['p99_by_10s_of_sim_time']) == {'0', '10'}
+    assert LatencyStats().percentile(50) != LatencyStats().percentile(50)        # NaN without answers

@@ -57,7 +57,7 @@ from .core import BadSample, ControllerCore, check_vector, zero_output
 from .fractional import OPERATORS
 from .gains import DEFAULT_GAINS, GAINS, GainError
 from .models import MODEL_KINDS, make_model
-from .references import ReferenceStore
+from .references import AnswerPolicy
 
 WATCH_EVERY_PERIODS = 10     # realtime: how often the joint-state timeout is checked (periods)
 
@@ -124,6 +124,9 @@ class ControllerNode(Node):
         self.core = ControllerCore(self.robot, self.period, 'fosmc', gains=file_gains, model=model,
                                    operator=config['fractional_operator'])
         self.switches = 0
+        self.period_ns = int(round(self.period * 1e9))
+        # which state to answer with which reference, and when: a ROS-free policy (stale_periods set below)
+        self.policy = AnswerPolicy(self.period_ns, self.mode, stale_periods=1)
         # one path for start-up values and run-time sets: checked by the table and the gains'
         # laws (on_set), applied after they were accepted (post_set)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -131,11 +134,6 @@ class ControllerNode(Node):
         self._apply_parameters([Parameter(n, value=v) for n, v in running.items()])
         self.zeroed_for_stale_state = False
 
-        self.period_ns = int(round(self.period * 1e9))
-        self.references = ReferenceStore(self.period_ns)
-        self.had_reference = False            # realtime: no command before the first reference
-        self.pending_state = None             # lockstep: the state waiting for its reference
-        self.last_answered = -1               # stamp (ns) of the last state answered
         self.last_state_wall = None
         self.dropped_state = 0
         self.dropped_reference = 0
@@ -186,7 +184,7 @@ class ControllerNode(Node):
                 self.switches += 1
                 self.get_logger().info(f'controller_type -> {p.value} (bumpless: memory kept)')
             elif p.name == 'stale_periods':
-                self.stale_periods = p.value
+                self.policy.stale_periods = p.value
             elif p.name == 'state_timeout_periods':
                 self.state_timeout_periods = p.value
 
@@ -218,29 +216,21 @@ class ControllerNode(Node):
         except BadSample as exc:
             self._drop_state(str(exc))
             return
-        if self.mode == 'lockstep' and t % self.period_ns:
-            self._drop_state(f'state stamp {t} ns is not on the {self.period_ns} ns control grid')
-            return
-        if t <= self.last_answered:
-            self._drop_state(f'state stamp {t} ns not newer than the last answered {self.last_answered} ns')
-            return
-        if self.pending_state is not None and t <= self.pending_state[0]:
-            self._drop_state(f'state stamp {t} ns not newer than the waiting state\'s {self.pending_state[0]} ns')
+        reason = self.policy.offer_state(t, q, qd)
+        if reason:
+            self._drop_state(reason)
             return
         self.last_state_wall = time.monotonic()
-        self.pending_state = (t, q, qd)
         self._serve()
 
     def _on_reference(self, msg: TrackingReferenceChunk) -> None:
-        after = self.last_answered // self.period_ns if self.last_answered >= 0 else -1
         try:
-            bad = self.references.add(decode(msg, REFERENCE_LAYOUT), after=after)
+            bad = self.policy.add_reference(decode(msg, REFERENCE_LAYOUT))
         except ChunkError as exc:
             self.dropped_reference += 1
             self.get_logger().warn(f'dropped reference chunk (#{self.dropped_reference} dropped): {exc}',
                                    throttle_duration_sec=1.0)
             return
-        self.had_reference = True
         if bad:
             self.dropped_reference += bad
             self.get_logger().warn(f'dropped {bad} non-finite reference sample(s) ({self.dropped_reference} dropped '
@@ -252,50 +242,26 @@ class ControllerNode(Node):
         self.get_logger().warn(f'dropped state #{self.dropped_state}: {why}', throttle_duration_sec=1.0)
 
     # -- the tick -------------------------------------------------------------------------
-    def _pick_reference(self, k: int):
-        """(k_ref, q, qd, qdd) or None, and stale?, for the state of grid index k."""
-        if self.mode == 'lockstep':
-            ref = self.references.exact(k)
-            if ref is not None:
-                return (k, *ref), False
-            return None, self.references.has_after(k)    # a later one exists: this one is lost, act as stale
-        ref = self.references.newest_at_or_before(k)
-        if ref is None:
-            return None, bool(self.references)
-        return ref, (k - ref[0]) > self.stale_periods
-
     def _serve(self) -> None:
-        if self.pending_state is None:
-            return
-        t, q, qd = self.pending_state
-        k = t // self.period_ns
-        ref, stale = self._pick_reference(k)
-        if ref is None and not stale:
-            if self.mode == 'lockstep':
-                return                       # wait for the reference of this stamp
-            if not self.had_reference:
+        answer = self.policy.next_answer()
+        if answer is None:
+            if self.policy.waiting_for_first_reference:
                 # realtime, before the first reference: no command at all, so that the plant keeps
                 # its brakes on (it starts with the first command) instead of falling under zero torque
-                self.pending_state = None
                 self.get_logger().info('waiting for the first reference: no command yet', once=True)
-                return
-            stale = True
-        self.pending_state = None
-        self.last_answered = t
-        # forget what no later state can use: everything older than this state, except (realtime)
-        # the reference just used, which stays current for the next states until stale_periods
-        self.references.forget_before(k if self.mode == 'lockstep' or ref is None else ref[0])
-        if stale:
-            self.get_logger().warn(f'no current reference for t = {t * 1e-9:.3f} s: zero effort',
-                                   throttle_duration_sec=1.0)
-            self._publish(t, zero_output(), None)
             return
+        if answer.stale:
+            self.get_logger().warn(f'no current reference for t = {answer.t_ns * 1e-9:.3f} s: zero effort',
+                                   throttle_duration_sec=1.0)
+            self._publish(answer.t_ns, zero_output(), None)
+            return
+        ref = answer.reference
         try:
-            out = self.core.compute(q, qd, ref[1], ref[2], ref[3])
+            out = self.core.compute(answer.q, answer.qd, ref[1], ref[2], ref[3])
         except BadSample as exc:
             self._drop_state(str(exc))
             out = zero_output()
-        self._publish(t, out, ref[0])
+        self._publish(answer.t_ns, out, ref[0])
 
     def _publish(self, t: int, out, k_ref) -> None:
         cmd = self._cmd                   # one object refilled each tick (publish copies it)

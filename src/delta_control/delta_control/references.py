@@ -68,3 +68,96 @@ class ReferenceStore:
         """Drop the chunks whose samples all lie before k."""
         while self._chunks and self._chunks[0][0] + len(self._chunks[0][4]) <= k:
             self._chunks.pop(0)
+
+
+class Answer:
+    """What the controller does for one state: compute with ``reference`` (k_ref, q, qd, qdd), or
+    command zero effort (``reference`` None: no current reference, the stale case)."""
+
+    __slots__ = ('t_ns', 'q', 'qd', 'reference')
+
+    def __init__(self, t_ns: int, q, qd, reference):
+        self.t_ns, self.q, self.qd, self.reference = t_ns, q, qd, reference
+
+    @property
+    def stale(self) -> bool:
+        return self.reference is None
+
+
+class AnswerPolicy:
+    """Which joint state the controller answers, with which reference sample, and when (no ROS).
+
+    Lockstep: every state stamp on the control grid is answered exactly once, with the reference
+    sample of its own grid index k = stamp / period, waiting for that sample if it has not
+    arrived; duplicates and out-of-order states are refused; a state whose sample was lost (a
+    later one exists) gets zero effort. Realtime: the newest state is answered with the newest
+    valid sample not after k, zero effort when that is more than ``stale_periods`` old; before
+    the first reference ever arrived no state is answered at all (the plant keeps its brakes on).
+
+    The node offers states (:meth:`offer_state`) and reference chunks (:meth:`add_reference`),
+    then asks :meth:`next_answer` and acts on it; it owns no decision of its own.
+    """
+
+    def __init__(self, period_ns: int, mode: str, stale_periods: int):
+        if mode not in ('lockstep', 'realtime'):
+            raise ValueError(f"mode must be 'lockstep' or 'realtime', got {mode!r}")
+        self.period_ns, self.mode, self.stale_periods = period_ns, mode, stale_periods
+        self.references = ReferenceStore(period_ns)
+        self.had_reference = False           # realtime: no answer before the first reference
+        self.waiting_for_first_reference = False
+        self.pending = None                  # (t_ns, q, qd): the state waiting for an answer
+        self.last_answered = -1              # stamp (ns) of the last state answered
+
+    def offer_state(self, t_ns: int, q, qd) -> str | None:
+        """Take a state as the one to answer next; the reason it is refused (dropped), or None."""
+        if self.mode == 'lockstep' and t_ns % self.period_ns:
+            return f'state stamp {t_ns} ns is not on the {self.period_ns} ns control grid'
+        if t_ns <= self.last_answered:
+            return f'state stamp {t_ns} ns not newer than the last answered {self.last_answered} ns'
+        if self.pending is not None and t_ns <= self.pending[0]:
+            return f'state stamp {t_ns} ns not newer than the waiting state\'s {self.pending[0]} ns'
+        self.pending = (t_ns, q, qd)
+        return None
+
+    def add_reference(self, series: Series) -> int:
+        """Keep a decoded reference chunk; returns the non-finite samples dropped (ChunkError: the
+        whole chunk is refused)."""
+        after = self.last_answered // self.period_ns if self.last_answered >= 0 else -1
+        bad = self.references.add(series, after=after)
+        self.had_reference = True
+        return bad
+
+    def _pick(self, k: int):
+        """(reference or None, stale?) for the state of grid index k."""
+        if self.mode == 'lockstep':
+            ref = self.references.exact(k)
+            if ref is not None:
+                return (k, *ref), False
+            return None, self.references.has_after(k)    # a later one exists: this one is lost
+        ref = self.references.newest_at_or_before(k)
+        if ref is None:
+            return None, bool(self.references)
+        return ref, (k - ref[0]) > self.stale_periods
+
+    def next_answer(self) -> Answer | None:
+        """The answer due now, or None (nothing to answer, or lockstep waiting for its sample)."""
+        self.waiting_for_first_reference = False
+        if self.pending is None:
+            return None
+        t, q, qd = self.pending
+        k = t // self.period_ns
+        ref, stale = self._pick(k)
+        if ref is None and not stale:
+            if self.mode == 'lockstep':
+                return None                  # wait for the reference of this stamp
+            if not self.had_reference:
+                self.pending = None
+                self.waiting_for_first_reference = True
+                return None
+            stale = True
+        self.pending = None
+        self.last_answered = t
+        # forget what no later state can use: everything older than this state, except (realtime)
+        # the reference just used, which stays current for the next states until stale_periods
+        self.references.forget_before(k if self.mode == 'lockstep' or ref is None else ref[0])
+        return Answer(t, q, qd, None if stale else ref)

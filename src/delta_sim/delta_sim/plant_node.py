@@ -59,6 +59,7 @@ from delta_node_common.qos import header_stamp_ns, stack_qos
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
+from .latency import LatencyStats
 from .plant import DeltaPlant, PlantDiverged
 from .scenarios import Sensor, scenario as make_scenario
 
@@ -118,16 +119,7 @@ class PlantNode(Node):
         self.loop_error = self.plant.loop_closure_error()
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
         self.failed = None                  # set when the simulation diverged
-        # realtime statistics: latency state publish -> command arrival (s), ticks without a new command
-        # bounded memory for any run length: a 1-us histogram of all latencies (up to 0.2 s)
-        # and the p99 of each 10 s window of sim time
-        self.latency_hist = np.zeros(200_001, dtype=np.int64)
-        self.latency_max = 0.0
-        self._window: list[float] = []
-        self._window_start = 0.0
-        self.window_p99: dict[str, float] = {}
-        self.deadline_misses = 0
-        self.ticks = 0
+        self.stats = LatencyStats()         # realtime statistics (stats_file), delta_sim.latency
         # realtime statistics (only with stats_file): publication time of each state not answered
         # yet, by stamp. Commands carry no stamp, so the answer is recognised by the controller's
         # ControllerState, which delta_controller publishes right after the command and which
@@ -251,10 +243,8 @@ class PlantNode(Node):
             # brakes on until the first valid command: keep showing the start state
             self.pub_state.publish(self._last_state)
             return
-        self.ticks += 1
         if self._measure:
-            if self._last_stamp in self._unanswered:
-                self.deadline_misses += 1   # the previous state has no answer yet at this tick
+            self.stats.tick(previous_unanswered=self._last_stamp in self._unanswered)
             if len(self._unanswered) > 1000:    # never answered: forget the oldest
                 for stamp in sorted(self._unanswered)[:500]:
                     del self._unanswered[stamp]
@@ -270,32 +260,10 @@ class PlantNode(Node):
     def _on_answer_seen(self, data: bytes) -> None:
         published = self._unanswered.pop(header_stamp_ns(data), None)
         if published is not None:
-            self._record_latency(time.monotonic() - published)
-
-    def _record_latency(self, lat: float) -> None:
-        self.latency_hist[min(int(lat * 1e6), self.latency_hist.size - 1)] += 1
-        self.latency_max = max(self.latency_max, lat)
-        if self.plant.t >= self._window_start + 10.0:
-            if self._window:
-                self.window_p99[f'{self._window_start:.0f}'] = float(np.percentile(self._window, 99))
-            self._window, self._window_start = [], 10.0 * (self.plant.t // 10.0)
-        self._window.append(lat)
-
-    def _percentile(self, q: float) -> float:
-        total = int(self.latency_hist.sum())
-        if total == 0:
-            return float('nan')
-        idx = int(np.searchsorted(np.cumsum(self.latency_hist), q / 100.0 * total))
-        return (idx + 0.5) * 1e-6
+            self.stats.record(time.monotonic() - published, self.plant.t)
 
     def realtime_stats(self) -> dict:
-        windows = dict(self.window_p99)
-        if self._window:
-            windows[f'{self._window_start:.0f}'] = float(np.percentile(self._window, 99))
-        return {'p99_by_10s_of_sim_time': windows, 'ticks': self.ticks, 'deadline_misses': self.deadline_misses,
-                'commands': self.received, 'dropped_commands': self.dropped,
-                'latency_p50_s': self._percentile(50), 'latency_p99_s': self._percentile(99),
-                'latency_max_s': self.latency_max}
+        return {**self.stats.summary(), 'commands': self.received, 'dropped_commands': self.dropped}
 
     def close(self) -> None:
         if self._truth.n and self.context.ok():     # after Ctrl-C the context is gone: nothing can be sent
