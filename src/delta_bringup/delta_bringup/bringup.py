@@ -249,14 +249,75 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
     return cmds
 
 
+def _dead(group: ProcessGroup):
+    """The first child that has exited, or None."""
+    dead = group.exited()
+    return dead[0] if dead else None
+
+
+def _node_failed(child) -> str:
+    return (f'bringup: node {child.name} failed (exit status {child.popen.returncode}); '
+            f'last lines of {child.log_path}:\n{child.log_tail()}')
+
+
+def observe(node, group: ProcessGroup, collector: Collector, args, stop: dict) -> int:
+    """Follow the run until the collector has it all, a node dies, a signal comes, or it stalls or
+    times out; the exit status, with one line saying why when it is not OK."""
+    from delta_node_common.fast_spin import FastSpinner
+    # the observer drains its queues every OBSERVE_PERIOD_S instead of waking for each
+    # message: on two cores every wake-up is taken from the lockstep loop; the writers'
+    # history keeps the chunks meanwhile
+    with FastSpinner(node, max_take=QOS_DEPTH) as spinner:
+        deadline = time.monotonic() + args.timeout
+        last_report = last_progress = time.monotonic()
+        seen = 0
+        stalled = False
+        while not collector.done():
+            time.sleep(OBSERVE_PERIOD_S)
+            spinner.spin_once(timeout_sec=0)
+            if collector.count() != seen:
+                seen, last_progress = collector.count(), time.monotonic()
+            stalled = time.monotonic() - last_progress > args.stall_timeout
+            if _dead(group) is not None or stop['signal'] or time.monotonic() > deadline or stalled:
+                break
+            if time.monotonic() - last_report > 5.0:
+                last_report = time.monotonic()
+                print(f'bringup: {100 * collector.progress():.0f} % of {args.duration} s', file=sys.stderr)
+    dead = _dead(group)
+    if dead is not None:
+        print(_node_failed(dead), file=sys.stderr)
+        return exit_codes.NODE_FAILED
+    if stop['signal']:
+        print('bringup: interrupted', file=sys.stderr)
+        return exit_codes.INTERRUPTED
+    if not collector.done():
+        why = f'no progress for {args.stall_timeout} s' if stalled else f'timed out after {args.timeout} s'
+        print(f'bringup: {why} at {100 * collector.progress():.0f} % ({collector.missing()}); '
+              f'node logs in {args.log_dir}', file=sys.stderr)
+        return exit_codes.TIMED_OUT
+    return exit_codes.OK
+
+
+def report(args, metrics, rate: float) -> None:
+    """Print the metrics table (and write --metrics-json)."""
+    title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, '
+             f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
+    print(format_table(metrics, title))
+    print(f'  control steps per second of wall clock: {rate:.0f} ({rate * args.period:.2f}x real time)')
+    if args.metrics_json:
+        payload = {'controller': args.controller, 'trajectory': resolve_name(args.trajectory),
+                   'scenario': args.scenario, 'duration': args.duration,
+                   'mode': 'realtime' if args.realtime else 'lockstep', 'steps_per_second': rate,
+                   **metrics.as_dict()}
+        pathlib.Path(args.metrics_json).write_text(json.dumps(payload, indent=2, sort_keys=True))
+
+
 def run(args) -> int:
+    """Set up (signals, CPUs, domain, middleware, the nodes), observe, tear down, report."""
     import rclpy
 
-    from delta_node_common.fast_spin import FastSpinner
     from .graph import GraphTimeout, wait_for_nodes
 
-    period = args.period
-    log_dir = pathlib.Path(args.log_dir)
     stop = {'signal': None}
 
     def on_signal(signum, _frame):
@@ -271,69 +332,31 @@ def run(args) -> int:
         if args.realtime and not args.no_cpu_latency_qos:
             print(f'bringup: {held.enter_context(cpu_latency_qos())}', file=sys.stderr)
         domain = held.enter_context(reserve_domain_id(args.domain_id))
-        group = ProcessGroup(domain, log_dir, localhost_only=not args.network)
+        group = ProcessGroup(domain, args.log_dir, localhost_only=not args.network)
         context = rclpy.Context()
         os.environ.update({k: v for k, v in group.env.items() if k in MIDDLEWARE_VARIABLES})   # its children's mode
         use_middleware_defaults()
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         node = rclpy.create_node('delta_bringup', context=context)
-        status = 0
-        metrics = None
+        result = None
         try:
-            collector = Collector(node, period, args.duration)
-            cmds = node_commands(args, period)
+            collector = Collector(node, args.period, args.duration)
+            cmds = node_commands(args, args.period)
             for name, argv in cmds.items():
                 group.start(name, argv, cpus=plan.loop if name in LOOP_NODES else plan.others)
             print(f'bringup: {", ".join(cmds)} {DOMAIN_ANNOUNCEMENT}{domain} '
-                  f'({"network" if args.network else "localhost only"}), logs in {log_dir}', file=sys.stderr)
-
-            def failure():
-                dead = group.exited()
-                return dead[0] if dead else None
+                  f'({"network" if args.network else "localhost only"}), logs in {args.log_dir}', file=sys.stderr)
 
             def abort_reason():
-                dead = failure()
                 if stop['signal']:
                     return 'interrupted'
+                dead = _dead(group)
                 return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
 
             wait_for_nodes(node, cmds, abort=abort_reason)
-            # the observer drains its queues every OBSERVE_PERIOD_S instead of waking for each
-            # message: on two cores every wake-up is taken from the lockstep loop; the writers'
-            # history keeps the chunks meanwhile
-            with FastSpinner(node, max_take=QOS_DEPTH) as spinner:
-                deadline = time.monotonic() + args.timeout
-                last_report = last_progress = time.monotonic()
-                seen = 0
-                stalled = False
-                while not collector.done():
-                    time.sleep(OBSERVE_PERIOD_S)
-                    spinner.spin_once(timeout_sec=0)
-                    dead = failure()
-                    if collector.count() != seen:
-                        seen, last_progress = collector.count(), time.monotonic()
-                    stalled = time.monotonic() - last_progress > args.stall_timeout
-                    if dead is not None or stop['signal'] or time.monotonic() > deadline or stalled:
-                        break
-                    if time.monotonic() - last_report > 5.0:
-                        last_report = time.monotonic()
-                        print(f'bringup: {100 * collector.progress():.0f} % of {args.duration} s', file=sys.stderr)
-            dead = failure()
-            if dead is not None:
-                status = exit_codes.NODE_FAILED
-                print(f'bringup: node {dead.name} failed (exit status {dead.popen.returncode}); '
-                      f'last lines of {dead.log_path}:\n{dead.log_tail()}', file=sys.stderr)
-            elif stop['signal']:
-                status = exit_codes.INTERRUPTED
-                print('bringup: interrupted', file=sys.stderr)
-            elif not collector.done():
-                status = exit_codes.TIMED_OUT
-                why = f'no progress for {args.stall_timeout} s' if stalled else f'timed out after {args.timeout} s'
-                print(f'bringup: {why} at {100 * collector.progress():.0f} % ({collector.missing()}); '
-                      f'node logs in {log_dir}', file=sys.stderr)
-            else:
-                metrics, n = collector.metrics()
-                rate = collector.steps_per_second()
+            status = observe(node, group, collector, args, stop)
+            if status == exit_codes.OK:
+                result = collector.metrics()[0], collector.steps_per_second()
         except GraphTimeout as exc:
             dead = group.exited()
             if stop['signal'] and not dead:
@@ -343,8 +366,7 @@ def run(args) -> int:
                 status = exit_codes.NODE_FAILED if dead else exit_codes.TIMED_OUT
                 print(f'bringup: the graph did not come up: {exc}', file=sys.stderr)
             for child in dead:
-                print(f'bringup: node {child.name} failed (exit status {child.popen.returncode}); '
-                      f'last lines of {child.log_path}:\n{child.log_tail()}', file=sys.stderr)
+                print(_node_failed(child), file=sys.stderr)
         finally:
             node.destroy_node()
             rclpy.shutdown(context=context)
@@ -352,22 +374,13 @@ def run(args) -> int:
             for s, h in old_handlers.items():
                 signal.signal(s, h)
             os.sched_setaffinity(0, own_cpus)
-        if metrics is not None:
-            title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, '
-                     f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
-            print(format_table(metrics, title))
-            print(f'  control steps per second of wall clock: {rate:.0f} ({rate * period:.2f}x real time)')
-            if args.metrics_json:
-                payload = {'controller': args.controller, 'trajectory': resolve_name(args.trajectory),
-                           'scenario': args.scenario, 'duration': args.duration,
-                           'mode': 'realtime' if args.realtime else 'lockstep', 'steps_per_second': rate,
-                           **metrics.as_dict()}
-                pathlib.Path(args.metrics_json).write_text(json.dumps(payload, indent=2, sort_keys=True))
-        bad = {n: c for n, c in exits.items() if c not in (0, None, -signal.SIGINT)}
-        if status == 0 and bad:
-            print(f'bringup: node(s) exited uncleanly: {bad}', file=sys.stderr)
-            status = exit_codes.NODE_FAILED
-        return status
+    if result is not None:
+        report(args, *result)
+    bad = {n: c for n, c in exits.items() if c not in (0, None, -signal.SIGINT)}
+    if status == exit_codes.OK and bad:
+        print(f'bringup: node(s) exited uncleanly: {bad}', file=sys.stderr)
+        status = exit_codes.NODE_FAILED
+    return status
 
 
 def main(argv=None) -> int:
