@@ -1,4 +1,5 @@
-"""The compiled tick (delta_control.kernel) against the plain-Python reference of every law:
+"""The compiled tick (delta_control.kernel) against the same sources run as Python (the laws'
+reference path: tick_core.law_output on the model's M, C, G; the filter's tick_core.oustaloup_step):
 same torque, surface, errors, saturation flags and fractional memory, tick after tick."""
 import copy
 
@@ -109,3 +110,29 @@ def test_other_models_and_operators_run_the_reference():
     gl = TrackingMemory(H, law.alpha, operator='gl')
     out = law.step(gl, REF.q[1], REF.qd[1], REF.q[0], REF.qd[0], REF.qdd[0])
     assert isinstance(out, LawOutput) and np.all(np.isfinite(out.tau))
+
+
+def test_the_oustaloup_source_compiled_equals_itself_as_python():
+    """One source (tick_core.oustaloup_step), run as Python and compiled, and the filter's modal
+    form written as numpy array operations (an independent formulation of the same recursion)."""
+    from delta_control import tick_core
+    from delta_control.fractional import Oustaloup
+    rng = np.random.default_rng(3)
+    py, compiled = Oustaloup(0.37, H, 3), Oustaloup(0.37, H, 3)
+    x, e0, last = np.zeros_like(py.modal_state()[0]), np.zeros(3), np.zeros(3)
+    _, _, _, _, pole, residue, c0, gain, _ = py.modal_state()
+    for k in range(300):
+        e = rng.normal(size=3) * 0.01 + 0.002 * k
+        f_py, d_py = np.empty(3), np.empty(3)
+        tick_core.oustaloup_step(e, *py.modal_state(), f_py, d_py)
+        f_c, d_c = compiled.update(e)
+        # numpy: x = p x + u, y = c0 u + r . x
+        if k == 0:
+            e0[:] = e
+        u = gain * (e - e0)
+        x = pole[:, None] * x + u
+        y = c0 * u + residue @ x
+        dy = np.zeros(3) if k == 0 else (y - last) / H
+        last = y
+        assert np.allclose(f_py, f_c, rtol=0, atol=1e-12) and np.allclose(d_py, d_c, rtol=0, atol=1e-9)
+        assert np.allclose(f_c, y, rtol=1e-12, atol=1e-12) and np.allclose(d_c, dy, rtol=1e-9, atol=1e-9)

@@ -158,7 +158,6 @@ class Oustaloup:
         np.fill_diagonal(den, 1.0)
         self._r = np.prod(num, axis=1) / np.prod(den, axis=1)
         self._c0 = float(np.prod(self._b1 / self._a1))
-        self._p = p[:, None]
         self._p_flat = p
         self.reset()
 
@@ -176,18 +175,15 @@ class Oustaloup:
                 self.period)
 
     def update(self, e) -> tuple[np.ndarray, np.ndarray]:
-        e = np.asarray(e, dtype=float)
-        if self._steps[0] == 0:
-            self._e0[:] = e
-        u = self._gain * (e - self._e0)
-        x = self._x
-        x *= self._p
-        x += u
-        out = self._c0 * u + self._r @ x
-        dy = (out - self._last) / self.period if self._steps[0] > 0 else np.zeros(self.width)
-        self._steps[0] += 1
-        self._last[:] = out
-        return out, dy
+        """(D^alpha e, D^(alpha+1) e) after this step of e (width,): the filter's one source,
+        ``tick_core.oustaloup_step``, compiled (``kernel.oustaloup_step``)."""
+        from .kernel import oustaloup_step
+        e = np.ascontiguousarray(e, dtype=float)
+        if e.shape != (self.width,):
+            raise ValueError(f'e must have shape ({self.width},), got {e.shape}')
+        frac, dfrac = np.empty(self.width), np.empty(self.width)
+        oustaloup_step(e, *self.modal_state(), frac, dfrac)
+        return frac, dfrac
 
 
 OPERATORS = {'gl': GrunwaldLetnikov, 'oustaloup': Oustaloup}

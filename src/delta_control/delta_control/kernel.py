@@ -5,53 +5,43 @@ filter, the law, a dozen small numpy calls), as much as a pybullet step; the
 offline runner, gain tuning and the 1 kHz controller node spend most of their
 time there. Compiled, the tick costs a few microseconds.
 
-What: the readable reference stays where it is (laws.py,
-fractional.Oustaloup, delta_description.dynamics). This module compiles the
-*same* model source (``dynamics.terms_core``) and repeats the laws' and the
-filter's arithmetic, and test_kernel.py checks it against the reference to
-1e-12 for every law, switching function, saturation and error case. Laws use
-it when their model is the lumped model and the memory an Oustaloup filter
-(the defaults); other combinations run the reference.
+What: this module compiles sources written once elsewhere: the model
+(``delta_description.dynamics.terms_core``), the Oustaloup filter and the laws
+(``delta_control.tick_core``), and fuses them into one call; test_kernel.py
+checks it against the same sources run as Python to 1e-12 for every law,
+switching function, saturation and error case. Laws use the fused tick when
+their model is the lumped model and the memory an Oustaloup filter (the
+defaults); other combinations run the law source as Python on their model's
+M, C, G (``ComputedTorqueLaw.step_reference``).
 
 Compiled code is cached next to this file (``__pycache__``), so only the
 first process after a change pays the compilation (a few seconds).
 """
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
 from delta_description.dynamics import terms_core
 
-LAW_IDS = {'pd': 0, 'smc': 1, 'fosmc': 2}
-SWITCH_IDS = {'sign': 0, 'sat': 1, 'tanh': 2}
-
-# output rows of tick()
-TAU, TAU_RAW, SATURATED, E, EDOT, S, FRAC, MEM_FRAC, MEM_DFRAC = range(9)
-OUT_ROWS = 9
+from . import tick_core
+from .tick_core import LAW_IDS, MEM_DFRAC, MEM_FRAC, OUT_ROWS, SWITCH_IDS  # noqa: F401 - used by the laws
 
 _terms = numba.njit(cache=True)(terms_core)
-
-
-@numba.njit(cache=True)
-def _switch(s, kind, boundary):
-    if kind == 0:
-        return math.copysign(1.0, s) if s != 0.0 else 0.0
-    if kind == 1:
-        return min(max(s / boundary, -1.0), 1.0)
-    return math.tanh(s / boundary)
+oustaloup_step = numba.njit(cache=True)(tick_core.oustaloup_step)
+_law_output = numba.njit(cache=True)(tick_core.law_output)
 
 
 @numba.njit(cache=True)
 def tick(geometry, params, law, gains, switching, boundary, effort_limit,
          q, qd, q_d, qd_d, qdd_d, fx, fe0, flast, fsteps, fp, fr, fc0, fgain, period, out):
-    """One tick; writes the rows TAU..MEM_DFRAC of ``out`` (9, 3); returns 0 or a TERMS_* status.
+    """One tick: model terms, the Oustaloup memory (updated every tick whatever the law:
+    bumpless switching), the law; writes the rows TAU..MEM_DFRAC of ``out`` (9, 3); returns 0
+    or a TERMS_* status.
 
     geometry: a, b, c, u0x, u0y, u1x, u1y, u2x, u2y; params: I_a, m_t, g_m, m_t g, f_v, f_c;
-    law: LAW_IDS; gains (3, 3): pd rows kp, kd; smc/fosmc rows lambda (or kp), ks, eta;
-    switching: SWITCH_IDS. f*: the Oustaloup filter's arrays (updated in place).
+    law, gains, switching, boundary, effort_limit: as tick_core.law_output; f*: the Oustaloup
+    filter's arrays (Oustaloup.modal_state(), updated in place).
     """
     g = geometry
     status, chain, _p, _pd, _J, _Jd, Mf, Cf, G, F = _terms(
@@ -60,56 +50,13 @@ def tick(geometry, params, law, gains, switching, boundary, effort_limit,
     if status != 0:
         out[0, 0] = chain           # the chain of a serial singularity
         return status
-    Gf = (G[0] + F[0], G[1] + F[1], G[2] + F[2])
-    # the fractional memory, updated every tick whatever the law (bumpless switching)
-    first = fsteps[0] == 0
-    if first:
-        for i in range(3):
-            fe0[i] = q[i] - q_d[i]
-    n = fx.shape[0]
+    GF = (G[0] + F[0], G[1] + F[1], G[2] + F[2])
+    e = np.empty(3)
     for i in range(3):
-        e = q[i] - q_d[i]
-        u = fgain * (e - fe0[i])
-        acc = fc0 * u
-        for k in range(n):
-            x = fp[k] * fx[k, i] + u
-            fx[k, i] = x
-            acc += fr[k] * x
-        out[MEM_DFRAC, i] = 0.0 if first else (acc - flast[i]) / period
-        out[MEM_FRAC, i] = acc
-        flast[i] = acc
-    fsteps[0] += 1
-    for i in range(3):
-        out[E, i] = q[i] - q_d[i]
-        out[EDOT, i] = qd[i] - qd_d[i]
-    # the law: tau = M a + C v + G + F - Ks s - eta sw(s), with (a, v) and the surface per law
-    a = np.empty(3)
-    v = np.empty(3)
-    for i in range(3):
-        if law == 0:                                    # computed-torque PD
-            a[i] = qdd_d[i] - gains[1, i] * out[EDOT, i] - gains[0, i] * out[E, i]
-            v[i] = qd[i]
-            out[S, i] = out[EDOT, i] + gains[0, i] / gains[1, i] * out[E, i]
-            out[FRAC, i] = 0.0
-        else:                                           # SMC, or FOSMC with the fractional terms
-            frac = out[MEM_FRAC, i] if law == 2 else 0.0
-            dfrac = out[MEM_DFRAC, i] if law == 2 else 0.0
-            out[S, i] = out[EDOT, i] + frac + gains[0, i] * out[E, i]
-            v[i] = qd_d[i] - frac - gains[0, i] * out[E, i]
-            a[i] = qdd_d[i] - dfrac - gains[0, i] * out[EDOT, i]
-            out[FRAC, i] = frac
-    for i in range(3):
-        acc = Gf[i]
-        for j in range(3):
-            acc += Mf[3 * i + j] * a[j] + Cf[3 * i + j] * v[j]
-        if law != 0:
-            si = out[S, i]
-            acc -= gains[1, i] * si + gains[2, i] * _switch(si, switching, boundary)
-        out[TAU_RAW, i] = acc
-    for i in range(3):
-        t = out[TAU_RAW, i]
-        out[TAU, i] = min(max(t, -effort_limit), effort_limit)
-        out[SATURATED, i] = 1.0 if abs(t) > effort_limit else 0.0
+        e[i] = q[i] - q_d[i]
+    oustaloup_step(e, fx, fe0, flast, fsteps, fp, fr, fc0, fgain, period, out[MEM_FRAC], out[MEM_DFRAC])
+    _law_output(law, gains, switching, boundary, effort_limit, Mf, Cf, GF, q, qd, q_d, qd_d, qdd_d,
+                out[MEM_FRAC], out[MEM_DFRAC], out)
     return 0
 
 

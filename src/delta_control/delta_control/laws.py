@@ -43,7 +43,7 @@ import numpy as np
 
 from delta_description.dynamics import raise_terms_error
 
-from . import kernel
+from . import kernel, tick_core
 from .fractional import Oustaloup, make_operator
 from .gains import DEFAULT_GAINS, GainError, check_gains, gain
 from .models import JointSpaceModel, LumpedModel
@@ -119,64 +119,52 @@ class ComputedTorqueLaw:
         return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d)
 
     def step_reference(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
-        """The tick in plain Python: the definition the compiled tick is tested against."""
+        """The tick with any model and memory: the law's source (tick_core.law_output) run as Python
+        on the model's M, C, G; the definition the compiled tick is tested against."""
         self._check_memory(memory)
         q, qd = np.asarray(q, float), np.asarray(qd, float)
         e = q - np.asarray(q_d, float)
-        edot = qd - np.asarray(qd_d, float)
         M, C, G = self.model.mcg(q, qd)          # first: a pose the model rejects leaves the memory as it was
         memory.update(e)
-        # the arithmetic on 3-vectors is done in plain floats: at 1 kHz numpy's per-call
-        # overhead on 3-element arrays would cost more than the arithmetic itself
-        tau_raw, s, frac = self._torque(memory, M, C, G, qd.tolist(), e.tolist(), edot.tolist(),
-                                        list(map(float, qd_d)), list(map(float, qdd_d)))
-        lim = self.effort_limit
-        tau = [min(max(t, -lim), lim) for t in tau_raw]
-        return LawOutput(np.array(tau), np.array(tau_raw), np.array([abs(t) > lim for t in tau_raw]),
-                         e, edot, np.array(s), np.array(frac))
+        out = np.empty((tick_core.OUT_ROWS, 3))
+        M9 = tuple(float(M[i][j]) for i in range(3) for j in range(3))
+        C9 = tuple(float(C[i][j]) for i in range(3) for j in range(3))
+        tick_core.law_output(*self._law_args, M9, C9, tuple(map(float, G)), q, qd, np.asarray(q_d, float),
+                             np.asarray(qd_d, float), np.asarray(qdd_d, float), memory.frac, memory.dfrac, out)
+        return self._output(out)
+
+    @staticmethod
+    def _output(out) -> LawOutput:
+        R = tick_core
+        return LawOutput(out[R.TAU], out[R.TAU_RAW], out[R.SATURATED] > 0.5, out[R.E], out[R.EDOT], out[R.S],
+                         out[R.FRAC])
 
     # -- the compiled tick ------------------------------------------------------------
-    _kernel_args = None         # the law's constant arguments of kernel.tick, for the lumped model
+    _law_args = None            # the law's constants as tick_core.law_output takes them
+    _kernel_args = None         # the same with the lumped model's, for kernel.tick
 
     def _prepare_kernel(self, gain_rows, switching: str = 'sat', boundary: float = 1.0) -> None:
         """Called once by each law's constructor (laws are immutable: new gains, new law)."""
+        self._law_args = (tick_core.LAW_IDS[self.name], np.array(gain_rows, dtype=float),
+                          tick_core.SWITCH_IDS[switching], float(boundary), self.effort_limit)
         if isinstance(self.model, LumpedModel):
             geometry, params = kernel.model_arrays(self.model.dynamics)
-            self._kernel_args = (geometry, params, kernel.LAW_IDS[self.name], np.array(gain_rows, dtype=float),
-                                 kernel.SWITCH_IDS[switching], float(boundary), self.effort_limit)
+            self._kernel_args = (geometry, params, *self._law_args)
 
     def _step_compiled(self, memory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
         self._check_memory(memory)
         q = np.asarray(q, float)
-        out = np.empty((kernel.OUT_ROWS, 3))
+        out = np.empty((tick_core.OUT_ROWS, 3))
         status = kernel.tick(*self._kernel_args, q, np.asarray(qd, float), np.asarray(q_d, float),
                              np.asarray(qd_d, float), np.asarray(qdd_d, float), *memory.op.modal_state(), out)
         if status:
             raise_terms_error(status, out[0, 0], q)
-        memory.frac, memory.dfrac = out[kernel.MEM_FRAC], out[kernel.MEM_DFRAC]
+        memory.frac, memory.dfrac = out[tick_core.MEM_FRAC], out[tick_core.MEM_DFRAC]
         memory.ticks += 1
-        return LawOutput(out[kernel.TAU], out[kernel.TAU_RAW], out[kernel.SATURATED] > 0.5, out[kernel.E],
-                         out[kernel.EDOT], out[kernel.S], out[kernel.FRAC])
+        return self._output(out)
 
     def _check_memory(self, memory) -> None:
         """Raise GainError if the memory does not suit this law (FOSMC: the same alpha)."""
-
-    def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
-        """(tau_raw, s, frac) as lists of 3 floats; M, C indexable [i][j], G [i]."""
-        raise NotImplementedError
-
-
-def _mv(A, v):
-    """A @ v for a 3x3 A (nested sequence or array) and a 3-list v, in floats."""
-    return [A[i][0] * v[0] + A[i][1] * v[1] + A[i][2] * v[2] for i in range(3)]
-
-
-def _switch_scalar(s: float, kind: str, boundary: float) -> float:
-    if kind == 'sign':
-        return math.copysign(1.0, s) if s else 0.0
-    if kind == 'sat':
-        return min(max(s / boundary, -1.0), 1.0)
-    return math.tanh(s / boundary)
 
 
 class PDLaw(ComputedTorqueLaw):
@@ -191,15 +179,7 @@ class PDLaw(ComputedTorqueLaw):
         super().__init__(model, effort_limit)
         self.kp = gain('pd', 'kp').check(kp, 'pd')
         self.kd = gain('pd', 'kd').check(kd, 'pd')
-        self._kp, self._kd = self.kp.tolist(), self.kd.tolist()
         self._prepare_kernel([self.kp, self.kd, np.zeros(3)])
-
-    def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
-        kp, kd = self._kp, self._kd
-        a = _mv(M, [qdd_d[i] - kd[i] * edot[i] - kp[i] * e[i] for i in range(3)])
-        c = _mv(C, qd)
-        tau = [a[i] + c[i] + G[i] for i in range(3)]
-        return tau, [edot[i] + kp[i] / kd[i] * e[i] for i in range(3)], [0.0, 0.0, 0.0]
 
 
 class SMCLaw(ComputedTorqueLaw):
@@ -222,23 +202,7 @@ class SMCLaw(ComputedTorqueLaw):
         self.eta = gain(law, 'eta').check(eta, law)
         self.switching = gain(law, 'switching').check(switching, law)
         self.boundary = float(gain(law, 'boundary').check(boundary, law)[0])
-        self._lam, self._ks, self._eta = self.lam.tolist(), self.ks.tolist(), self.eta.tolist()
         self._prepare_kernel([self.lam, self.ks, self.eta], self.switching, self.boundary)
-
-    def _surface(self, memory):
-        """(D^alpha e, D^(alpha+1) e) as lists: zero for the integer-order law."""
-        return [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
-
-    def _torque(self, memory, M, C, G, qd, e, edot, qd_d, qdd_d):
-        frac, dfrac = self._surface(memory)
-        kp, ks, eta = self._lam, self._ks, self._eta
-        s = [edot[i] + frac[i] + kp[i] * e[i] for i in range(3)]
-        qd_r = [qd_d[i] - frac[i] - kp[i] * e[i] for i in range(3)]
-        qdd_r = [qdd_d[i] - dfrac[i] - kp[i] * edot[i] for i in range(3)]
-        a, c = _mv(M, qdd_r), _mv(C, qd_r)
-        kind, phi = self.switching, self.boundary
-        tau = [a[i] + c[i] + G[i] - ks[i] * s[i] - eta[i] * _switch_scalar(s[i], kind, phi) for i in range(3)]
-        return tau, s, frac
 
 
 class FOSMCLaw(SMCLaw):
@@ -267,9 +231,6 @@ class FOSMCLaw(SMCLaw):
     def _check_memory(self, memory) -> None:
         if memory.alpha != self.alpha:
             raise GainError(f'memory has alpha = {memory.alpha}, law has {self.alpha}: call memory.set_alpha')
-
-    def _surface(self, memory):
-        return memory.frac.tolist(), memory.dfrac.tolist()     # (alpha checked by step_reference)
 
 
 LAWS = {'pd': PDLaw, 'smc': SMCLaw, 'fosmc': FOSMCLaw}
