@@ -49,8 +49,9 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
                what='10 marker frames, the robot description and 400 steps')
     assert '<robot name=' in description.messages[0].data
     gt = truth.series()
-    frames = sorted(markers.messages, key=lambda m: m.markers[0].header.stamp.nanosec)
-    stamps = np.array([m.markers[0].header.stamp.nanosec for m in frames]) * 1e-9
+    stamp = lambda m: m.markers[0].header.stamp.sec + 1e-9 * m.markers[0].header.stamp.nanosec
+    frames = sorted(markers.messages, key=stamp)
+    stamps = np.array([stamp(m) for m in frames])
     assert np.all(np.diff(stamps) >= 0.033 - 1e-9) and np.all(np.diff(stamps) <= 0.034 + 1e-9)   # 1/30 s on a 1 ms grid
     for frame, t in zip(frames, stamps):
         by_ns = {m.ns: m for m in frame.markers}

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import gc
 import os
+import signal
 import sys
 from typing import Callable
 
@@ -34,20 +35,31 @@ from delta_node_common.startup import DEBUG_ENV, debug, install_problem
 
 
 
+def _interrupt(signum, _frame):
+    """SIGINT/SIGTERM: leave the spin loop once (a second signal during the teardown is ignored)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)
+    raise KeyboardInterrupt
+
+
 def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
              on_close: Callable[['rclpy.node.Node'], None] | None = None,
              spin: Callable[['rclpy.node.Node'], None] | None = None, own_signals: bool = False) -> int:
     """Create the node, spin it (``spin_fast`` or ``spin(node)``), close, return the exit status.
 
-    ``own_signals=True`` leaves SIGINT/SIGTERM to the caller's ``spin`` (rclpy's handlers would
-    shut the context down at once, before the node could finish its work).
+    ``own_signals=True`` leaves SIGINT/SIGTERM to the caller's ``spin`` (the recorder drains its
+    queues first); otherwise either signal ends the spin loop and the node closes cleanly.
     """
     use_middleware_defaults()
-    if own_signals:
-        from rclpy.signals import SignalHandlerOptions
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    else:
-        rclpy.init(args=args)
+    from rclpy.signals import SignalHandlerOptions
+    # rclpy's own handlers would shut the context down from the signal handler, possibly while the
+    # main thread is inside the middleware (a rare segfault at Ctrl-C, seen under load); here a
+    # signal ends the spin loop in the main thread (within spin_fast's 0.1 s wait) and the node is
+    # torn down in order. own_signals=True leaves SIGINT/SIGTERM entirely to the caller's spin.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    if not own_signals:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _interrupt)
     node = None
     status = 0
     try:
