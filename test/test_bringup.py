@@ -8,6 +8,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 
 from delta_description import exit_codes
@@ -137,6 +138,18 @@ def test_bag_of_a_bringup_run_gives_the_printed_metrics(tmp_path):
                            capture_output=True, text=True, timeout=120)
     assert other.returncode == 0 and min(replay_max_differences(other.stdout)) > 1e-6, other.stdout
     assert (tmp_path / 'diff.png').stat().st_size > 10_000
+    # an animation of the same bag: frames that show the robot moving
+    gif = tmp_path / 'run.gif'
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'animate.py'), str(bag), str(gif), '--fps', '5',
+                          '--size', '3'], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 0, res.stderr[-2000:]
+    from PIL import Image
+    with Image.open(gif) as im:
+        assert im.n_frames == 6                       # 1 s of the run at 5 frames per second, both ends
+        first = np.asarray(im.convert('RGB'), dtype=float)
+        im.seek(im.n_frames - 1)
+        last = np.asarray(im.convert('RGB'), dtype=float)
+    assert first.std() > 10 and np.abs(first - last).mean() > 0.1      # not blank, and the robot moved
 
 
 def replay_max_differences(table: str) -> list[float]:
