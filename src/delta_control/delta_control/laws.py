@@ -60,7 +60,8 @@ class LawOutput:
 
 
 class TrackingMemory:
-    """The state a law carries between ticks: the fractional operator of e.
+    """The state a law carries between ticks: the fractional operator of e. Only this class
+    changes it (:meth:`update`, or :meth:`compiled_tick` for the fused compiled tick).
 
     ``alpha`` and ``operator`` ('oustaloup' O(1), or 'gl' full memory) fix the
     operator; :meth:`update` must be called once per tick with the current
@@ -95,6 +96,20 @@ class TrackingMemory:
     def update(self, e: np.ndarray) -> None:
         self.frac, self.dfrac = self.op.update(e)
         self.ticks += 1
+
+    def compiled_tick(self, kernel_args, q, qd, q_d, qd_d, qdd_d) -> np.ndarray:
+        """One fused compiled tick (kernel.tick: model, this memory's Oustaloup update, the law of
+        ``kernel_args``); the (9, 3) output rows (tick_core). A pose the model rejects raises
+        before the memory changes (WorkspaceError / SingularityError)."""
+        q = np.asarray(q, float)
+        out = np.empty((tick_core.OUT_ROWS, 3))
+        status = kernel.tick(*kernel_args, q, np.asarray(qd, float), np.asarray(q_d, float),
+                             np.asarray(qd_d, float), np.asarray(qdd_d, float), *self.op.modal_state(), out)
+        if status:
+            raise_terms_error(status, out[0, 0], q)
+        self.frac, self.dfrac = out[tick_core.MEM_FRAC], out[tick_core.MEM_DFRAC]
+        self.ticks += 1
+        return out
 
 
 class ComputedTorqueLaw:
@@ -153,15 +168,7 @@ class ComputedTorqueLaw:
 
     def _step_compiled(self, memory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
         self._check_memory(memory)
-        q = np.asarray(q, float)
-        out = np.empty((tick_core.OUT_ROWS, 3))
-        status = kernel.tick(*self._kernel_args, q, np.asarray(qd, float), np.asarray(q_d, float),
-                             np.asarray(qd_d, float), np.asarray(qdd_d, float), *memory.op.modal_state(), out)
-        if status:
-            raise_terms_error(status, out[0, 0], q)
-        memory.frac, memory.dfrac = out[tick_core.MEM_FRAC], out[tick_core.MEM_DFRAC]
-        memory.ticks += 1
-        return self._output(out)
+        return self._output(memory.compiled_tick(self._kernel_args, q, qd, q_d, qd_d, qdd_d))
 
     def _check_memory(self, memory) -> None:
         """Raise GainError if the memory does not suit this law (FOSMC: the same alpha)."""
