@@ -53,7 +53,11 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
     frames = sorted(markers.messages, key=stamp)
     stamps = np.array([stamp(m) for m in frames])
     assert np.all(np.diff(stamps) >= 0.033 - 1e-9) and np.all(np.diff(stamps) <= 0.034 + 1e-9)   # 1/30 s on a 1 ms grid
+    checked = 0
     for frame, t in zip(frames, stamps):
+        if t > gt.t[-1] + 1e-9:
+            continue            # drawn from a ground-truth chunk this test has not received yet
+        checked += 1
         by_ns = {m.ns: m for m in frame.markers}
         assert set(by_ns) == {'base', 'upper_arms', 'rods', 'platform', 'reference', 'travelled'}
         assert all(m.header.frame_id == 'delta_base' for m in frame.markers)
@@ -63,3 +67,4 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
         for part in ('base', 'upper_arms', 'rods', 'platform'):
             pts = np.array([[p.x, p.y, p.z] for p in by_ns[part].points])
             assert np.allclose(pts, expected[part].reshape(-1, 3), atol=1e-9), part
+    assert checked >= 5
