@@ -1,4 +1,6 @@
-"""delta_sim: one plant period; plant + FOSMC offline on the 10 s spirals (real-time factor)."""
+"""delta_sim: one plant period; plant + FOSMC offline on the 10 s spirals (real-time factor), and
+a closed-loop offline step as a ratio to one bare ``stepSimulation`` of the same plant (the
+physics engine's own cost, measured in the same run; goal <= 1.5x)."""
 import pathlib
 import sys
 import time
@@ -19,9 +21,13 @@ def run():
     G = DeltaDynamics(robot).gravload(q)
     plant.reset(q)
     step = median_seconds(lambda: plant.step(G), repeat=7, number=500)
+    import pybullet
+    client = plant._client
+    bare = median_seconds(lambda: pybullet.stepSimulation(physicsClientId=client), repeat=7, number=500)
     plant.close()
-    rows = [dict(name='plant period (apply, step, read)', value=step * 1e6, unit='us', target='<= 50 us',
-                 ok=step <= 50e-6)]
+    rows = [dict(name='bare stepSimulation of the plant', value=bare * 1e6, unit='us', target='(the limit)', ok=None),
+            dict(name='plant period (apply, step, read)', value=step * 1e6, unit='us',
+                 target=f'{step / bare:.2f}x the bare step (<= 50 us)', ok=step <= 50e-6)]
     # warm-up: loads (or, after a change, compiles) the controller's numba kernel, once per process
     t0 = time.perf_counter()
     run_offline('fosmc', '1', 'nominal', 0.01)
@@ -30,7 +36,10 @@ def run():
     for traj in ('1', '2', '3'):
         t0 = time.perf_counter()
         run_offline('fosmc', traj, 'nominal', 10.0)
-        factor = 10.0 / (time.perf_counter() - t0)
+        elapsed = time.perf_counter() - t0
+        factor = 10.0 / elapsed
+        per_step = elapsed / 10_000
         rows.append(dict(name=f'plant + FOSMC offline, spiral{traj}, 10 s', value=factor, unit='x real time',
-                         target='>= 15x', ok=factor >= 15))
+                         target=f'a step {per_step * 1e6:.0f} us = {per_step / bare:.2f}x the bare step (<= 1.5x)',
+                         ok=per_step <= 1.5 * bare))
     return rows
