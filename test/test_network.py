@@ -19,7 +19,9 @@ import pytest
 from conftest import REPO, TEST_NODES
 
 HOST_ADDRESS, REMOTE_ADDRESS = '198.51.100.1', '198.51.100.2'     # TEST-NET-2, clear of this machine's networks
-# how long the remote participant tries; with --network it reaches everything in ~1-3 s (printed)
+# how long the remote participant tries: with --network it reaches everything in ~1-3 s (printed) and
+# stops there, so its window only bounds a hang; against the default, nothing may arrive in WINDOW_S
+OPEN_WINDOW_S = 120.0
 WINDOW_S = 10.0
 BRINGUP = [sys.executable, str(REPO / 'scripts' / 'bringup.py')]
 
@@ -130,27 +132,27 @@ class SecondHost:
         subprocess.run(['ip', 'link', 'del', self.host_if], capture_output=True)
         subprocess.run(['ip', 'netns', 'del', self.ns], capture_output=True)
 
-    def participant(self, domain: int) -> dict:
+    def participant(self, domain: int, window: float) -> dict:
         """Run the remote participant there, on ``domain``; what it reached."""
         env = {k: v for k, v in os.environ.items() if not k.startswith(('ROS_', 'FASTRTPS', 'DELTA_'))}
         env.update(ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET', ROS_STATIC_PEERS=HOST_ADDRESS)
         # a private /dev/shm: a second host shares no shared memory with this one
         inner = (f'mount -t tmpfs tmpfs /dev/shm && exec {sys.executable} '
-                 f'{TEST_NODES / "remote_participant.py"} {WINDOW_S}')
+                 f'{TEST_NODES / "remote_participant.py"} {window}')
         cmd = ['ip', 'netns', 'exec', self.ns, 'unshare', '--mount', 'sh', '-c', inner]
-        res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120 + WINDOW_S)
+        res = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120 + window)
         assert res.returncode == 0, res.stderr[-2000:]
         return json.loads(res.stdout.strip().splitlines()[-1])
 
 
-def reach_from_second_host(host: SecondHost, *bringup_args: str) -> dict:
-    proc = subprocess.Popen(BRINGUP + ['--realtime', '--duration', '120', *bringup_args],
+def reach_from_second_host(host: SecondHost, window: float, *bringup_args: str) -> dict:
+    proc = subprocess.Popen(BRINGUP + ['--realtime', '--duration', '600', *bringup_args],  # stopped below
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         from delta_bringup.bringup import announced_domain
         domain = announced_domain(proc.stderr)
         assert domain is not None, 'bringup ended before it started the stack'
-        return host.participant(domain)
+        return host.participant(domain, window)
     finally:
         proc.send_signal(signal.SIGINT)
         proc.communicate(timeout=120)
@@ -160,12 +162,12 @@ def reach_from_second_host(host: SecondHost, *bringup_args: str) -> dict:
 @pytest.mark.slow
 def test_a_second_host_reaches_nothing_by_default_and_everything_with_network():
     with SecondHost() as host:
-        opened = reach_from_second_host(host, '--network')
+        opened = reach_from_second_host(host, OPEN_WINDOW_S, '--network')
         print('with --network:', opened)
         assert opened['nodes'] and 'delta_controller' in opened['nodes'], opened
         assert '/delta/reference' in opened['topics'], opened
         assert opened['command_subscribers'] >= 1 and opened['controller_type'] == 'fosmc', opened
-        closed = reach_from_second_host(host)
+        closed = reach_from_second_host(host, WINDOW_S)
         print('default:', closed)
         assert closed['nodes'] == [] and closed['topics'] == [], closed
         assert closed['command_subscribers'] == 0 and closed['controller_type'] is None, closed
