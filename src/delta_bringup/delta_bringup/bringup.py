@@ -31,7 +31,7 @@ from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
 
 from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
-from delta_node_common.middleware import MIDDLEWARE_VARIABLES, use_middleware_defaults
+from delta_node_common.middleware import MIDDLEWARE_VARIABLES
 
 LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control loop (cpu_plan)
 
@@ -334,8 +334,8 @@ def run(args) -> int:
         domain = held.enter_context(reserve_domain_id(args.domain_id))
         group = ProcessGroup(domain, args.log_dir, localhost_only=not args.network)
         context = rclpy.Context()
-        os.environ.update({k: v for k, v in group.env.items() if k in MIDDLEWARE_VARIABLES})   # its children's mode
-        use_middleware_defaults()
+        # bringup's own participant runs in its children's mode (the group derived it)
+        os.environ.update({k: v for k, v in group.env.items() if k in MIDDLEWARE_VARIABLES})
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         node = rclpy.create_node('delta_bringup', context=context)
         result = None

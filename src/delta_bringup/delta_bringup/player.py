@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import time
 
-from delta_description.names import CLOCK, TOPIC_TYPES
+from delta_description.names import CLOCK
 from delta_ident.bags import BagError, raw_messages
 from delta_node_common.messages import message_class
-from delta_node_common.qos import stack_qos
+from delta_node_common.qos import recorded_qos, stack_qos
 
 
 def load(path, topics=None, start_s: float = 0.0):
@@ -48,8 +48,7 @@ class Player:
         for topic, msgtype in types.items():
             if clock and topic == CLOCK:
                 continue                    # the bag's own time is the clock instead
-            qos = stack_qos(latched=topic != CLOCK, topic=topic) if topic in TOPIC_TYPES else stack_qos(topic=topic)
-            self.publishers[topic] = node.create_publisher(message_class(msgtype), topic, qos)
+            self.publishers[topic] = node.create_publisher(message_class(msgtype), topic, recorded_qos(topic))
         if clock:
             from rosgraph_msgs.msg import Clock
             self._clock_msg = Clock()

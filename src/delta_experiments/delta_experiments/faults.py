@@ -39,38 +39,47 @@ class FaultResult:
 
 
 @contextmanager
-def graph(name: str):
-    """(group, node, context, spin_until) on a private domain; everything stopped at exit."""
+def observer(name: str, domain: int):
+    """(node, spin_until) of an rclpy participant on ``domain``; shut down at exit."""
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 
-    from delta_bringup.processes import ProcessGroup, reserve_domain_id
     from delta_node_common.middleware import use_middleware_defaults
+    context = rclpy.Context()
+    use_middleware_defaults()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node(f'delta_fault_{name}', context=context)
+
+    def spin_until(cond, timeout=120.0):
+        # a fresh executor per wait: it sees the subscriptions created since the last one
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        deadline = time.monotonic() + timeout
+        try:
+            while not cond():
+                if time.monotonic() > deadline:
+                    return False
+                executor.spin_once(timeout_sec=0.02)
+            return True
+        finally:
+            executor.remove_node(node)
+    try:
+        yield node, spin_until
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=context)
+
+
+@contextmanager
+def graph(name: str):
+    """(group, node, spin_until) on a private domain; everything stopped at exit."""
+    from delta_bringup.processes import ProcessGroup, reserve_domain_id
     with reserve_domain_id() as domain:
         group = ProcessGroup(domain, tempfile.mkdtemp(prefix=f'delta_fault_{name}_'))
-        context = rclpy.Context()
-        use_middleware_defaults()
-        rclpy.init(context=context, domain_id=domain)
-        node = rclpy.create_node(f'delta_fault_{name}', context=context)
-
-        def spin_until(cond, timeout=120.0):
-            # a fresh executor per wait: it sees the subscriptions created since the last one
-            executor = SingleThreadedExecutor(context=context)
-            executor.add_node(node)
-            deadline = time.monotonic() + timeout
-            try:
-                while not cond():
-                    if time.monotonic() > deadline:
-                        return False
-                    executor.spin_once(timeout_sec=0.02)
-                return True
-            finally:
-                executor.remove_node(node)
         try:
-            yield group, node, spin_until
+            with observer(name, domain) as (node, spin_until):
+                yield group, node, spin_until
         finally:
-            node.destroy_node()
-            rclpy.shutdown(context=context)
             group.stop_all()
 
 
@@ -355,33 +364,16 @@ def fault_parameter_abuse() -> FaultResult:
 
 def _wait_for_steps(domain: int, steps: int, timeout: float = 120.0) -> bool:
     """Join ``domain`` as an observer until the plant's ground truth holds ``steps`` samples."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-
     from delta_description.chunks import TRUTH_LAYOUT, decode
     from delta_description.names import GROUND_TRUTH
     from delta_msgs.msg import PlantGroundTruthChunk
-    from delta_node_common.middleware import use_middleware_defaults
     from delta_node_common.qos import stack_qos
-    use_middleware_defaults()
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node('delta_fault_observer', context=context)
-    seen = [0]
-    node.create_subscription(PlantGroundTruthChunk, GROUND_TRUTH,
-                             lambda m: seen.__setitem__(0, seen[0] + len(decode(m, TRUTH_LAYOUT))),
-                             stack_qos(topic=GROUND_TRUTH))
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    deadline = time.monotonic() + timeout
-    try:
-        while seen[0] < steps and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        return seen[0] >= steps
-    finally:
-        executor.remove_node(node)
-        node.destroy_node()
-        rclpy.shutdown(context=context)
+    with observer('observer', domain) as (node, spin_until):
+        seen = [0]
+        node.create_subscription(PlantGroundTruthChunk, GROUND_TRUTH,
+                                 lambda m: seen.__setitem__(0, seen[0] + len(decode(m, TRUTH_LAYOUT))),
+                                 stack_qos(topic=GROUND_TRUTH))
+        return spin_until(lambda: seen[0] >= steps, timeout)
 
 
 def fault_process_signal(target: str, sig: int) -> FaultResult:

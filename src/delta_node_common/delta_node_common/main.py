@@ -25,14 +25,14 @@ from typing import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
+from rclpy.signals import SignalHandlerOptions
 
 from delta_description import exit_codes
 
 from delta_node_common.fast_spin import spin_fast
 from delta_node_common.middleware import use_middleware_defaults
 from delta_node_common.parameters import ParameterError
-from delta_node_common.startup import DEBUG_ENV, debug, install_problem
-
+from delta_node_common.startup import DEBUG_ENV, debug, report_install_problem
 
 
 def _interrupt(signum, _frame):
@@ -51,11 +51,10 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     queues first); otherwise either signal ends the spin loop and the node closes cleanly.
     """
     use_middleware_defaults()
-    from rclpy.signals import SignalHandlerOptions
     # rclpy's own handlers would shut the context down from the signal handler, possibly while the
     # main thread is inside the middleware (a rare segfault at Ctrl-C, seen under load); here a
     # signal ends the spin loop in the main thread (within spin_fast's 0.1 s wait) and the node is
-    # torn down in order. own_signals=True leaves SIGINT/SIGTERM entirely to the caller's spin.
+    # torn down in order.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     if not own_signals:
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -90,10 +89,7 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         if debug():
             import traceback
             traceback.print_exc()
-        line = install_problem(exc)
-        if line is not None:
-            print(f'{name}: cannot start: {line}', file=sys.stderr)
-        else:
+        if not report_install_problem(name, exc):
             print(f'{name}: {type(exc).__name__}: {exc} (set {DEBUG_ENV}=1 for the traceback)', file=sys.stderr)
         status = exit_codes.ERROR
     finally:

@@ -49,13 +49,13 @@ def middleware_defaults(env: Mapping[str, str] = os.environ) -> dict[str, str]:
     with the loopback one) are derived again from the mode, so that a network child of a
     loopback parent gets the network; values the user chose are kept."""
     network = network_mode(env)
-    ours = {str(fastdds_profile(False)), str(fastdds_profile(True))}
+    loopback = str(fastdds_profile(False))
     profile = env.get(PROFILE_ENV, '')
     discovery_range = env.get(RANGE_ENV, 'LOCALHOST')
-    if profile in ours and discovery_range == 'SYSTEM_DEFAULT' and profile == str(fastdds_profile(False)):
+    if profile == loopback and discovery_range == 'SYSTEM_DEFAULT':
         discovery_range = 'LOCALHOST'           # set by us for the loopback profile
     changes = {}
-    if not profile or profile in ours:
+    if not profile or profile in (loopback, str(fastdds_profile(True))):
         changes[PROFILE_ENV] = str(fastdds_profile(network))
     if discovery_range == 'LOCALHOST':
         # loopback: the profile is the localhost range, at the socket level; network: the subnet

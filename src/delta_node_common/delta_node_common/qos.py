@@ -2,7 +2,7 @@
 :mod:`delta_description.names` (which stays plain strings)."""
 from __future__ import annotations
 
-from delta_description.names import GROUND_TRUTH, MARKERS, REFERENCE
+from delta_description.names import CLOCK, GROUND_TRUTH, MARKERS, REFERENCE
 
 # History depth of every topic of the stack (reliable, keep-last). Deep, so that a
 # slower observer (bringup, the recorder) loses nothing while the lockstep loop runs
@@ -42,3 +42,9 @@ def stack_qos(latched: bool = True, topic: str | None = None):
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(depth=qos_depth(topic), history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def recorded_qos(topic: str):
+    """The QoS the recorder takes ``topic`` with and the bag player gives it back: the stack's,
+    transient-local except ``/clock`` (volatile, as the plant publishes it)."""
+    return stack_qos(latched=topic != CLOCK, topic=topic)

@@ -37,13 +37,18 @@ def install_problem(exc: BaseException) -> str | None:
     return None
 
 
-def _excepthook(kind, exc, tb, _previous=sys.excepthook):
+def report_install_problem(name: str, exc: BaseException) -> bool:
+    """Print the one line for a "not installed" exception; False (nothing printed) for any other."""
     line = install_problem(exc)
-    if line is None or debug():
-        _previous(kind, exc, tb)
     if line is not None:
-        name = os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else 'delta'
         print(f'{name}: cannot start: {line}', file=sys.stderr)
+    return line is not None
+
+
+def _excepthook(kind, exc, tb, _previous=sys.excepthook):
+    if install_problem(exc) is None or debug():
+        _previous(kind, exc, tb)
+    report_install_problem(os.path.basename(sys.argv[0]) if sys.argv and sys.argv[0] else 'delta', exc)
 
 
 def install_hook() -> None:
