@@ -85,7 +85,12 @@ $(STAMP_PKGS): $(PY_PKG_INPUTS) $(STAMP_MSGS)
 run: env
 	$(PY) scripts/bringup.py
 
+# the live view's browser test needs Debian's chromium: installed here when missing and root,
+# else the reason goes to $(BROWSER_REASON) and the test reports itself skipped with it
+BROWSER_REASON := $(VENV)/chromium-unavailable
+
 test: env
+	@scripts/ensure_chromium.sh $(BROWSER_REASON)
 	$(VENV)/bin/ruff check .
 	$(PY) -m pytest
 

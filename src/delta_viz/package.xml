@@ -3,7 +3,7 @@
 <package format="3">
   <name>delta_viz</name>
   <version>0.1.0</version>
-  <description>The Delta robot for viewers: robot description and markers for RViz and Foxglove (node delta_markers).</description>
+  <description>The Delta robot for viewers: robot description and markers for RViz and Foxglove (node delta_markers), a live 3D view in the browser (node delta_view).</description>
   <maintainer email="maintainers@delta-control.example.org">Delta control stack maintainers</maintainer>
   <license>Apache-2.0</license>
 
@@ -14,6 +14,10 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-pil</exec_depend>
+  <test_depend>python3-playwright-pip</test_depend>
+  <exec_depend>python3-viser-pip</exec_depend>
 
   <export>
     <build_type>ament_python</build_type>

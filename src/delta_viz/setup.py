@@ -1,4 +1,4 @@
-"""delta_viz: The Delta robot for viewers: robot description and markers for RViz and Foxglove (node delta_markers).
+"""delta_viz: The Delta robot for viewers: markers for RViz and Foxglove (delta_markers), a live view in the browser (delta_view).
 
 Built by colcon (ament_python) or installed by ``make env`` into the project's venv.
 Executables go to ``lib/delta_viz/`` (setup.cfg), where ``ros2 run`` looks for them; data
@@ -21,11 +21,12 @@ setup(
     ],
     install_requires=['setuptools'],
     zip_safe=False,
-    description='The Delta robot for viewers: robot description and markers for RViz and Foxglove (node delta_markers).',
+    description='The Delta robot for viewers: markers for RViz and Foxglove (delta_markers), a live view in the browser (delta_view).',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'delta_markers = delta_viz.markers_node:main',
+            'delta_view = delta_viz.view_node:main',
         ],
     },
 )

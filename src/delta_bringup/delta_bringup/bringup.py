@@ -25,10 +25,11 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE
 from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
+from delta_viz.live_view import DEFAULT_PORT, LOOPBACK
 
 from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
 from delta_node_common.middleware import MIDDLEWARE_VARIABLES
@@ -61,6 +62,12 @@ def parse_args(argv=None) -> argparse.Namespace:
                                       'after a successful run unless --keep-logs)')
     ap.add_argument('--markers', action='store_true',
                     help='also start delta_markers: /robot_description and /delta/markers for RViz / Foxglove')
+    ap.add_argument('--view', action='store_true',
+                    help='also start delta_view: a live 3D view in the browser (docs/viewing.md); it stays up '
+                         'after the run until Ctrl-C')
+    ap.add_argument('--view-port', type=int, default=DEFAULT_PORT, help='port of the live view (0: any free port)')
+    ap.add_argument('--view-host', default=LOOPBACK,
+                    help='address of the live view (default: this host only; 0.0.0.0 for every interface)')
     ap.add_argument('--keep-logs', action='store_true', help='keep the temporary log folder after a successful run')
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
     ap.add_argument('--cpus', default=None, choices=('loop', 'none'),
@@ -79,6 +86,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error('--period must be in [1e-4, 0.1] s')
     if args.domain_id is not None and not 0 <= args.domain_id <= 101:
         ap.error('--domain-id must be in 0..101')
+    if not 0 <= args.view_port <= 65535:
+        ap.error('--view-port must be in 0..65535')
     return args
 
 
@@ -208,7 +217,7 @@ def metrics_from_series(truth, ref, n: int | None = None):
 # the module each node runs as (python -m): bringup's run-time dependencies (package.xml)
 NODE_MODULES = {PLANT_NODE: 'delta_sim.plant_node', CONTROLLER_NODE: 'delta_control.controller_node',
                 TRAJECTORY_NODE: 'delta_control.trajectory_node', RECORDER_NODE: 'delta_ident.recorder_node',
-                MARKERS_NODE: 'delta_viz.markers_node'}
+                MARKERS_NODE: 'delta_viz.markers_node', VIEW_NODE: 'delta_viz.view_node'}
 DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
 
 
@@ -244,9 +253,38 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
     }
     if args.markers:
         cmds[MARKERS_NODE] = [py, '-m', NODE_MODULES[MARKERS_NODE]]
+    if args.view:
+        cmds[VIEW_NODE] = [py, '-m', NODE_MODULES[VIEW_NODE], '--ros-args', '-p', f'host:={args.view_host}',
+                           '-p', f'port:={args.view_port}', '-p', f'url_file:={view_url_file(args)}']
     if args.record:
         cmds[RECORDER_NODE] = [py, '-m', NODE_MODULES[RECORDER_NODE], '--ros-args', '-p', f'output:={args.record}']
     return cmds
+
+
+def view_url_file(args) -> pathlib.Path:
+    """Where delta_view writes its page's address once served (its own signal that the page is up)."""
+    return pathlib.Path(args.log_dir) / 'view_url'
+
+
+def wait_for_view(node, group: ProcessGroup, args, abort) -> str:
+    """Wait until delta_view serves its page; its address."""
+    from .graph import HANG_TIMEOUT_S, spin_until
+    path = view_url_file(args)
+    spin_until(node, path.exists, HANG_TIMEOUT_S, lambda: f'{VIEW_NODE} did not write {path}', abort)
+    return path.read_text().strip()
+
+
+def linger_with_view(group: ProcessGroup, url: str, stop: dict) -> dict:
+    """After the run: keep the live view up (the page shows the last state) until a signal or
+    the view ends; then stop it. Its exit status."""
+    print(f'bringup: the run ended; the live view stays up at {url} until Ctrl-C', file=sys.stderr, flush=True)
+    view = next(c for c in group.children if c.name == VIEW_NODE)
+    while not stop['signal'] and view.alive():
+        try:
+            view.popen.wait(0.5)          # woken by the view's end; a signal sets stop['signal']
+        except Exception:  # noqa: BLE001 - subprocess.TimeoutExpired: look at the flag again
+            pass
+    return group.stop_all(timeout=5.0)
 
 
 def _dead(group: ProcessGroup):
@@ -339,6 +377,8 @@ def run(args) -> int:
         rclpy.init(context=context, domain_id=domain, signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
         node = rclpy.create_node('delta_bringup', context=context)
         result = None
+        view_url = None
+        status = exit_codes.ERROR
         try:
             collector = Collector(node, args.period, args.duration)
             cmds = node_commands(args, args.period)
@@ -354,6 +394,9 @@ def run(args) -> int:
                 return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
 
             wait_for_nodes(node, cmds, abort=abort_reason)
+            if args.view:
+                view_url = wait_for_view(node, group, args, abort_reason)
+                print(f'bringup: live view at {view_url}', file=sys.stderr, flush=True)
             status = observe(node, group, collector, args, stop)
             if status == exit_codes.OK:
                 result = collector.metrics()[0], collector.steps_per_second()
@@ -370,12 +413,16 @@ def run(args) -> int:
         finally:
             node.destroy_node()
             rclpy.shutdown(context=context)
-            exits = group.stop_all(timeout=5.0)
+            lingering = view_url is not None and status == exit_codes.OK
+            exits = group.stop_all(timeout=5.0, keep=(VIEW_NODE,) if lingering else ())
+            if result is not None:
+                report(args, *result)
+                sys.stdout.flush()
+            if lingering:
+                exits.update(linger_with_view(group, view_url, stop))
             for s, h in old_handlers.items():
                 signal.signal(s, h)
             os.sched_setaffinity(0, own_cpus)
-    if result is not None:
-        report(args, *result)
     bad = {n: c for n, c in exits.items() if c not in (0, None, -signal.SIGINT)}
     if status == exit_codes.OK and bad:
         print(f'bringup: node(s) exited uncleanly: {bad}', file=sys.stderr)

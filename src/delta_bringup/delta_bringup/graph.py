@@ -17,7 +17,7 @@ class GraphTimeout(TimeoutError):
     """What was awaited did not appear in the graph in time; the message says what is missing."""
 
 
-def _spin_until(node: Node, done: Callable[[], bool], timeout: float, describe: Callable[[], str],
+def spin_until(node: Node, done: Callable[[], bool], timeout: float, describe: Callable[[], str],
                 abort: Callable[[], str | None] | None = None) -> None:
     deadline = time.monotonic() + timeout
     executor = rclpy.executors.SingleThreadedExecutor(context=node.context)
@@ -47,7 +47,7 @@ def wait_for_nodes(node: Node, names: Iterable[str], timeout: float = HANG_TIMEO
     def missing() -> set[str]:
         return wanted - {n for n, _ in node.get_node_names_and_namespaces()}
 
-    _spin_until(node, lambda: not missing(), timeout,
+    spin_until(node, lambda: not missing(), timeout,
                 lambda: f'nodes not discovered: {sorted(missing())}', abort)
 
 
@@ -58,7 +58,7 @@ def wait_for_topic(node: Node, topic: str, publishers: int = 1, subscribers: int
         return (node.count_publishers(topic) >= publishers
                 and node.count_subscribers(topic) >= subscribers)
 
-    _spin_until(node, ok, timeout,
+    spin_until(node, ok, timeout,
                 lambda: (f'topic {topic}: {node.count_publishers(topic)} publisher(s), '
                          f'{node.count_subscribers(topic)} subscriber(s); wanted '
                          f'{publishers} and {subscribers}'))

@@ -203,17 +203,19 @@ class ProcessGroup:
     def exited(self) -> list[ChildProcess]:
         return [c for c in self.children if c.popen.poll() is not None]
 
-    def stop_all(self, timeout: float = 5.0) -> dict[str, int | None]:
-        """SIGINT every live child (their session), then SIGKILL what is left after ``timeout`` s.
+    def stop_all(self, timeout: float = 5.0, keep: Sequence[str] = ()) -> dict[str, int | None]:
+        """SIGINT every live child (their session) but those named in ``keep``, then SIGKILL what
+        is left after ``timeout`` s.
 
-        Returns name -> exit status. Only the sessions of children this group
-        started are signalled.
+        Returns name -> exit status of the children stopped. Only the sessions of children this
+        group started are signalled.
         """
-        for child in self.children:
+        stopping = [c for c in self.children if c.name not in keep]
+        for child in stopping:
             if child.alive():
                 _signal_session(child.popen, signal.SIGINT)
         deadline = time.monotonic() + timeout
-        for child in self.children:
+        for child in stopping:
             remaining = max(0.0, deadline - time.monotonic())
             try:
                 child.popen.wait(remaining)
@@ -221,9 +223,9 @@ class ProcessGroup:
                 _signal_session(child.popen, signal.SIGKILL)
                 child.popen.wait()
         # grandchildren left in a child's session (none expected): end them too
-        for child in self.children:
+        for child in stopping:
             _signal_session(child.popen, signal.SIGKILL)
-        return {c.name: c.popen.returncode for c in self.children}
+        return {c.name: c.popen.returncode for c in stopping}
 
 
 def _signal_session(popen: subprocess.Popen, sig: int) -> None:

@@ -19,6 +19,10 @@ from .kinematics import chain_frames, elbow_positions, fkine
 from .robot import DeltaRobot
 
 PARTS = ('base', 'upper_arms', 'rods', 'platform')
+# how every viewer draws each part and path: colour (r, g, b in [0, 1]) and line width (m)
+STYLE = {'base': ((0.4, 0.4, 0.45), 0.008), 'upper_arms': ((0.85, 0.45, 0.1), 0.008),
+         'rods': ((0.6, 0.6, 0.65), 0.003), 'platform': ((0.2, 0.45, 0.85), 0.006),
+         'reference': ((0.1, 0.7, 0.2), 0.002), 'travelled': ((0.85, 0.1, 0.1), 0.002)}
 
 
 def _triangle(points: np.ndarray) -> np.ndarray:

@@ -21,6 +21,7 @@ CONTROLLER_NODE = 'delta_controller'
 TRAJECTORY_NODE = 'delta_trajectory'
 RECORDER_NODE = 'delta_recorder'
 MARKERS_NODE = 'delta_markers'
+VIEW_NODE = 'delta_view'
 
 # Message type names as rosbag2 / ROS 2 spell them
 TOPIC_TYPES = {

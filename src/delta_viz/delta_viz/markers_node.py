@@ -23,7 +23,7 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from delta_description import load_robot
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, decode
-from delta_description.markers import PARTS, robot_segments
+from delta_description.markers import PARTS, STYLE, robot_segments
 from delta_description.names import GROUND_TRUTH, MARKERS, MARKERS_NODE, REFERENCE, ROBOT_DESCRIPTION
 from delta_description.urdf import urdf
 from delta_msgs.msg import PlantGroundTruthChunk, TrackingReferenceChunk
@@ -38,10 +38,6 @@ PARAMETERS = (
     Param('path_every', 10, 'one path point every this many samples', low=1, high=100_000),
     Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
 )
-# colour (r, g, b) and line width (m) of each part
-STYLE = {'base': ((0.4, 0.4, 0.45), 0.008), 'upper_arms': ((0.85, 0.45, 0.1), 0.008),
-         'rods': ((0.6, 0.6, 0.65), 0.003), 'platform': ((0.2, 0.45, 0.85), 0.006),
-         'reference': ((0.1, 0.7, 0.2), 0.002), 'travelled': ((0.85, 0.1, 0.1), 0.002)}
 
 
 def _point(xyz) -> Point:
