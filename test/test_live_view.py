@@ -74,8 +74,9 @@ def test_the_scene_draws_the_kinematics_segments_and_the_paths():
         for k in range(20):
             view.add_sample(0.5 * k, [k, 0, 0], [0, k, 0])
         view.refresh()
-        t = view.error_plot.data[0]
+        t, e1 = view.error_plot.data[:2]
         assert t[-1] == 9.5 and t[0] >= 9.5 - 5.0           # the plot keeps the last window (5 s)
+        assert e1[-1] == 19e3 and view.torque_plot.data[2][-1] == 19    # errors shown in mrad, torques in N m
     finally:
         view.close()
 

@@ -123,13 +123,13 @@ class LiveView:
         self.header = gui.add_markdown(self._header_text())
         colours = ('#d62728', '#2ca02c', '#1f77b4')
         self.error_plot = gui.add_uplot(
-            data=self.errors.columns(), title='joint error e = theta - theta_d, rad (x: sim time, s)',
+            data=self.errors.columns(), title='joint error e = theta - theta_d, mrad (x: sim time, s)',
             series=({'label': 't, s'}, *({'label': f'e{i + 1}', 'stroke': c, 'width': 1.5} for i, c in enumerate(colours))),
-            scales={'x': {'time': False, 'auto': True}}, aspect=2.0)
+            scales={'x': {'time': False, 'auto': True}}, axes=({}, {'size': 70}), aspect=2.0)
         self.torque_plot = gui.add_uplot(
             data=self.torques.columns(), title='applied torque, N m (x: sim time, s)',
             series=({'label': 't, s'}, *({'label': f'tau{i + 1}', 'stroke': c, 'width': 1.5} for i, c in enumerate(colours))),
-            scales={'x': {'time': False, 'auto': True}}, aspect=2.0)
+            scales={'x': {'time': False, 'auto': True}}, axes=({}, {'size': 70}), aspect=2.0)
 
     def _header_text(self) -> str:
         return (f'**controller:** `{self.controller}` &nbsp; **sim time:** {self.t:.2f} s  \n'
@@ -158,7 +158,8 @@ class LiveView:
     def add_sample(self, t: float, error, torque) -> None:
         """One sample of the joint errors (rad) and applied torques (N m) at sim time t (s)."""
         with self.lock:
-            self.errors.add(t, error)
+            # shown in mrad: uPlot's default ticks round errors of 1e-4 rad to 0
+            self.errors.add(t, 1e3 * np.asarray(error, dtype=float))
             self.torques.add(t, torque)
 
     def set_controller(self, name: str) -> None:
