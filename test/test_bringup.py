@@ -134,6 +134,11 @@ def test_bag_of_a_bringup_run_gives_the_printed_metrics(tmp_path):
     same = subprocess.run(replay, capture_output=True, text=True, timeout=120)
     assert same.returncode == 0 and 'recorded pd, replayed pd' in same.stdout, same.stderr
     assert max(replay_max_differences(same.stdout)) <= 1e-12, same.stdout
+    # the same through a real controller node over the graph, lockstep on the recorded stamps
+    node = subprocess.run(replay + ['--graph'], capture_output=True, text=True, timeout=600)
+    assert node.returncode == 0 and 'replayed pd (node over the graph)' in node.stdout, node.stderr
+    assert node.stdout.split('states')[0].split()[-1] == same.stdout.split('states')[0].split()[-1]     # as many
+    assert max(replay_max_differences(node.stdout)) <= 1e-12, node.stdout
     other = subprocess.run(replay + ['--controller', 'smc', '--figure', str(tmp_path / 'diff.png')],
                            capture_output=True, text=True, timeout=120)
     assert other.returncode == 0 and min(replay_max_differences(other.stdout)) > 1e-6, other.stdout
@@ -191,3 +196,21 @@ def test_the_last_line_says_where_the_logs_are_and_a_clean_run_removes_them(keep
         shutil.rmtree(folder)
     else:
         assert 'removed' in last and not folder.exists(), last
+
+
+def test_replay_refuses_a_bag_of_another_robot_in_one_line(tmp_path):
+    from rclpy.serialization import serialize_message
+    from std_msgs.msg import String
+
+    from delta_description import load_robot
+    from delta_description.urdf import urdf
+    from delta_ident.bags import BagWriter
+    other = load_robot().replace(upper_arm_length=0.25)
+    writer = BagWriter(tmp_path / 'bag')
+    writer.add_topic('/robot_description', 'std_msgs/msg/String')
+    writer.write('/robot_description', 1, serialize_message(String(data=urdf(other))))
+    writer.close()
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'replay_compare.py'), str(tmp_path / 'bag')],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == exit_codes.BAD_INPUT
+    assert res.stderr.strip().count('\n') == 0 and 'was recorded with another robot' in res.stderr, res.stderr
