@@ -23,7 +23,7 @@ ROSDEP_KEYS = {
     'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm', 'numba': 'python3-numba',
     'pybullet': 'python3-pybullet', 'distributed': 'python3-distributed', 'psutil': 'python3-psutil',
     'rosbags': 'python3-rosbags-pip', 'viser': 'python3-viser-pip', 'PIL': 'python3-pil',
-    'playwright': 'python3-playwright-pip',
+    'playwright': 'python3-playwright-pip', 'mujoco': 'python3-mujoco-pip',
 }
 # ROS packages imported by their own name
 ROS_PACKAGES = {'rclpy', 'rosidl_default_runtime', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs',

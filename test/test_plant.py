@@ -1,20 +1,30 @@
-"""The pybullet plant: closed loops, agreement with the model, scenarios, bad input."""
+"""The plant on each engine (pybullet, MuJoCo): closed loops, agreement with the model, scenarios,
+bad input. Every test that builds a plant runs on both."""
 import numpy as np
 import pytest
 
 from delta_control.laws import FOSMCLaw, TrackingMemory
 from delta_control.models import make_model
 from delta_description import DeltaDynamics, ikine, load_robot
-from delta_sim.plant import DeltaPlant, PlantConfig, PlantDiverged, paper_disturbance
+from delta_sim.plant import ENGINES, PlantConfig, PlantDiverged, make_plant, paper_disturbance
 from delta_sim import validation as V
 
 ROBOT = load_robot()
 MODEL = DeltaDynamics(ROBOT)
 
 
+@pytest.fixture(scope='module', params=ENGINES)
+def engine(request):
+    return request.param
+
+
+def new_plant(engine, robot=ROBOT, **config):
+    return make_plant(robot, PlantConfig(engine=engine, **config))
+
+
 @pytest.fixture(scope='module')
-def plant():
-    p = DeltaPlant(ROBOT)
+def plant(engine):
+    p = new_plant(engine)
     yield p
     p.close()
 
@@ -32,9 +42,12 @@ def test_reset_is_loop_consistent_and_holds_with_model_gravity(plant):
     assert np.allclose(orn, [0, 0, 0, 1], atol=1e-6)          # the parallelograms hold the platform level
 
 
-def test_static_gravity_within_0p1_percent(plant):
-    errs = V.static_gravity_errors(plant, MODEL)
-    assert max(errs) < 1e-3, errs
+def test_static_gravity_agrees_with_the_model_to_1e_6(plant):
+    # probed over 50 periods: MuJoCo's soft loop constraints need a few to carry the load
+    errs = V.static_gravity_errors(plant, MODEL, periods=50)
+    assert max(errs) < 1e-6, errs
+    if plant.engine == 'pybullet':
+        assert max(V.static_gravity_errors(plant, MODEL)) < 1e-5    # one period is enough for a rigid solve
 
 
 def test_inverse_dynamics_residual_below_1_percent(plant):
@@ -70,26 +83,26 @@ def test_paper_disturbance_window():
     assert paper_disturbance(t)[0] == pytest.approx(1.5e5 * np.exp(-2 * t) * np.sin(500 * t))
 
 
-def test_payload_changes_the_holding_torque():
-    heavy = DeltaPlant(ROBOT, PlantConfig(payload=0.5))
+def test_payload_changes_the_holding_torque(engine):
+    heavy = new_plant(engine, payload=0.5)
     try:
         q = ikine(ROBOT, [0.0, 0.0, -0.285])
-        hold, _ = V.static_holding_torque(heavy, q, MODEL.gravload(q))
+        hold, _ = V.static_holding_torque(heavy, q, MODEL.gravload(q), periods=50)
         expected = MODEL.with_payload(0.5).gravload(q)
         assert np.max(np.abs(hold - expected)) / np.max(np.abs(expected)) < 1e-3
     finally:
         heavy.close()
 
 
-def test_friction_from_the_robot_file():
+def test_friction_from_the_robot_file(engine):
     robot = ROBOT.replace(viscous_friction=0.05)
-    p = DeltaPlant(robot)
+    p = new_plant(engine, robot)
     try:
         q = ikine(ROBOT, [0.0, 0.0, -0.285])
         G = MODEL.gravload(q)
         p.reset(q, [1.0, 0.0, 0.0])
         p.step(G)
-        frictionless = DeltaPlant(ROBOT)
+        frictionless = new_plant(engine)
         frictionless.reset(q, [1.0, 0.0, 0.0])
         frictionless.step(G)
         # 0.05 N m of drag on ~0.04 kg m^2 over 1 ms
@@ -105,8 +118,8 @@ def test_bad_torque_is_refused(plant, bad):
         plant.step(bad)
 
 
-def test_divergence_is_detected():
-    p = DeltaPlant(ROBOT, PlantConfig(limit_effort=False, max_loop_error=1e-4))
+def test_divergence_is_detected(engine):
+    p = new_plant(engine, limit_effort=False, max_loop_error=1e-4)
     try:
         p.reset()
         with pytest.raises(PlantDiverged, match='loop-closure|non-finite'):
@@ -124,6 +137,10 @@ def test_config_refuses_nonsense():
         PlantConfig(period=0.0)
     with pytest.raises(ValueError, match='payload'):
         PlantConfig(payload=-1.0)
+    with pytest.raises(ValueError, match="unknown engine 'ode'; valid: pybullet, mujoco"):
+        PlantConfig(engine='ode')
+    with pytest.raises(ValueError, match='integrator'):
+        PlantConfig(integrator='leapfrog')
 
 
 def test_latency_statistics_percentiles_misses_and_windows():
@@ -137,3 +154,22 @@ def test_latency_statistics_percentiles_misses_and_windows():
     assert abs(s['latency_p50_s'] - 500e-6) <= 1.5e-6 and abs(s['latency_p99_s'] - 990e-6) <= 1.5e-6
     assert s['latency_max_s'] == pytest.approx(999e-6) and set(s['p99_by_10s_of_sim_time']) == {'0', '10'}
     assert LatencyStats().percentile(50) != LatencyStats().percentile(50)        # NaN without answers
+
+
+def test_loops_stay_closed_on_a_spiral_and_in_a_stress_swing(plant):
+    law = FOSMCLaw(make_model(ROBOT), ROBOT.effort_limit)
+    worst = []
+    V.spiral_run(plant, law, TrackingMemory(1e-3, law.alpha), 'spiral3', 1.0)
+    worst.append(plant.loop_closure_error())
+    # a stress swing: gravity plus +-0.3 N m at 2 Hz, out of phase on the three arms, for 0.6 s
+    # (0.3 rad of swing at up to 1.1 rad/s, five times the spirals' joint rates; the loop error grows
+    # with speed: docs/plant.md)
+    q = ikine(ROBOT, [0.0, 0.0, -0.3])
+    plant.reset(q)
+    swing = []
+    for k in range(600):
+        plant.step(MODEL.gravload(plant.q) + 0.3 * np.sin(2 * np.pi * 2 * k * 1e-3 + np.array([0, 2.1, 4.2])))
+        worst.append(plant.check_loops())
+        swing.append(plant.q)
+    assert np.ptp(np.array(swing)[:, 0]) > 0.25                                  # it really swung
+    assert max(worst) < 1e-6, max(worst)

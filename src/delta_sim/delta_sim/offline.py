@@ -15,7 +15,7 @@ from delta_control.core import ControllerCore
 from delta_control.metrics import Metrics, tracking_metrics
 from delta_description import DeltaRobot, load_robot
 from delta_description.trajectories import Reference, resolve_name, sample_grid
-from delta_sim.plant import DeltaPlant
+from delta_sim.plant import ClosedChainPlant, make_plant
 from delta_sim.scenarios import Sensor, scenario as make_scenario
 
 
@@ -36,14 +36,19 @@ class OfflineResult:
 
 def run_offline(controller_type: str = 'fosmc', trajectory: str = 'spiral1', scenario: str = 'nominal',
                 duration: float = 10.0, period: float = 1e-3, seed: int = 0, gains: dict | None = None,
-                robot: DeltaRobot | None = None, model=None, plant: DeltaPlant | None = None) -> OfflineResult:
-    """Run one experiment without ROS and return the signals and the Eq. 32-35 metrics."""
+                robot: DeltaRobot | None = None, model=None, plant: ClosedChainPlant | None = None,
+                engine: str = 'pybullet', substeps: int = 1, integrator: str = 'Euler') -> OfflineResult:
+    """Run one experiment without ROS and return the signals and the Eq. 32-35 metrics.
+
+    ``engine`` (delta_sim.plant.ENGINES), ``substeps`` (physics steps per control period) and
+    ``integrator`` (MuJoCo's) choose the plant, unless a ``plant`` is given."""
     robot = robot or load_robot()
     ref = sample_grid(robot, resolve_name(trajectory), duration, period)
     plant_cfg, sensor_cfg = make_scenario(scenario, period, seed)
+    plant_cfg = dataclasses.replace(plant_cfg, engine=engine, substeps=substeps, integrator=integrator)
     own_plant = plant is None
     if own_plant:
-        plant = DeltaPlant(robot, plant_cfg)
+        plant = make_plant(robot, plant_cfg)
     sensor = Sensor(sensor_cfg, period)
     core = ControllerCore(robot, period, controller_type, gains=gains, model=model)
     n = len(ref) - 1                      # states 0..N-1 are answered; the last grid point ends the run

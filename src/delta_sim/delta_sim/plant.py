@@ -40,6 +40,7 @@ import numpy as np
 
 from delta_description import DeltaRobot, fkine, ikine, jacob
 from delta_description.kinematics import chain_frames, elbow_positions
+from delta_description.mjcf import SIDES, quat_x_to, rod_inertia
 from delta_description.urdf import urdf
 
 _libc = ctypes.CDLL(None)
@@ -65,7 +66,8 @@ with _quiet_stdout():
 SOLVERS = {'dantzig': pybullet.CONSTRAINT_SOLVER_LCP_DANTZIG,
            'pgs': pybullet.CONSTRAINT_SOLVER_LCP_PGS,
            'si': pybullet.CONSTRAINT_SOLVER_LCP_SI}
-ROD_RADIUS = 0.004  # m, for the rods' inertia only
+ENGINES = ('pybullet', 'mujoco')     # the physics engines a plant can run on (PlantConfig.engine)
+INTEGRATORS = ('Euler', 'implicitfast', 'RK4')   # MuJoCo's (pybullet has one: semi-implicit Euler)
 
 
 class PlantDiverged(RuntimeError):
@@ -76,17 +78,22 @@ class PlantDiverged(RuntimeError):
 class PlantConfig:
     """Plant settings (SI). Scenario extras are off by default.
 
+    engine: 'pybullet' (default) or 'mujoco' (:data:`ENGINES`, :func:`make_plant`);
     period: control period (s); substeps: physics steps per period;
-    solver: 'dantzig' (default), 'pgs' or 'si'; payload: extra platform mass (kg);
+    solver: pybullet's constraint solver, 'dantzig' (default), 'pgs' or 'si';
+    integrator: MuJoCo's, 'Euler' (default, semi-implicit as pybullet), 'implicitfast' or 'RK4';
+    payload: extra platform mass (kg);
     disturbance: d(t) -> (3,) N m added at the joints (None: off);
     friction: apply the robot file's joint friction; limit_effort: saturate
     commands at the robot file's effort limit; max_loop_error: divergence
     threshold on the loop-closure error (m).
     """
 
+    engine: str = 'pybullet'
     period: float = 1e-3
     substeps: int = 1
     solver: str = 'dantzig'
+    integrator: str = 'Euler'
     payload: float = 0.0
     disturbance: Callable[[float], np.ndarray] | None = None
     friction: bool = True
@@ -95,6 +102,10 @@ class PlantConfig:
     solver_iterations: int = 50
 
     def __post_init__(self):
+        if self.engine not in ENGINES:
+            raise ValueError(f'unknown engine {self.engine!r}; valid: {", ".join(ENGINES)}')
+        if self.integrator not in INTEGRATORS:
+            raise ValueError(f'unknown integrator {self.integrator!r}; valid: {", ".join(INTEGRATORS)}')
         if not (self.period > 0 and math.isfinite(self.period)):
             raise ValueError(f'period must be > 0 s, got {self.period}')
         if self.substeps < 1:
@@ -114,20 +125,44 @@ def paper_disturbance(t: float, start: float = 5.0, stop: float = 6.0) -> np.nda
     return np.zeros(3)
 
 
-class DeltaPlant:
-    """A pybullet Delta robot under joint-torque control, one period per :meth:`step`.
+def closed_chain_state(robot: DeltaRobot, q, qd):
+    """The whole mechanism at joint angles q and rates qd, loops closed: the platform's position
+    and velocity (m, m/s) and, per rod (chain i, side s, in that order), its centre, unit axis
+    (top to bottom), linear and angular velocity. Every engine resets from this."""
+    p = fkine(robot, q)
+    pd = jacob(robot, q, p) @ qd
+    u, v = chain_frames(robot)
+    a, w, r, b = robot.upper_arm_length, robot.parallelogram_width, robot.platform_radius, robot.lower_arm_length
+    elbows = elbow_positions(robot, q)
+    rods = []
+    for i in range(3):
+        # elbow velocity: d/dt of B_i + a (cos q u_i - sin q z)
+        e_vel = a * qd[i] * (-math.sin(q[i]) * u[i] - math.cos(q[i]) * np.array([0, 0, 1.0]))
+        for sgn in SIDES:
+            top = elbows[i] + sgn * w / 2 * v[i]
+            bottom = p + r * u[i] + sgn * w / 2 * v[i]
+            axis = (bottom - top) / np.linalg.norm(bottom - top)
+            rel = pd - e_vel
+            rods.append(((top + bottom) / 2, axis, (e_vel + pd) / 2, np.cross(axis, rel) / b))
+    return p, pd, rods
 
-    ``q``, ``qd`` (rad, rad/s) are the true actuated joint states after the
-    last step; ``t`` the sim time (s). Create, :meth:`reset`, then step.
+
+class ClosedChainPlant:
+    """What every engine's Delta plant shares: the torque path (saturation, disturbance,
+    friction, per physics substep), the reset to a closed state, divergence detection.
+
+    ``q``, ``qd`` (rad, rad/s) are the true actuated joint states after the last step; ``t`` the
+    sim time (s). Create, :meth:`reset`, then step. An engine implements ``_build``,
+    ``_set_state``, ``_substep``, :meth:`loop_closure_error`, :meth:`platform_state`, :meth:`close`.
     """
+
+    engine = ''
 
     def __init__(self, robot: DeltaRobot, config: PlantConfig | None = None):
         self.robot = robot
-        self.config = config or PlantConfig()
+        self.config = config or PlantConfig(engine=self.engine)
         self.period = self.config.period
-        with _quiet_stdout():
-            self._client = pybullet.connect(pybullet.DIRECT)
-            self._build()
+        self._build()
         self.t = 0.0
         self.q = np.zeros(3)
         self.qd = np.zeros(3)
@@ -136,8 +171,89 @@ class DeltaPlant:
         self.steps = 0
         self.reset()
 
+    def reset(self, q=None, qd=None) -> None:
+        """Put the whole mechanism in a closed-loop-consistent state (default: home, at rest)."""
+        robot = self.robot
+        q = ikine(robot, robot.home_position) if q is None else np.asarray(q, dtype=float)
+        qd = np.zeros(3) if qd is None else np.asarray(qd, dtype=float)
+        self._set_state(q, qd, *closed_chain_state(robot, q, qd))
+        self.t, self.steps = 0.0, 0
+        self.q, self.qd = q.copy(), qd.copy()
+        self._qd_list = qd.tolist()
+        self.applied = np.zeros(3)
+        self.disturbance = np.zeros(3)
+
+    def step(self, tau) -> tuple[np.ndarray, np.ndarray]:
+        """Apply torque tau (N m, (3,)) for one period; return the true (q, qd) after it.
+
+        Raises :class:`PlantDiverged` (and stays diverged) on a non-finite
+        state or a loop-closure error above ``max_loop_error``; ValueError on a
+        torque that is not 3 finite numbers.
+        """
+        try:
+            t0, t1, t2 = (float(v) for v in tau)
+        except (TypeError, ValueError):
+            raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}') from None
+        if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
+            raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}')
+        cfg, robot = self.config, self.robot
+        # plain floats: this runs 1000 times per simulated second
+        if cfg.limit_effort:
+            lim = robot.effort_limit
+            t0, t1, t2 = min(max(t0, -lim), lim), min(max(t1, -lim), lim), min(max(t2, -lim), lim)
+        applied = [t0, t1, t2]
+        dist = cfg.disturbance(self.t) if cfg.disturbance is not None else None
+        if dist is not None:
+            d0, d1, d2 = (float(v) for v in dist)
+            base = [t0 + d0, t1 + d1, t2 + d2]
+        else:
+            base = applied
+        fv, fc = robot.viscous_friction, robot.coulomb_friction
+        use_friction = cfg.friction and (fv or fc)
+        qd = self._qd_list
+        substep = self._substep
+        for _ in range(cfg.substeps):
+            total = base
+            if use_friction:
+                total = [b - fv * w - (math.copysign(fc, w) if w else 0.0) for b, w in zip(base, qd)]
+            q, qd = substep(total)
+        self._qd_list = qd
+        self.steps += 1
+        self.t = self.steps * cfg.period
+        self.applied = np.array(applied)
+        self.disturbance = np.zeros(3) if dist is None else np.array([d0, d1, d2])
+        if not math.isfinite(q[0] + q[1] + q[2] + qd[0] + qd[1] + qd[2]):
+            raise PlantDiverged(f't = {self.t:.3f} s: the simulation produced a non-finite joint state')
+        self.q, self.qd = np.array(q), np.array(qd)
+        return self.q.copy(), self.qd.copy()
+
+    def check_loops(self) -> float:
+        """The loop-closure error (m); raise PlantDiverged above the threshold."""
+        err = self.loop_closure_error()
+        if not err <= self.config.max_loop_error:
+            raise PlantDiverged(f't = {self.t:.3f} s: loop-closure error {err:.3e} m exceeds '
+                                f'{self.config.max_loop_error:.1e} m (the mechanism came apart)')
+        return err
+
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+
+class DeltaPlant(ClosedChainPlant):
+    """The Delta robot in pybullet (the module docstring), one period per :meth:`step`."""
+
+    engine = 'pybullet'
+
     # -- construction ----------------------------------------------------------
     def _build(self) -> None:
+        with _quiet_stdout():
+            self._client = pybullet.connect(pybullet.DIRECT)
+            self._build_bodies()
+
+    def _build_bodies(self) -> None:
         c, robot, cfg = self._client, self.robot, self.config
         pybullet.resetSimulation(physicsClientId=c)
         pybullet.setGravity(0, 0, -robot.gravity, physicsClientId=c)
@@ -164,8 +280,7 @@ class DeltaPlant:
                                     jointDamping=0.0, physicsClientId=c)
         # rods and platform
         mb, b = robot.lower_arm_mass / 2.0, robot.lower_arm_length
-        axial = 0.5 * mb * ROD_RADIUS ** 2
-        transverse = mb * (3 * ROD_RADIUS ** 2 + b * b) / 12.0
+        axial, transverse, _ = rod_inertia(mb, b)
         self.rods = []
         for _ in range(6):
             body = pybullet.createMultiBody(baseMass=mb, baseCollisionShapeIndex=-1, baseVisualShapeIndex=-1,
@@ -198,94 +313,24 @@ class DeltaPlant:
             self.constraints.append(cid)
 
     # -- state -----------------------------------------------------------------
-    def reset(self, q=None, qd=None) -> None:
-        """Put the whole mechanism in a closed-loop-consistent state (default: home, at rest)."""
-        robot, c = self.robot, self._client
-        q = ikine(robot, robot.home_position) if q is None else np.asarray(q, dtype=float)
-        qd = np.zeros(3) if qd is None else np.asarray(qd, dtype=float)
-        p = fkine(robot, q)
-        pd = jacob(robot, q, p) @ qd
-        u, v = chain_frames(robot)
-        a, w, r, b = robot.upper_arm_length, robot.parallelogram_width, robot.platform_radius, robot.lower_arm_length
+    def _set_state(self, q, qd, p, pd, rods) -> None:
+        c = self._client
         for k, j in enumerate(self.joints):
             pybullet.resetJointState(self.arms, j, q[k], qd[k], physicsClientId=c)
         pybullet.resetBasePositionAndOrientation(self.platform, p.tolist(), [0, 0, 0, 1], physicsClientId=c)
         pybullet.resetBaseVelocity(self.platform, pd.tolist(), [0, 0, 0], physicsClientId=c)
-        elbows = elbow_positions(robot, q)
-        for i in range(3):
-            # elbow velocity: d/dt of B_i + a (cos q u_i - sin q z)
-            e_vel = a * qd[i] * (-math.sin(q[i]) * u[i] - math.cos(q[i]) * np.array([0, 0, 1.0]))
-            for side, sgn in enumerate((1.0, -1.0)):
-                top = elbows[i] + sgn * w / 2 * v[i]
-                bottom = p + r * u[i] + sgn * w / 2 * v[i]
-                axis = (bottom - top) / np.linalg.norm(bottom - top)
-                rel = pd - e_vel
-                omega = np.cross(axis, rel) / b
-                pybullet.resetBasePositionAndOrientation(self.rods[2 * i + side], ((top + bottom) / 2).tolist(),
-                                                         _quat_x_to(axis), physicsClientId=c)
-                pybullet.resetBaseVelocity(self.rods[2 * i + side], ((e_vel + pd) / 2).tolist(), omega.tolist(),
-                                           physicsClientId=c)
-        self.t, self.steps = 0.0, 0
-        self.q, self.qd = q.copy(), qd.copy()
-        self._qd_list = qd.tolist()
-        self.applied = np.zeros(3)
-        self.disturbance = np.zeros(3)
+        for body, (centre, axis, vel, omega) in zip(self.rods, rods):
+            w, x, y, z = quat_x_to(axis)
+            pybullet.resetBasePositionAndOrientation(body, centre.tolist(), [x, y, z, w], physicsClientId=c)
+            pybullet.resetBaseVelocity(body, vel.tolist(), omega.tolist(), physicsClientId=c)
 
-    def step(self, tau) -> tuple[np.ndarray, np.ndarray]:
-        """Apply torque tau (N m, (3,)) for one period; return the true (q, qd) after it.
-
-        Raises :class:`PlantDiverged` (and stays diverged) on a non-finite
-        state or a loop-closure error above ``max_loop_error``; ValueError on a
-        torque that is not 3 finite numbers.
-        """
-        try:
-            t0, t1, t2 = (float(v) for v in tau)
-        except (TypeError, ValueError):
-            raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}') from None
-        if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
-            raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}')
-        cfg, robot, c = self.config, self.robot, self._client
-        # plain floats: this runs 1000 times per simulated second
-        if cfg.limit_effort:
-            lim = robot.effort_limit
-            t0, t1, t2 = min(max(t0, -lim), lim), min(max(t1, -lim), lim), min(max(t2, -lim), lim)
-        applied = [t0, t1, t2]
-        dist = cfg.disturbance(self.t) if cfg.disturbance is not None else None
-        if dist is not None:
-            d0, d1, d2 = (float(v) for v in dist)
-            base = [t0 + d0, t1 + d1, t2 + d2]
-        else:
-            base = applied
-        fv, fc = robot.viscous_friction, robot.coulomb_friction
-        use_friction = cfg.friction and (fv or fc)
-        qd = self._qd_list
-        for _ in range(cfg.substeps):
-            total = base
-            if use_friction:
-                total = [b - fv * w - (math.copysign(fc, w) if w else 0.0) for b, w in zip(base, qd)]
-            pybullet.setJointMotorControlArray(self.arms, self.joints, pybullet.TORQUE_CONTROL,
-                                               forces=total, physicsClientId=c)
-            pybullet.stepSimulation(physicsClientId=c)
-            states = pybullet.getJointStates(self.arms, self.joints, physicsClientId=c)
-            qd = [states[0][1], states[1][1], states[2][1]]
-        q = [states[0][0], states[1][0], states[2][0]]
-        self._qd_list = qd
-        self.steps += 1
-        self.t = self.steps * cfg.period
-        self.applied = np.array(applied)
-        self.disturbance = np.zeros(3) if dist is None else np.array([d0, d1, d2])
-        if not math.isfinite(q[0] + q[1] + q[2] + qd[0] + qd[1] + qd[2]):
-            raise PlantDiverged(f't = {self.t:.3f} s: the simulation produced a non-finite joint state')
-        self.q, self.qd = np.array(q), np.array(qd)
-        return self.q.copy(), self.qd.copy()
-
-    def check_loops(self) -> float:
-        """The loop-closure error (m); raise PlantDiverged above the threshold."""
-        err = self.loop_closure_error()
-        if not err <= self.config.max_loop_error:
-            raise PlantDiverged(f't = {self.t:.3f} s: loop-closure error {err:.3e} m exceeds '
-                                f'{self.config.max_loop_error:.1e} m (the mechanism came apart)')
-        return err
+    def _substep(self, total):
+        c = self._client
+        pybullet.setJointMotorControlArray(self.arms, self.joints, pybullet.TORQUE_CONTROL,
+                                           forces=total, physicsClientId=c)
+        pybullet.stepSimulation(physicsClientId=c)
+        states = pybullet.getJointStates(self.arms, self.joints, physicsClientId=c)
+        return [states[0][0], states[1][0], states[2][0]], [states[0][1], states[1][1], states[2][1]]
 
     def loop_closure_error(self) -> float:
         """Largest distance between the two halves of any constraint, m."""
@@ -308,13 +353,6 @@ class DeltaPlant:
             pybullet.disconnect(self._client)
         self._client = None
 
-    def __del__(self):
-        try:
-            self.close()
-        except Exception:  # noqa: BLE001 - interpreter shutdown
-            pass
-
-
 def _world_point(body, link, local, client):
     if link == -1:
         pos, orn = pybullet.getBasePositionAndOrientation(body, physicsClientId=client)
@@ -324,12 +362,10 @@ def _world_point(body, link, local, client):
     return pybullet.multiplyTransforms(pos, orn, local, [0, 0, 0, 1])[0]
 
 
-def _quat_x_to(axis: np.ndarray) -> list[float]:
-    """Quaternion (x, y, z, w) rotating the unit x axis onto ``axis``."""
-    x = np.array([1.0, 0.0, 0.0])
-    cross = np.cross(x, axis)
-    dot = float(x @ axis)
-    if dot < -1 + 1e-12:
-        return [0.0, 0.0, 1.0, 0.0]
-    q = np.array([cross[0], cross[1], cross[2], 1.0 + dot])
-    return (q / np.linalg.norm(q)).tolist()
+def make_plant(robot: DeltaRobot, config: PlantConfig | None = None) -> ClosedChainPlant:
+    """The plant of ``config.engine`` (default pybullet)."""
+    config = config or PlantConfig()
+    if config.engine == 'mujoco':
+        from .mujoco_plant import MujocoDeltaPlant      # here: pybullet-only users need no MuJoCo
+        return MujocoDeltaPlant(robot, config)
+    return DeltaPlant(robot, config)

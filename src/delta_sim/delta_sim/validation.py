@@ -1,4 +1,4 @@
-"""Agreement of the pybullet plant with the delta_description model (no ROS).
+"""Agreement of the plant (either engine) with the delta_description model (no ROS).
 
 Used by the tests and by ``scripts/plant_report.py`` (the figures in docs/plant.md).
 """
@@ -9,25 +9,32 @@ import numpy as np
 from delta_description import DeltaDynamics, ikine
 from delta_description.trajectories import sample_grid
 
-from .plant import DeltaPlant
+from .plant import ClosedChainPlant as DeltaPlant
 
 
-def plant_response(plant: DeltaPlant, q, tau) -> np.ndarray:
-    """Joint acceleration (rad/s^2) of the plant at rest at q under tau, over one period."""
+def plant_response(plant: DeltaPlant, q, tau, periods: int = 1) -> np.ndarray:
+    """Mean joint acceleration (rad/s^2) of the plant from rest at q under tau over ``periods``.
+
+    One period is exact for a rigid constraint solve (pybullet); MuJoCo's soft loop constraints
+    take a few time constants (2 dt each) to carry their load, so its first period
+    misreads the statics by up to 0.15 % and 50 periods by < 1e-6 (docs/plant.md).
+    """
     plant.reset(q)
-    plant.step(tau)
-    return plant.qd / plant.period
+    for _ in range(periods):
+        plant.step(tau)
+    return plant.qd / (periods * plant.period)
 
 
-def static_holding_torque(plant: DeltaPlant, q, guess, delta: float = 0.01) -> tuple[np.ndarray, np.ndarray]:
+def static_holding_torque(plant: DeltaPlant, q, guess, delta: float = 0.01,
+                          periods: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """The plant's own holding torque at q, and its joint-space inertia there.
 
     The acceleration is affine in the torque (qdd = M^-1 (tau - G)); three
     probes of ``delta`` N m around ``guess`` identify M^-1, and the holding
     torque is guess - M qdd(guess).
     """
-    a0 = plant_response(plant, q, guess)
-    Minv = np.stack([(plant_response(plant, q, guess + delta * np.eye(3)[k]) - a0) / delta
+    a0 = plant_response(plant, q, guess, periods)
+    Minv = np.stack([(plant_response(plant, q, guess + delta * np.eye(3)[k], periods) - a0) / delta
                      for k in range(3)], axis=1)
     M = np.linalg.inv(Minv)
     return guess - M @ a0, M
@@ -52,12 +59,12 @@ def spiral_run(plant: DeltaPlant, law, memory, name: str, duration: float):
 HOLD_POINTS = ([0.0, 0.0, -0.285], [0.05, 0.03, -0.30], [-0.06, -0.05, -0.27])
 
 
-def static_gravity_errors(plant: DeltaPlant, model: DeltaDynamics) -> list[float]:
-    """max |tau_hold - G| / max |G| at the test poses."""
+def static_gravity_errors(plant: DeltaPlant, model: DeltaDynamics, periods: int = 1) -> list[float]:
+    """max |tau_hold - G| / max |G| at the test poses (holding torque probed over ``periods``)."""
     out = []
     for p in HOLD_POINTS:
         q = ikine(plant.robot, p)
         G = model.gravload(q)
-        hold, _ = static_holding_torque(plant, q, G)
+        hold, _ = static_holding_torque(plant, q, G, periods=periods)
         out.append(float(np.max(np.abs(hold - G)) / np.max(np.abs(G))))
     return out
