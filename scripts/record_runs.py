@@ -11,6 +11,8 @@ import pathlib
 import subprocess
 import sys
 
+from delta_description.names import ENGINES
+
 HERE = pathlib.Path(__file__).resolve().parent
 
 
@@ -20,6 +22,7 @@ def main(argv=None) -> int:
     ap.add_argument('--controller', default='fosmc', choices=['pd', 'smc', 'fosmc'])
     ap.add_argument('--trajectories', nargs='+', default=['1', '2', '3'], choices=['1', '2', '3'])
     ap.add_argument('--duration', type=float, default=10.0)
+    ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -28,7 +31,7 @@ def main(argv=None) -> int:
         if bag.exists():
             print(f'record_runs: {bag} exists, skipping', file=sys.stderr)
             continue
-        cmd = [sys.executable, str(HERE / 'bringup.py'), '--controller', args.controller, '--trajectory', traj,
+        cmd = [sys.executable, str(HERE / 'bringup.py'), '--engine', args.engine, '--controller', args.controller, '--trajectory', traj,
                '--duration', str(args.duration), '--record', str(bag)]
         print('record_runs:', ' '.join(cmd[1:]), file=sys.stderr)
         status = subprocess.call(cmd, stdout=subprocess.DEVNULL)

@@ -11,6 +11,8 @@ import argparse
 import sys
 import time
 
+from delta_description.names import ENGINES
+
 from delta_ident.tuning import SEARCH_SPACE, tune, write_gains_file
 
 
@@ -24,6 +26,7 @@ def main(argv=None) -> int:
     ap.add_argument('--workers', type=int, help='local worker processes (default: one per core)')
     ap.add_argument('--scheduler', help='Dask scheduler address: evaluate on that cluster')
     ap.add_argument('--out', default='gains.yaml')
+    ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")
     args = ap.parse_args(argv)
     results = []
     print('| controller | gains | cost (tuned) | cost (defaults) | evaluations | wall (s) |')
@@ -31,7 +34,7 @@ def main(argv=None) -> int:
     for c in args.controllers:
         t0 = time.monotonic()
         r = tune(c, args.particles, args.iterations, args.seed, args.duration, workers=args.workers,
-                 scheduler=args.scheduler, progress=sys.stderr.isatty())
+                 scheduler=args.scheduler, progress=sys.stderr.isatty(), engine=args.engine)
         results.append(r)
         shown = ', '.join(f'{k} = {r.gains[k]:.4g}' for k in SEARCH_SPACE[c])
         print(f'| {c} | {shown} | {r.cost:.4e} | {r.default_cost:.4e} | {r.pso.evaluations} | '

@@ -31,17 +31,20 @@ def flat(d, prefix=''):
             yield prefix + k, v
 
 
-@pytest.mark.parametrize('controller,scenario', [('fosmc', 'nominal'), ('smc', 'noise')])
-def test_lockstep_ros_run_equals_offline_run(tmp_path, controller, scenario):
+@pytest.mark.parametrize('controller,scenario,engine', [('fosmc', 'nominal', 'pybullet'), ('smc', 'noise', 'pybullet'),
+                                                        ('fosmc', 'disturbance', 'mujoco')])
+def test_lockstep_ros_run_equals_offline_run(tmp_path, controller, scenario, engine):
     out = tmp_path / 'metrics.json'
+    duration = 1.5 if scenario != 'disturbance' else 5.5          # Eq. 36 starts at 5 s
     res = subprocess.run(BRINGUP + ['--controller', controller, '--trajectory', '3', '--scenario', scenario,
-                                    '--duration', '1.5', '--metrics-json', str(out), '--log-dir', str(tmp_path)],
+                                    '--engine', engine, '--duration', str(duration), '--metrics-json', str(out),
+                                    '--log-dir', str(tmp_path)],
                          capture_output=True, text=True, timeout=180)
     assert res.returncode == 0, res.stderr[-3000:]
-    assert 'RMSE theta' in res.stdout
+    assert 'RMSE theta' in res.stdout and f'{engine} plant' in res.stdout
     ros = json.loads(out.read_text())
-    assert (ros['controller'], ros['trajectory'], ros['scenario']) == (controller, 'spiral3', scenario)
-    offline = run_offline(controller, '3', scenario, 1.5).metrics.as_dict()
+    assert (ros['controller'], ros['trajectory'], ros['scenario'], ros['engine']) == (controller, 'spiral3', scenario, engine)
+    offline = run_offline(controller, '3', scenario, duration, engine=engine).metrics.as_dict()
     compared = 0
     for key, value in flat(offline):
         assert ros_value(ros, key) == pytest.approx(value, rel=1e-6, abs=1e-15), key
@@ -125,7 +128,7 @@ def test_bag_of_a_bringup_run_gives_the_printed_metrics(tmp_path):
     a, b = json.loads(analysed.read_text()), json.loads(printed.read_text())
     assert a['samples'] == b['samples'] == 1000
     for key, value in flat(b):
-        if key in ('steps_per_second', 'duration'):
+        if key in ('steps_per_second', 'duration', 'substeps'):
             continue
         assert ros_value(a, key) == pytest.approx(value, rel=1e-12), key
     assert (tmp_path / 'fig' / 'run.png').stat().st_size > 10_000

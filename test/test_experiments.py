@@ -46,3 +46,20 @@ def test_a_case_through_the_ros_graph_matches_the_offline_case():
     for row, value in offline['rows'].items():
         assert ros['rows'][row] == pytest.approx(value, rel=1e-6), row
     assert ros['series'] is None
+
+
+def test_the_study_on_two_engines_compares_verdicts_and_values(results):
+    pyb = E.aggregate(results)
+    cases = E.cases(trajectories=(1, 3), scenarios=('nominal',), seeds=1, duration=0.6, engine='mujoco')
+    assert {c.engine for c in cases} == {'mujoco'}
+    muj = E.aggregate(E.run_matrix(cases))
+    text = E.engine_comparison({'pybullet': pyb, 'mujoco': muj})
+    assert '| pybullet: holds on | mujoco: holds on | same |' in text
+    assert '| nominal | lowest global norm |' in text and '| noise |' not in text    # only what both ran
+    # each nominal case on both engines: values close (two independent models of one robot), not equal
+    for key in pyb:
+        if key[0] == 'nominal':
+            a, b = pyb[key]['global_norm'][0], muj[key]['global_norm'][0]
+            assert a != b and abs(a - b) < 0.05 * a, key
+    rows = [line for line in text.splitlines() if line.startswith('| nominal | 1 | fosmc |')]
+    assert len(rows) == 1 and rows[0].endswith(' % |')

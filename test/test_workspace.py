@@ -27,7 +27,7 @@ NODES = {
     'delta_sim': {'delta_plant': []},
     'delta_control': {'delta_controller': [], 'delta_trajectory': []},
     'delta_ident': {'delta_recorder': ['-p', 'output:={tmp}/bag']},
-    'delta_viz': {'delta_markers': []},
+    'delta_viz': {'delta_markers': [], 'delta_view': ['-p', 'port:=0']},
 }
 # run a script or import modules without the checkout's src/ on sys.path (the venv's editable install)
 ISOLATED = ('import runpy, sys; src = {src!r}; sys.path[:] = [p for p in sys.path if not p.startswith(src)]; ')

@@ -25,7 +25,7 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES
 from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
@@ -47,6 +47,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--controller', default='fosmc', choices=CONTROLLER_TYPES)
     ap.add_argument('--trajectory', default='1', choices=TRAJECTORY_CHOICES, help="the paper's spiral 1, 2 or 3")
     ap.add_argument('--scenario', default='nominal', choices=SCENARIOS)
+    ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")
+    ap.add_argument('--substeps', type=int, default=1, help='physics steps per control period')
     ap.add_argument('--duration', type=float, default=10.0, help='s of sim time')
     ap.add_argument('--period', type=float, default=1e-3, help='control period, s')
     ap.add_argument('--realtime', action='store_true', help='wall-clock paced plant (default: lockstep)')
@@ -86,6 +88,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error('--period must be in [1e-4, 0.1] s')
     if args.domain_id is not None and not 0 <= args.domain_id <= 101:
         ap.error('--domain-id must be in 0..101')
+    if args.substeps < 1:
+        ap.error('--substeps must be >= 1')
     if not 0 <= args.view_port <= 65535:
         ap.error('--view-port must be in 0..65535')
     return args
@@ -243,7 +247,8 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
     cmds = {
         PLANT_NODE: [py, '-m', NODE_MODULES[PLANT_NODE], '--ros-args', '-p', f'mode:={mode}',
                      '-p', f'period:={period}', '-p', f'scenario:={args.scenario}', '-p', f'seed:={args.seed}',
-                     '-p', f'start_trajectory:={traj}']
+                     '-p', f'start_trajectory:={traj}', '-p', f'engine:={args.engine}',
+                     '-p', f'substeps:={args.substeps}']
                     + (['-p', f'stats_file:={args.realtime_stats}'] if args.realtime_stats else []),
         CONTROLLER_NODE: [py, '-m', NODE_MODULES[CONTROLLER_NODE], '--ros-args', '-p', f'mode:={mode}',
                           '-p', f'period:={period}', '-p', f'controller_type:={args.controller}']
@@ -338,12 +343,13 @@ def observe(node, group: ProcessGroup, collector: Collector, args, stop: dict) -
 
 def report(args, metrics, rate: float) -> None:
     """Print the metrics table (and write --metrics-json)."""
-    title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, '
+    title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, {args.engine} plant, '
              f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
     print(format_table(metrics, title))
     print(f'  control steps per second of wall clock: {rate:.0f} ({rate * args.period:.2f}x real time)')
     if args.metrics_json:
-        payload = {'controller': args.controller, 'trajectory': resolve_name(args.trajectory),
+        payload = {'controller': args.controller, 'trajectory': resolve_name(args.trajectory), 'engine': args.engine,
+                   'substeps': args.substeps,
                    'scenario': args.scenario, 'duration': args.duration,
                    'mode': 'realtime' if args.realtime else 'lockstep', 'steps_per_second': rate,
                    **metrics.as_dict()}

@@ -37,3 +37,4 @@ TOPIC_TYPES = {
 
 CONTROLLER_TYPES = ('pd', 'smc', 'fosmc')
 SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
+ENGINES = ('pybullet', 'mujoco')          # the plant's physics engines (delta_sim.plant.make_plant)

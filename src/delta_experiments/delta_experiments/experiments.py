@@ -33,6 +33,8 @@ class Case:
     model: str = 'nominal'
     model_file: str = ''
     via_ros: bool = False    # through the ROS graph (bringup, lockstep) instead of the offline runner
+    engine: str = 'pybullet'     # the plant's physics engine (delta_description.names.ENGINES)
+    substeps: int = 1            # physics steps per control period
 
 
 def gains_dict(case: Case) -> dict | None:
@@ -70,7 +72,7 @@ def run_case_via_ros(case: Case) -> dict:
         out = pathlib.Path(tmp) / 'metrics.json'
         cmd = [sys.executable, '-m', 'delta_bringup.bringup', '--controller', case.controller, '--trajectory', str(case.trajectory),
                '--scenario', case.scenario, '--seed', str(case.seed), '--duration', str(case.duration),
-               '--metrics-json', str(out)]
+               '--metrics-json', str(out), '--engine', case.engine, '--substeps', str(case.substeps)]
         if case.gains:
             gfile = pathlib.Path(tmp) / 'gains.yaml'
             gfile.write_text(yaml.safe_dump({'gains': gains_dict(case)}))
@@ -93,7 +95,8 @@ def run_case(case: Case) -> dict:
     robot = load_robot()
     model = make_model(robot, case.model, case.model_file or None)
     res = run_offline(case.controller, str(case.trajectory), case.scenario, case.duration, seed=case.seed,
-                      gains=gains_dict(case), robot=robot, model=model)
+                      gains=gains_dict(case), robot=robot, model=model, engine=case.engine,
+                      substeps=case.substeps)
     s = slice(None, None, DOWNSAMPLE)
     series = {'t': res.t[s], 'p': res.p[s], 'p_d': res.reference.p[:len(res.t)][s],
               'e_joint1': (res.q[:, 0] - res.reference.q[:len(res.t), 0])[s], 'tau1': res.tau[s, 0]}
@@ -101,14 +104,16 @@ def run_case(case: Case) -> dict:
 
 
 def cases(controllers=CONTROLLERS, trajectories=TRAJECTORIES, scenarios=SCENARIO_ORDER, seeds: int = 10,
-          duration: float = 10.0, gains: dict | None = None, via_ros: bool = False) -> list[Case]:
+          duration: float = 10.0, gains: dict | None = None, via_ros: bool = False, engine: str = 'pybullet',
+          substeps: int = 1) -> list[Case]:
     frozen = freeze_gains(gains)
     out = []
     for sc in scenarios:
         for tr in trajectories:
             for c in controllers:
                 for seed in (range(seeds) if sc == 'noise' else [0]):
-                    out.append(Case(c, tr, sc, seed, duration, frozen, via_ros=via_ros))
+                    out.append(Case(c, tr, sc, seed, duration, frozen, via_ros=via_ros, engine=engine,
+                                    substeps=substeps))
     return out
 
 
@@ -221,6 +226,51 @@ def verdicts(agg: dict) -> str:
                     paper_ok.append(str(t))
             lines.append(f'| {sc} | {text} | {", ".join(ours_ok) or "none"} | {"; ".join(ours_fail) or "–"} '
                          f'| {", ".join(paper_ok) or "none"} |')
+    return '\n'.join(lines) + '\n'
+
+
+def _claim_verdict(agg: dict, sc: str, rows) -> tuple[list[str], list[str]]:
+    """(trajectories where the claim holds, where it fails with the failing rows) on one engine."""
+    holds, fails = [], []
+    for t in TRAJECTORIES:
+        if all((sc, t, c) in agg for c in CONTROLLERS):
+            ours = {c: {r: agg[(sc, t, c)][r][0] for r in ROWS} for c in CONTROLLERS}
+            ok, failing = _claim_holds(ours, rows)
+            (holds if ok else fails).append(str(t) if ok else f'{t} ({", ".join(failing)})')
+    return holds, fails
+
+
+def engine_comparison(aggs: dict) -> str:
+    """Markdown: per scenario and claim, the verdict on each engine and whether they agree; then
+    each case's global norm and position RMSE on each engine with the relative difference."""
+    names = list(aggs)
+    lines = ['# The paper study on two engines', '',
+             f'The same runs on {" and ".join(names)} (scripts/experiments.py --engine both). A claim\'s '
+             'verdict is the list of trajectories where it holds; "same" says whether the engines agree.', '',
+             '| scenario | claim | ' + ' | '.join(f'{e}: holds on' for e in names) + ' | same |',
+             '|---|---|' + '---|' * len(names) + '---|']
+    for sc in SCENARIO_ORDER:
+        if not all(any(k[0] == sc for k in agg) for agg in aggs.values()):
+            continue
+        for text, rows in CLAIMS:
+            per = [_claim_verdict(aggs[e], sc, rows) for e in names]
+            same = all(p[0] == per[0][0] for p in per)
+            lines.append(f'| {sc} | {text} | ' + ' | '.join(', '.join(p[0]) or 'none' for p in per)
+                         + f' | {"yes" if same else "**no**"} |')
+    first, *others = names
+    lines += ['', '## Values', '', 'Global norm (mm) and position RMSE x, y, z (mm) per case; the last column is the '
+              'largest relative difference between the engines over these four rows.', '',
+              '| scenario | trajectory | controller | ' + ' | '.join(f'{e}: global norm | {e}: RMSE x, y, z'
+                                                              for e in names) + ' | max rel. difference |',
+              '|---|---|---|' + '---|---|' * len(names) + '---|']
+    keys = ('global_norm', 'rmse_x_mm', 'rmse_y_mm', 'rmse_z_mm')
+    for key in sorted(aggs[first], key=lambda k: (SCENARIO_ORDER.index(k[0]), k[1], CONTROLLERS.index(k[2]))):
+        if not all(key in aggs[e] for e in others):
+            continue
+        vals = {e: [aggs[e][key][r][0] for r in keys] for e in names}
+        diff = max(abs(vals[e][i] - vals[first][i]) / abs(vals[first][i]) for e in others for i in range(4))
+        cells = ' | '.join(f'{vals[e][0]:.4f} | {vals[e][1]:.4f}, {vals[e][2]:.4f}, {vals[e][3]:.4f}' for e in names)
+        lines.append(f'| {key[0]} | {key[1]} | {key[2]} | {cells} | {100 * diff:.2f} % |')
     return '\n'.join(lines) + '\n'
 
 

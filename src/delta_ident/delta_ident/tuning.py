@@ -52,6 +52,7 @@ class GainCost:
     trajectory: str = '1'
     scenarios: tuple = TUNING_SCENARIOS
     duration: float = 10.0
+    engine: str = 'pybullet'
 
     def gains(self, x) -> dict:
         names = list(SEARCH_SPACE[self.controller])
@@ -63,7 +64,7 @@ class GainCost:
         for scenario in self.scenarios:
             try:
                 res = run_offline(self.controller, self.trajectory, scenario, self.duration,
-                                  gains={self.controller: self.gains(x)})
+                                  gains={self.controller: self.gains(x)}, engine=self.engine)
             except (ValueError, RuntimeError, ArithmeticError):
                 return math.inf
             costs.append(tracking_cost(res))
@@ -81,13 +82,13 @@ class TuningResult:
 
 def tune(controller: str, particles: int = 12, iterations: int = 10, seed: int = 0, duration: float = 10.0,
          trajectory: str = '1', executor_kind: str = 'process', scheduler: str | None = None,
-         workers: int | None = None, progress: bool = True) -> TuningResult:
+         workers: int | None = None, progress: bool = True, engine: str = 'pybullet') -> TuningResult:
     if controller not in SEARCH_SPACE:
         raise ValueError(f'unknown controller {controller!r}; valid: {", ".join(SEARCH_SPACE)}')
     space = SEARCH_SPACE[controller]
     lower = np.array([b[0] for b in space.values()])
     upper = np.array([b[1] for b in space.values()])
-    cost = GainCost(controller, trajectory, TUNING_SCENARIOS, duration)
+    cost = GainCost(controller, trajectory, TUNING_SCENARIOS, duration, engine)
     start = np.array([DEFAULT_GAINS[controller][n] for n in space])       # the paper's / our defaults
     with make_executor(executor_kind, workers, scheduler) as (ex, n):
         res = pso(cost, lower, upper, particles=particles, iterations=iterations, seed=seed, executor=ex,

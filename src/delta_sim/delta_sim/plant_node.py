@@ -60,7 +60,7 @@ from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sam
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
 from .latency import LatencyStats
-from .plant import DeltaPlant, PlantDiverged
+from .plant import ENGINES, INTEGRATORS, PlantDiverged, make_plant
 from .scenarios import Sensor, scenario as make_scenario
 
 EXIT_DIVERGED = exit_codes.DIVERGED
@@ -74,6 +74,9 @@ MODES = ('lockstep', 'realtime')
 PARAMETERS = (
     Param('mode', 'lockstep', 'lockstep (sim time, one step per command) or realtime (wall clock)', choices=MODES),
     Param('period', 1e-3, 'control period', 's', low=1e-5, high=1.0),
+    Param('engine', 'pybullet', 'physics engine of the plant', choices=ENGINES),
+    Param('substeps', 1, 'physics steps per control period', low=1, high=1000),
+    Param('integrator', 'Euler', "MuJoCo's integrator (pybullet has one: semi-implicit Euler)", choices=INTEGRATORS),
     Param('scenario', 'nominal', "the paper's scenario: disturbance, payload, sensor noise", choices=SCENARIOS),
     Param('seed', 0, 'seed of the sensor noise', low=0),
     Param('start_trajectory', 'spiral1', "the robot starts at rest at this trajectory's first pose",
@@ -103,8 +106,9 @@ class PlantNode(Node):
         self.robot = load_robot(robot_file)
         plant_cfg, sensor_cfg = make_scenario(scen, self.period, values['seed'])
         plant_cfg = dataclasses.replace(plant_cfg, limit_effort=values['limit_effort'],
-                                        max_loop_error=float(values['max_loop_error']))
-        self.plant = DeltaPlant(self.robot, plant_cfg)
+                                        max_loop_error=float(values['max_loop_error']), engine=values['engine'],
+                                        substeps=values['substeps'], integrator=values['integrator'])
+        self.plant = make_plant(self.robot, plant_cfg)
         self.sensor = Sensor(sensor_cfg, self.period)
         start = resolve_name(values['start_trajectory'])
         self.plant.reset(sample(self.robot, start, [0.0]).q[0])
