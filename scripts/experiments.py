@@ -35,6 +35,9 @@ def main(argv=None) -> int:
                     help="the plant's physics engine; both: the matrix on each, the first engine's tables in OUT, "
                          "the others' in OUT/<engine>/, and OUT/engines.md comparing verdicts and values")
     ap.add_argument('--substeps', type=int, default=1, help='physics steps per control period')
+    ap.add_argument('--error-bars', metavar='JSON',
+                    help="the step study's integration errors (scripts/step_study.py: results/step_study.json), "
+                         "shown beside the values of the engine and step they were measured for")
     ap.add_argument('--via-ros', action='store_true',
                     help='run each case through the ROS graph (bringup, lockstep) instead of offline; no figures')
     args = ap.parse_args(argv)
@@ -70,7 +73,12 @@ def run_study(args, gains, engine, out):
         results = E.run_matrix(case_list, ex, progress=sys.stderr.isatty())
     wall = time.monotonic() - t0
     agg = E.aggregate(results)
-    written = E.write_tables(agg, out)
+    bars = None
+    if args.error_bars:
+        from delta_experiments.step_study import read_error_bars, read_error_bars_config
+        if read_error_bars_config(args.error_bars) == (engine, args.substeps):
+            bars = read_error_bars(args.error_bars)
+    written = E.write_tables(agg, out, bars)
     verdict = E.verdicts(agg)
     (out / 'verdicts.md').write_text(verdict)
     if not (args.no_figures or args.via_ros):
@@ -79,6 +87,7 @@ def run_study(args, gains, engine, out):
         (f' --substeps {args.substeps}' if args.substeps != 1 else '')
     summary = (f'# Results\n\nProduced by `scripts/experiments.py --seeds {args.seeds} --duration {args.duration}'
                f'{engine_args}{" --via-ros" if args.via_ros else ""}'
+               f'{" --error-bars " + args.error_bars if args.error_bars else ""}'
                f'{" --gains-file " + args.gains_file if args.gains_file else ""}`: {len(case_list)} offline runs '
                f'on the {engine} plant in {wall:.0f} s on {n} worker(s).\n\n' + verdict)
     (out / 'summary.md').write_text(summary)

@@ -154,8 +154,12 @@ def _fmt(mean, std, n):
     return f'{mean:.4g} ± {std:.2g}' if n > 1 else f'{mean:.4g}'
 
 
-def write_tables(agg: dict, out: pathlib.Path) -> list[pathlib.Path]:
+def write_tables(agg: dict, out: pathlib.Path, error_bars: dict | None = None) -> list[pathlib.Path]:
+    """Tables 3-6 as Markdown and CSV. ``error_bars`` ({(scenario, trajectory, controller): {row:
+    relative error}}, delta_experiments.step_study.read_error_bars) adds each value's integration
+    error at the plant's step to the cells it covers."""
     written = []
+    error_bars = error_bars or {}
     for sc in SCENARIO_ORDER:
         if not any(k[0] == sc for k in agg):
             continue
@@ -163,7 +167,9 @@ def write_tables(agg: dict, out: pathlib.Path) -> list[pathlib.Path]:
         md = [f'# Table {n} ({sc}): ours beside the paper\'s',
               '', 'Each cell: ours / paper. Joint RMSE in rad, position RMSE and global norm in mm '
               '(and mm/s), torque RMS in N m, individual norm from rad and rad/s.'
-              + (' Noise: mean ± std over seeds.' if sc == 'noise' else ''), '']
+              + (' Noise: mean ± std over seeds.' if sc == 'noise' else '')
+              + (' [±x %]: the integration error of our value at the plant\'s 1 ms physics step against a converged '
+                 'step (results/step_study.md).' if any(k[0] == sc for k in error_bars) else ''), '']
         head = '| index |' + ''.join(f' traj {t} {c.upper()} |' for t in TRAJECTORIES for c in CONTROLLERS)
         md += [head, '|---|' + '---|' * 9]
         rows_csv = [['index'] + [f'traj{t}_{c}_{w}' for t in TRAJECTORIES for c in CONTROLLERS
@@ -179,7 +185,9 @@ def write_tables(agg: dict, out: pathlib.Path) -> list[pathlib.Path]:
                         csv_cells += ['', '', paper]
                     else:
                         mean, std, k = ours[row]
-                        cells.append(f' {_fmt(mean, std, k)} / {paper:.4g}')
+                        bar = error_bars.get((sc, t, c), {}).get(row)
+                        shown = _fmt(mean, std, k) + (f' [±{100 * bar:.2g} %]' if bar is not None else '')
+                        cells.append(f' {shown} / {paper:.4g}')
                         csv_cells += [mean, std, paper]
             md.append(f'| {row} |' + ' |'.join(cells) + ' |')
             rows_csv.append(csv_cells)
