@@ -1,5 +1,9 @@
 #!/usr/bin/env python3
-"""Figures of docs/plant.md: pybullet plant vs the delta_description model."""
+"""Figures of docs/plant.md: each engine's plant vs the delta_description model.
+
+    scripts/plant_report.py [--engines pybullet mujoco]
+"""
+import argparse
 import time
 
 import numpy as np
@@ -7,32 +11,53 @@ import numpy as np
 from delta_control.laws import FOSMCLaw, TrackingMemory
 from delta_control.models import make_model
 from delta_description import DeltaDynamics, load_robot
+from delta_description.names import ENGINES
 from delta_sim import validation as V
-from delta_sim.plant import DeltaPlant, PlantConfig
+from delta_sim.plant import PlantConfig, make_plant
 
 
-def main():
-    robot = load_robot()
-    model = DeltaDynamics(robot)
-    plant = DeltaPlant(robot)
-    errs = V.static_gravity_errors(plant, model)
-    print(f'static gravity torque, plant vs model, max relative error at {len(errs)} poses: {max(errs):.2e}')
+def report(engine: str, robot, model) -> None:
+    plant = make_plant(robot, PlantConfig(engine=engine))
+    one, fifty = V.static_gravity_errors(plant, model), V.static_gravity_errors(plant, model, periods=50)
+    print(f'\n## {engine}\n\nstatic gravity torque, plant vs model, max relative error at {len(one)} poses: '
+          f'{max(one):.2e} probed over 1 period, {max(fifty):.2e} over 50\n')
     print('| trajectory (10 s, FOSMC, nominal model) | residual RMS / torque RMS | '
           'max loop-closure error (m) | wall time per step |')
     print('|---|---|---|---|')
     for name in ('spiral1', 'spiral2', 'spiral3'):
         law = FOSMCLaw(make_model(robot), robot.effort_limit)
+        worst = [0.0]
+        step = plant.step
+
+        def tracked(tau, step=step, worst=worst):
+            out = step(tau)
+            worst[0] = max(worst[0], plant.loop_closure_error())
+            return out
+        plant.step = tracked
         t0 = time.perf_counter()
         res = V.spiral_run(plant, law, TrackingMemory(1e-3, law.alpha), name, 10.0)
         wall = (time.perf_counter() - t0) / len(res.t)
+        del plant.step
         resid = V.inverse_dynamics_residual(plant, model, res)
         ratio = np.sqrt(np.mean(resid ** 2)) / np.sqrt(np.mean(res.tau ** 2))
-        print(f'| {name} | {ratio:.2e} | {plant.loop_closure_error():.2e} | {wall * 1e6:.0f} us |')
-    for solver in ('dantzig', 'si'):
-        p = DeltaPlant(robot, PlantConfig(solver=solver))
-        law = FOSMCLaw(make_model(robot), robot.effort_limit)
-        V.spiral_run(p, law, TrackingMemory(1e-3, law.alpha), 'spiral1', 10.0)
-        print(f'solver {solver}: loop-closure error after spiral1 {p.loop_closure_error():.2e} m')
+        print(f'| {name} | {ratio:.2e} | {worst[0]:.2e} | {wall * 1e6:.0f} us (with the loop check) |')
+    plant.close()
+    if engine == 'pybullet':
+        for solver in ('dantzig', 'si'):
+            p = make_plant(robot, PlantConfig(solver=solver))
+            law = FOSMCLaw(make_model(robot), robot.effort_limit)
+            V.spiral_run(p, law, TrackingMemory(1e-3, law.alpha), 'spiral1', 10.0)
+            print(f'\nsolver {solver}: loop-closure error after spiral1 {p.loop_closure_error():.2e} m')
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--engines', nargs='+', default=list(ENGINES), choices=ENGINES)
+    args = ap.parse_args(argv)
+    robot = load_robot()
+    model = DeltaDynamics(robot)
+    for engine in args.engines:
+        report(engine, robot, model)
 
 
 if __name__ == '__main__':

@@ -69,6 +69,15 @@ def main(argv=None) -> int:
     except BagError as exc:
         print(f'play_bag: {exc}', file=sys.stderr)
         return exit_codes.BAD_INPUT
+    if args.view:       # the view draws the robot file's robot: the bag must be of that robot
+        from delta_bringup.player import recorded_urdf
+        from delta_description import load_robot
+        from delta_description.urdf import urdf
+        recorded = recorded_urdf(messages)
+        if recorded is not None and recorded != urdf(load_robot()):
+            print(f'play_bag: {args.bag} was recorded with another robot (its /robot_description differs from '
+                  'the reference robot file): the view would draw the wrong robot', file=sys.stderr)
+            return exit_codes.BAD_INPUT
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
 

@@ -217,3 +217,6 @@ def test_replay_refuses_a_bag_of_another_robot_in_one_line(tmp_path):
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == exit_codes.BAD_INPUT
     assert res.stderr.strip().count('\n') == 0 and 'was recorded with another robot' in res.stderr, res.stderr
+    res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'play_bag.py'), str(tmp_path / 'bag'), '--view'],
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == exit_codes.BAD_INPUT and 'was recorded with another robot' in res.stderr, res.stderr

@@ -38,6 +38,16 @@ def load(path, topics=None, start_s: float = 0.0):
     return types, messages
 
 
+def recorded_urdf(messages) -> str | None:
+    """The last /robot_description (the URDF the run's delta_markers published) in the bag, if any."""
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import String
+
+    from delta_description.names import ROBOT_DESCRIPTION
+    found = [data for _, topic, data in messages if topic == ROBOT_DESCRIPTION]
+    return deserialize_message(found[-1], String).data if found else None
+
+
 class Player:
     """Publishers for the bag's topics on ``node``; :meth:`play` sends the messages in time."""
 
