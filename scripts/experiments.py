@@ -37,7 +37,7 @@ def main(argv=None) -> int:
     ap.add_argument('--substeps', type=int, default=1, help='physics steps per control period')
     ap.add_argument('--error-bars', metavar='JSON',
                     help="the step study's integration errors (scripts/step_study.py: results/step_study.json), "
-                         "shown beside the values of the engine and step they were measured for")
+                         "shown beside the values of the engine, step and gains (Table 2) they were measured for")
     ap.add_argument('--via-ros', action='store_true',
                     help='run each case through the ROS graph (bringup, lockstep) instead of offline; no figures')
     args = ap.parse_args(argv)
@@ -76,7 +76,8 @@ def run_study(args, gains, engine, out):
     bars = None
     if args.error_bars:
         from delta_experiments.step_study import read_error_bars, read_error_bars_config
-        if read_error_bars_config(args.error_bars) == (engine, args.substeps):
+        # the study ran the Table 2 gains on one engine and step: its bars belong to those values only
+        if read_error_bars_config(args.error_bars) == (engine, args.substeps) and not args.gains_file:
             bars = read_error_bars(args.error_bars)
     written = E.write_tables(agg, out, bars)
     verdict = E.verdicts(agg)
