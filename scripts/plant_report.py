@@ -42,6 +42,25 @@ def report(engine: str, robot, model) -> None:
         ratio = np.sqrt(np.mean(resid ** 2)) / np.sqrt(np.mean(res.tau ** 2))
         print(f'| {name} | {ratio:.2e} | {worst[0]:.2e} | {wall * 1e6:.0f} us (with the loop check) |')
     plant.close()
+    if engine == 'mujoco':
+        from delta_sim.mujoco_plant import MujocoDeltaPlant
+        defaults = {'solref': (0.02, 1.0), 'solimp': (0.9, 0.95, 0.001, 0.5, 2.0)}    # MuJoCo's own
+        for label, solver in (('solref (2 dt, 1), solimp 0.9999 (ours)', None), ("MuJoCo's defaults", defaults)):
+            p = MujocoDeltaPlant(robot, PlantConfig(engine='mujoco'), solver)
+            law = FOSMCLaw(make_model(robot), robot.effort_limit)
+            worst = 0.0
+            step = p.step
+
+            def tracked(tau, step=step, p=p):
+                nonlocal worst
+                out = step(tau)
+                worst = max(worst, p.loop_closure_error())
+                return out
+            p.step = tracked
+            res = V.spiral_run(p, law, TrackingMemory(1e-3, law.alpha), 'spiral1', 10.0)
+            e = res.q - res.q_d
+            print(f'\nloop constraints with {label}: largest loop-closure error along spiral1 {worst:.2e} m, '
+                  f'joint error RMS {np.sqrt(np.mean(e ** 2)):.3e} rad')
     if engine == 'pybullet':
         for solver in ('dantzig', 'si'):
             p = make_plant(robot, PlantConfig(solver=solver))

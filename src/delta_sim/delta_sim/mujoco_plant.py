@@ -30,12 +30,15 @@ class MujocoDeltaPlant(ClosedChainPlant):
 
     engine = 'mujoco'
 
-    def __init__(self, robot: DeltaRobot, config: PlantConfig | None = None):
+    def __init__(self, robot: DeltaRobot, config: PlantConfig | None = None, constraint_solver: dict | None = None):
+        # constraint_solver: solref / solimp of the loop constraints instead of mjcf()'s (docs/plant.md
+        # compares MuJoCo's own defaults)
+        self._constraint_solver = constraint_solver or {}
         super().__init__(robot, config)
 
     def _build(self) -> None:
         cfg = self.config
-        xml = mjcf(self.robot, cfg.period, cfg.substeps, cfg.payload, cfg.integrator)
+        xml = mjcf(self.robot, cfg.period, cfg.substeps, cfg.payload, cfg.integrator, **self._constraint_solver)
         try:
             self.model = mujoco.MjModel.from_xml_string(xml)
         except ValueError as exc:       # MuJoCo's compile errors
