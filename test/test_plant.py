@@ -173,3 +173,21 @@ def test_loops_stay_closed_on_a_spiral_and_in_a_stress_swing(plant):
         swing.append(plant.q)
     assert np.ptp(np.array(swing)[:, 0]) > 0.25                                  # it really swung
     assert max(worst) < 1e-6, max(worst)
+
+
+def test_a_mujoco_model_that_does_not_compile_is_one_clear_error(monkeypatch):
+    import delta_sim.mujoco_plant as mp
+    monkeypatch.setattr(mp, 'mjcf', lambda *a, **k: '<mujoco><worldbody><body><joint type="bogus"/></body></worldbody></mujoco>')
+    with pytest.raises(RuntimeError, match='the MuJoCo model of .* does not compile'):
+        make_plant(ROBOT, PlantConfig(engine='mujoco'))
+
+
+def test_the_engines_agree_in_closed_loop_at_a_fine_step():
+    """FOSMC on spiral 1 at 0.125 ms on both engines: the dominant metrics agree within the step
+    study's 1 ms error bars (1.2 % on the global norm, 0.3 % on the RMS torque)."""
+    from delta_sim.offline import run_offline
+    m = {e: run_offline('fosmc', '1', 'nominal', 1.0, engine=e, substeps=8).metrics.as_dict() for e in ENGINES}
+    a, b = m['pybullet'], m['mujoco']
+    assert abs(a['global_norm'] - b['global_norm']) < 0.012 * a['global_norm']
+    assert np.allclose(a['rms_torque'], b['rms_torque'], rtol=3e-3)
+    assert a['global_norm'] != b['global_norm']                  # two models, not one

@@ -30,6 +30,7 @@ def test_the_error_falls_with_the_step_on_both_engines(short_study):
 def test_the_report_and_the_error_bars_in_the_tables(short_study, tmp_path):
     text = S.report(short_study, 1.0, 12, 0.4, 1)
     assert '| global_norm |' in text and 'MuJoCo 0.0625 ms' in text and 'The reference is converged' in text
+    assert 'MuJoCo RK4 1 ms' in text and 'MuJoCo implicitfast 1 ms' in text
     S.write_error_bars(short_study, tmp_path / 'bars.json')
     assert S.read_error_bars_config(tmp_path / 'bars.json') == ('pybullet', 1)
     bars = S.read_error_bars(tmp_path / 'bars.json')

@@ -2,7 +2,7 @@
 
 Every law x spiral x scenario (nominal, disturbance) runs at 1, 2, 4, 8, 16 physics substeps
 per 1 ms control period on each engine (pybullet: semi-implicit Euler, its only integrator;
-MuJoCo: semi-implicit Euler), against a converged reference: MuJoCo's RK4 at ``REFERENCE_SUBSTEPS``
+MuJoCo: semi-implicit Euler, and implicitfast and RK4 at the coarse steps), against a converged reference: MuJoCo's RK4 at ``REFERENCE_SUBSTEPS``
 substeps (0.25 ms), itself checked against RK4 at 16 substeps (0.0625 ms). For each metric row of
 the paper's tables the study reports the relative deviation from the reference, the largest over
 the cases, and the default step's deviation per case: the error bars of Tables 3 and 4
@@ -24,7 +24,9 @@ SUBSTEPS = (1, 2, 4, 8, 16)
 SCENARIOS = ('nominal', 'disturbance')
 REFERENCE = ('mujoco', 'RK4', 4)           # engine, integrator, substeps of the converged reference
 CHECK = ('mujoco', 'RK4', 16)              # the reference's own convergence check
-CONFIGS = tuple(('pybullet', 'Euler', n) for n in SUBSTEPS) + tuple(('mujoco', 'Euler', n) for n in SUBSTEPS)
+# pybullet has one integrator (semi-implicit Euler); MuJoCo's others at the coarse steps
+CONFIGS = (tuple(('pybullet', 'Euler', n) for n in SUBSTEPS) + tuple(('mujoco', 'Euler', n) for n in SUBSTEPS)
+           + (('mujoco', 'implicitfast', 1), ('mujoco', 'RK4', 1), ('mujoco', 'RK4', 2)))
 TOLERANCE = 0.01                           # a metric is converged within 1 % of the reference
 LABEL = {'pybullet': 'pybullet', 'mujoco': 'MuJoCo'}
 
@@ -110,7 +112,8 @@ def report(dev: dict, wall_s: float, runs: int, duration: float = 10.0, workers:
         lines += [f'The reference is converged: {LABEL[CHECK[0]]} {CHECK[1]} at {1.0 / CHECK[2]:g} ms differs from it by '
                   f'at most {100 * w:.2g} % on any row of the case(s) checked ({len(check)}).', '']
     configs = [c for c in CONFIGS if c in dev]
-    lines += ['| row | ' + ' | '.join(f'{LABEL[e]} {1.0 / n:g} ms' for e, _, n in configs) + ' |',
+    lines += ['| row | ' + ' | '.join(f'{LABEL[e]}{"" if i == "Euler" else " " + i} {1.0 / n:g} ms'
+                                      for e, i, n in configs) + ' |',
               '|---|' + '---|' * len(configs)]
     table = {c: worst(dev, c) for c in configs}
     for row in ROWS:
