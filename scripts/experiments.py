@@ -16,7 +16,7 @@ import time
 
 import yaml
 
-from delta_description.names import ENGINES
+from delta_description.names import ENGINES, INTEGRATORS
 from delta_experiments import experiments as E
 from delta_ident.executors import make_executor
 
@@ -35,6 +35,8 @@ def main(argv=None) -> int:
                     help="the plant's physics engine; both: the matrix on each, the first engine's tables in OUT, "
                          "the others' in OUT/<engine>/, and OUT/engines.md comparing verdicts and values")
     ap.add_argument('--substeps', type=int, default=1, help='physics steps per control period')
+    ap.add_argument('--integrator', default='Euler', choices=INTEGRATORS,
+                    help="MuJoCo's integrator (pybullet has one: semi-implicit Euler, whatever this says)")
     ap.add_argument('--error-bars', metavar='JSON',
                     help="the step study's integration errors (scripts/step_study.py: results/step_study.json), "
                          "shown beside the values of the engine, step and gains (Table 2) they were measured for")
@@ -53,11 +55,13 @@ def main(argv=None) -> int:
     for k, engine in enumerate(engines):
         where = out if k == 0 else out / engine
         (where / 'figures').mkdir(parents=True, exist_ok=True)
-        aggs[engine], n_runs, wall, written = run_study(args, gains, engine, where)
+        label = engine if engine == 'pybullet' or args.integrator == 'Euler' else f'{engine} ({args.integrator})'
+        aggs[label], n_runs, wall, written = run_study(args, gains, engine, where)
         runs += n_runs
     if len(engines) > 1:
-        (out / 'engines.md').write_text(E.engine_comparison(aggs))
-        print(E.engine_comparison(aggs))
+        text = E.engine_comparison(aggs, 'scripts/experiments.py ' + ' '.join(argv if argv is not None else sys.argv[1:]))
+        (out / 'engines.md').write_text(text)
+        print(text)
         written.append(out / 'engines.md')
     print(f'experiments: {runs} runs; wrote the tables under {out}', file=sys.stderr)
     return 0
@@ -66,7 +70,8 @@ def main(argv=None) -> int:
 def run_study(args, gains, engine, out):
     """The matrix on one engine: tables, verdicts, figures and summary in ``out``."""
     case_list = E.cases(scenarios=args.scenarios, seeds=args.seeds, duration=args.duration, gains=gains,
-                        via_ros=args.via_ros, engine=engine, substeps=args.substeps)
+                        via_ros=args.via_ros, engine=engine, substeps=args.substeps,
+                        integrator=args.integrator if engine == 'mujoco' else 'Euler')
     t0 = time.monotonic()
     with make_executor('process', args.workers, args.scheduler) as (ex, n):
         print(f'experiments: {len(case_list)} runs on {n} worker(s), {engine} plant', file=sys.stderr)
@@ -85,7 +90,8 @@ def run_study(args, gains, engine, out):
     if not (args.no_figures or args.via_ros):
         written += E.write_figures(results, out / 'figures')
     engine_args = (f' --engine {engine}' if engine != 'pybullet' else '') + \
-        (f' --substeps {args.substeps}' if args.substeps != 1 else '')
+        (f' --substeps {args.substeps}' if args.substeps != 1 else '') + \
+        (f' --integrator {args.integrator}' if engine == 'mujoco' and args.integrator != 'Euler' else '')
     summary = (f'# Results\n\nProduced by `scripts/experiments.py --seeds {args.seeds} --duration {args.duration}'
                f'{engine_args}{" --via-ros" if args.via_ros else ""}'
                f'{" --error-bars " + args.error_bars if args.error_bars else ""}'

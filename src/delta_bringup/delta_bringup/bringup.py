@@ -25,7 +25,7 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
 from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
@@ -49,6 +49,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--scenario', default='nominal', choices=SCENARIOS)
     ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")
     ap.add_argument('--substeps', type=int, default=1, help='physics steps per control period')
+    ap.add_argument('--integrator', default='Euler', choices=INTEGRATORS,
+                    help="MuJoCo's integrator (pybullet has one: semi-implicit Euler)")
     ap.add_argument('--duration', type=float, default=10.0, help='s of sim time')
     ap.add_argument('--period', type=float, default=1e-3, help='control period, s')
     ap.add_argument('--realtime', action='store_true', help='wall-clock paced plant (default: lockstep)')
@@ -248,7 +250,7 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
         PLANT_NODE: [py, '-m', NODE_MODULES[PLANT_NODE], '--ros-args', '-p', f'mode:={mode}',
                      '-p', f'period:={period}', '-p', f'scenario:={args.scenario}', '-p', f'seed:={args.seed}',
                      '-p', f'start_trajectory:={traj}', '-p', f'engine:={args.engine}',
-                     '-p', f'substeps:={args.substeps}']
+                     '-p', f'substeps:={args.substeps}', '-p', f'integrator:={args.integrator}']
                     + (['-p', f'stats_file:={args.realtime_stats}'] if args.realtime_stats else []),
         CONTROLLER_NODE: [py, '-m', NODE_MODULES[CONTROLLER_NODE], '--ros-args', '-p', f'mode:={mode}',
                           '-p', f'period:={period}', '-p', f'controller_type:={args.controller}']

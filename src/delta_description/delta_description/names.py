@@ -38,3 +38,4 @@ TOPIC_TYPES = {
 CONTROLLER_TYPES = ('pd', 'smc', 'fosmc')
 SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
 ENGINES = ('pybullet', 'mujoco')          # the plant's physics engines (delta_sim.plant.make_plant)
+INTEGRATORS = ('Euler', 'implicitfast', 'RK4')   # MuJoCo's (pybullet has one: semi-implicit Euler)

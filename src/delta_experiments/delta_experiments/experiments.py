@@ -35,6 +35,7 @@ class Case:
     via_ros: bool = False    # through the ROS graph (bringup, lockstep) instead of the offline runner
     engine: str = 'pybullet'     # the plant's physics engine (delta_description.names.ENGINES)
     substeps: int = 1            # physics steps per control period
+    integrator: str = 'Euler'    # MuJoCo's integrator (pybullet has one)
 
 
 def gains_dict(case: Case) -> dict | None:
@@ -72,7 +73,8 @@ def run_case_via_ros(case: Case) -> dict:
         out = pathlib.Path(tmp) / 'metrics.json'
         cmd = [sys.executable, '-m', 'delta_bringup.bringup', '--controller', case.controller, '--trajectory', str(case.trajectory),
                '--scenario', case.scenario, '--seed', str(case.seed), '--duration', str(case.duration),
-               '--metrics-json', str(out), '--engine', case.engine, '--substeps', str(case.substeps)]
+               '--metrics-json', str(out), '--engine', case.engine, '--substeps', str(case.substeps),
+               '--integrator', case.integrator]
         if case.gains:
             gfile = pathlib.Path(tmp) / 'gains.yaml'
             gfile.write_text(yaml.safe_dump({'gains': gains_dict(case)}))
@@ -96,7 +98,7 @@ def run_case(case: Case) -> dict:
     model = make_model(robot, case.model, case.model_file or None)
     res = run_offline(case.controller, str(case.trajectory), case.scenario, case.duration, seed=case.seed,
                       gains=gains_dict(case), robot=robot, model=model, engine=case.engine,
-                      substeps=case.substeps)
+                      substeps=case.substeps, integrator=case.integrator)
     s = slice(None, None, DOWNSAMPLE)
     series = {'t': res.t[s], 'p': res.p[s], 'p_d': res.reference.p[:len(res.t)][s],
               'e_joint1': (res.q[:, 0] - res.reference.q[:len(res.t), 0])[s], 'tau1': res.tau[s, 0]}
@@ -105,7 +107,7 @@ def run_case(case: Case) -> dict:
 
 def cases(controllers=CONTROLLERS, trajectories=TRAJECTORIES, scenarios=SCENARIO_ORDER, seeds: int = 10,
           duration: float = 10.0, gains: dict | None = None, via_ros: bool = False, engine: str = 'pybullet',
-          substeps: int = 1) -> list[Case]:
+          substeps: int = 1, integrator: str = 'Euler') -> list[Case]:
     frozen = freeze_gains(gains)
     out = []
     for sc in scenarios:
@@ -113,7 +115,7 @@ def cases(controllers=CONTROLLERS, trajectories=TRAJECTORIES, scenarios=SCENARIO
             for c in controllers:
                 for seed in (range(seeds) if sc == 'noise' else [0]):
                     out.append(Case(c, tr, sc, seed, duration, frozen, via_ros=via_ros, engine=engine,
-                                    substeps=substeps))
+                                    substeps=substeps, integrator=integrator))
     return out
 
 
@@ -248,12 +250,12 @@ def _claim_verdict(agg: dict, sc: str, rows) -> tuple[list[str], list[str]]:
     return holds, fails
 
 
-def engine_comparison(aggs: dict) -> str:
+def engine_comparison(aggs: dict, command: str = 'scripts/experiments.py --engine both') -> str:
     """Markdown: per scenario and claim, the verdict on each engine and whether they agree; then
     each case's global norm and position RMSE on each engine with the relative difference."""
     names = list(aggs)
     lines = ['# The paper study on two engines', '',
-             f'The same runs on {" and ".join(names)} (scripts/experiments.py --engine both). A claim\'s '
+             f'The same runs on {" and ".join(names)} (`{command}`). A claim\'s '
              'verdict is the list of trajectories where it holds; "same" says whether the engines agree.', '',
              '| scenario | claim | ' + ' | '.join(f'{e}: holds on' for e in names) + ' | same |',
              '|---|---|' + '---|' * len(names) + '---|']

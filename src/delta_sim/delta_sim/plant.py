@@ -41,7 +41,7 @@ import numpy as np
 from delta_description import DeltaRobot, fkine, ikine, jacob
 from delta_description.kinematics import chain_frames, elbow_positions
 from delta_description.mjcf import SIDES, quat_x_to, rod_inertia
-from delta_description.names import ENGINES
+from delta_description.names import ENGINES, INTEGRATORS
 from delta_description.urdf import urdf
 
 _libc = ctypes.CDLL(None)
@@ -67,7 +67,6 @@ with _quiet_stdout():
 SOLVERS = {'dantzig': pybullet.CONSTRAINT_SOLVER_LCP_DANTZIG,
            'pgs': pybullet.CONSTRAINT_SOLVER_LCP_PGS,
            'si': pybullet.CONSTRAINT_SOLVER_LCP_SI}
-INTEGRATORS = ('Euler', 'implicitfast', 'RK4')   # MuJoCo's (pybullet has one: semi-implicit Euler)
 
 
 class PlantDiverged(RuntimeError):
