@@ -175,3 +175,30 @@ def test_package_manifests_are_valid_for_catkin_pkg():
         assert pkg.package_format == 3
         names.append(pkg.name)
     assert {'delta_description', 'delta_sim', 'delta_control', 'delta_ident', 'delta_msgs'} <= set(names)
+
+
+RUN_NODE_WITH = '''
+import sys
+import delta_node_common.main as M
+from rclpy.node import Node
+
+def spin(node):
+    M._signalled = {signalled}        # as _interrupt sets it when SIGINT/SIGTERM arrives
+    raise RuntimeError('Unable to convert call argument 0 to Python object')
+sys.exit(M.run_node(lambda: Node('delta_probe'), 'delta_probe', spin=spin))
+'''
+
+
+@pytest.mark.parametrize('signalled', [True, False])
+def test_a_stop_request_rewrapped_by_pybind11_is_a_clean_stop_and_nothing_else(signalled):
+    """A KeyboardInterrupt raised while rclpy's C++ calls into Python comes back as pybind11's
+    RuntimeError: after a stop request that is the stop (status 0, silent); without one, an error."""
+    import subprocess
+    import sys
+    res = subprocess.run([sys.executable, '-c', RUN_NODE_WITH.format(signalled=signalled)],
+                         capture_output=True, text=True, timeout=120)
+    if signalled:
+        assert res.returncode == 0 and 'RuntimeError' not in res.stderr, res.stderr
+    else:
+        assert res.returncode == 1
+        assert 'delta_probe: RuntimeError: Unable to convert call argument' in res.stderr.strip().splitlines()[-1]

@@ -17,6 +17,7 @@ import os
 import pathlib
 import shutil
 import signal
+import subprocess
 import sys
 import tempfile
 import time
@@ -289,8 +290,8 @@ def linger_with_view(group: ProcessGroup, url: str, stop: dict) -> dict:
     while not stop['signal'] and view.alive():
         try:
             view.popen.wait(0.5)          # woken by the view's end; a signal sets stop['signal']
-        except Exception:  # noqa: BLE001 - subprocess.TimeoutExpired: look at the flag again
-            pass
+        except subprocess.TimeoutExpired:
+            pass                          # look at the flag again
     return group.stop_all(timeout=5.0)
 
 

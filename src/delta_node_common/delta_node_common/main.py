@@ -35,8 +35,13 @@ from delta_node_common.parameters import ParameterError
 from delta_node_common.startup import DEBUG_ENV, debug, report_install_problem
 
 
+_signalled = False      # a SIGINT/SIGTERM arrived: the node is stopping on request
+
+
 def _interrupt(signum, _frame):
     """SIGINT/SIGTERM: leave the spin loop once (a second signal during the teardown is ignored)."""
+    global _signalled
+    _signalled = True
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
     raise KeyboardInterrupt
@@ -85,13 +90,14 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     except ParameterError as exc:       # a start-up value: one line naming it and what is allowed
         print(f'{name}: bad parameter: {exc}', file=sys.stderr)
         status = exit_codes.BAD_PARAMETER
+    except RuntimeError as exc:
+        if not _signalled:
+            status = _report(name, exc)
+        # else: the KeyboardInterrupt of a stop request, raised while rclpy's C++ was calling into
+        # Python, comes back re-wrapped by pybind11 ("Unable to convert call argument"): the
+        # requested stop, not a failure (seen at Ctrl-C under load)
     except Exception as exc:  # noqa: BLE001 - one clear line, non-zero exit
-        if debug():
-            import traceback
-            traceback.print_exc()
-        if not report_install_problem(name, exc):
-            print(f'{name}: {type(exc).__name__}: {exc} (set {DEBUG_ENV}=1 for the traceback)', file=sys.stderr)
-        status = exit_codes.ERROR
+        status = _report(name, exc)
     finally:
         if node is not None:
             if on_close is not None:
@@ -99,3 +105,13 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
             node.destroy_node()
         rclpy.try_shutdown()
     return status
+
+
+def _report(name: str, exc: Exception) -> int:
+    """One clear line for an unexpected error (the traceback too with DELTA_DEBUG=1); its status."""
+    if debug():
+        import traceback
+        traceback.print_exc()
+    if not report_install_problem(name, exc):
+        print(f'{name}: {type(exc).__name__}: {exc} (set {DEBUG_ENV}=1 for the traceback)', file=sys.stderr)
+    return exit_codes.ERROR
