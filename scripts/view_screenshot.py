@@ -14,7 +14,7 @@ import subprocess
 import sys
 
 from delta_description import exit_codes
-from delta_viz.browser import launch, shot_until, wait_for_text
+from delta_viz.browser import CHROMIUM_ENV, chromium_path, launch, shot_until, wait_for_text
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 VIEWPORT = {'width': 1200, 'height': 760}
@@ -28,6 +28,10 @@ def main(argv=None) -> int:
     ap.add_argument('--controller', default='fosmc')
     ap.add_argument('--trajectory', default='1')
     args = ap.parse_args(argv)
+    if chromium_path() is None:       # before starting the stack
+        print(f'view_screenshot: chromium is not installed (Debian: apt-get install chromium; or set {CHROMIUM_ENV})',
+              file=sys.stderr)
+        return exit_codes.ERROR
     from playwright.sync_api import sync_playwright
     cmd = [sys.executable, str(REPO / 'scripts' / 'bringup.py'), '--duration', str(args.duration), '--view',
            '--view-port', '0', '--controller', args.controller, '--trajectory', args.trajectory]

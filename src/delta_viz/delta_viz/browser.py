@@ -16,8 +16,10 @@ CHROMIUM_ENV = 'DELTA_CHROMIUM'      # a chromium binary other than the one on P
 
 
 def chromium_path() -> str | None:
-    """The chromium to drive: $DELTA_CHROMIUM, else ``chromium`` on PATH; None when there is none."""
-    return os.environ.get(CHROMIUM_ENV) or shutil.which('chromium')
+    """The chromium to drive: $DELTA_CHROMIUM, else ``chromium`` on PATH; None when there is none
+    (or $DELTA_CHROMIUM is not an executable)."""
+    path = os.environ.get(CHROMIUM_ENV) or shutil.which('chromium')
+    return path if path and os.access(path, os.X_OK) else None
 
 
 def launch(playwright, timeout_ms: float = 120_000):
