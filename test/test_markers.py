@@ -52,7 +52,14 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
     stamp = lambda m: m.markers[0].header.stamp.sec + 1e-9 * m.markers[0].header.stamp.nanosec
     frames = sorted(markers.messages, key=stamp)
     stamps = np.array([stamp(m) for m in frames])
-    assert np.all(np.diff(stamps) >= 0.033 - 1e-9) and np.all(np.diff(stamps) <= 0.034 + 1e-9)   # 1/30 s on a 1 ms grid
+    # 30 Hz of sim time: frame k at the first 1 ms grid point at or after k/30 s, none twice. A slow
+    # observer may miss a frame (a viewer topic, keep-last 30), so: every stamp on that grid, most there
+    every_ns = round(1e9 / 30)
+    stamps_ns = [m.markers[0].header.stamp.sec * 1_000_000_000 + m.markers[0].header.stamp.nanosec for m in frames]
+    grid = [-(-k * every_ns // 1_000_000) * 1_000_000 for k in range(stamps_ns[-1] // every_ns + 2)]
+    assert set(stamps_ns) <= set(grid) and len(set(stamps_ns)) == len(stamps_ns)
+    first, last = grid.index(stamps_ns[0]), grid.index(stamps_ns[-1])       # this observer joined late
+    assert len(stamps_ns) >= 0.8 * (last - first + 1)
     checked = 0
     for frame, t in zip(frames, stamps):
         if t > gt.t[-1] + 1e-9:

@@ -19,7 +19,10 @@ ROBOT = load_robot()
 def test_gravity_commander_holds_the_robot(ros_graph, mode):
     truth = truth_inbox(ros_graph)
     states = Inbox(ros_graph, JointState, '/joint_states')
-    ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}')
+    # realtime: the hold is what is tested, not the watchdog (its own test below), so a command late
+    # on a busy machine keeps acting instead of the watchdog's zero torque
+    watchdog = ['-p', 'watchdog_periods:=100000'] if mode == 'realtime' else []
+    ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}', *watchdog)
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     ros_graph.wait_for_nodes('delta_plant', 'delta_test_gravity_commander')
     # wait for what is asserted below: 800 steps of ground truth and the plant's joint states
@@ -27,7 +30,7 @@ def test_gravity_commander_holds_the_robot(ros_graph, mode):
                what='800 plant steps and a joint state from after 0.5 s')
     q0 = ikine(ROBOT, [0.0, 0.0, -0.285])          # spiral1's start pose
     gt = truth.series()
-    tol = 1e-6 if mode == 'lockstep' else 2e-3    # realtime: late commands meet the watchdog
+    tol = 1e-6 if mode == 'lockstep' else 2e-3    # realtime: late commands act a few periods late
     assert np.max(np.abs(gt['joint_position'][-1] - q0)) < tol
     assert np.max(np.abs(gt['joint_velocity'][-1])) < 50 * tol
     assert gt['loop_closure_error'][-1] < 1e-6
