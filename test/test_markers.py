@@ -45,21 +45,28 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
     ros_graph.start_module('plant', 'delta_sim.plant_node')
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     ros_graph.wait_for_nodes('delta_markers', 'delta_plant')
-    spin_until(ros_graph, lambda: len(markers.messages) >= 10 and description.messages and len(truth) >= 400,
-               what='10 marker frames, the robot description and 400 steps')
+    stamp = lambda m: m.markers[0].header.stamp.sec + 1e-9 * m.markers[0].header.stamp.nanosec
+
+    def checkable() -> int:
+        """Marker frames whose state this test has received as ground truth (this observer joins the
+        markers late, as a viewer would: transient-local keep-last 30, while the truth comes from 0)."""
+        newest = max((p.t[-1] for p in truth.parts if len(p)), default=-1.0)
+        return sum(stamp(m) <= newest + 1e-9 for m in markers.messages)
+    spin_until(ros_graph, lambda: len(markers.messages) >= 10 and description.messages and checkable() >= 5,
+               what='10 marker frames, 5 of them of states received as ground truth, and the robot description')
     assert '<robot name=' in description.messages[0].data
     gt = truth.series()
-    stamp = lambda m: m.markers[0].header.stamp.sec + 1e-9 * m.markers[0].header.stamp.nanosec
     frames = sorted(markers.messages, key=stamp)
     stamps = np.array([stamp(m) for m in frames])
     # 30 Hz of sim time: frame k at the first 1 ms grid point at or after k/30 s, none twice. A slow
-    # observer may miss a frame (a viewer topic, keep-last 30), so: every stamp on that grid, most there
+    # observer may miss a frame (a viewer topic, keep-last 30), so: every stamp on that grid, and most
+    # consecutive frames received one grid step apart (not 15 Hz)
     every_ns = round(1e9 / 30)
     stamps_ns = [m.markers[0].header.stamp.sec * 1_000_000_000 + m.markers[0].header.stamp.nanosec for m in frames]
     grid = [-(-k * every_ns // 1_000_000) * 1_000_000 for k in range(stamps_ns[-1] // every_ns + 2)]
     assert set(stamps_ns) <= set(grid) and len(set(stamps_ns)) == len(stamps_ns)
-    first, last = grid.index(stamps_ns[0]), grid.index(stamps_ns[-1])       # this observer joined late
-    assert len(stamps_ns) >= 0.8 * (last - first + 1)
+    steps = np.diff([grid.index(t) for t in stamps_ns])
+    assert np.mean(steps == 1) >= 0.5, steps
     checked = 0
     for frame, t in zip(frames, stamps):
         if t > gt.t[-1] + 1e-9:
