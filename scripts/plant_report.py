@@ -16,6 +16,23 @@ from delta_sim import validation as V
 from delta_sim.plant import PlantConfig, make_plant
 
 
+def loop_tracked_run(plant, law, trajectory: str, duration: float = 10.0):
+    """A closed-loop run; its result and the largest loop-closure error after any of its steps (m)."""
+    worst = 0.0
+    step = plant.step
+
+    def tracked(tau):
+        nonlocal worst
+        out = step(tau)
+        worst = max(worst, plant.loop_closure_error())
+        return out
+    plant.step = tracked
+    try:
+        return V.spiral_run(plant, law, TrackingMemory(1e-3, law.alpha), trajectory, duration), worst
+    finally:
+        del plant.step
+
+
 def report(engine: str, robot, model) -> None:
     plant = make_plant(robot, PlantConfig(engine=engine))
     one, fifty = V.static_gravity_errors(plant, model), V.static_gravity_errors(plant, model, periods=50)
@@ -26,38 +43,19 @@ def report(engine: str, robot, model) -> None:
     print('|---|---|---|---|')
     for name in ('spiral1', 'spiral2', 'spiral3'):
         law = FOSMCLaw(make_model(robot), robot.effort_limit)
-        worst = [0.0]
-        step = plant.step
-
-        def tracked(tau, step=step, worst=worst):
-            out = step(tau)
-            worst[0] = max(worst[0], plant.loop_closure_error())
-            return out
-        plant.step = tracked
         t0 = time.perf_counter()
-        res = V.spiral_run(plant, law, TrackingMemory(1e-3, law.alpha), name, 10.0)
+        res, worst = loop_tracked_run(plant, law, name)
         wall = (time.perf_counter() - t0) / len(res.t)
-        del plant.step
         resid = V.inverse_dynamics_residual(plant, model, res)
         ratio = np.sqrt(np.mean(resid ** 2)) / np.sqrt(np.mean(res.tau ** 2))
-        print(f'| {name} | {ratio:.2e} | {worst[0]:.2e} | {wall * 1e6:.0f} us (with the loop check) |')
+        print(f'| {name} | {ratio:.2e} | {worst:.2e} | {wall * 1e6:.0f} us (with the loop check) |')
     plant.close()
     if engine == 'mujoco':
         from delta_sim.mujoco_plant import MujocoDeltaPlant
         defaults = {'solref': (0.02, 1.0), 'solimp': (0.9, 0.95, 0.001, 0.5, 2.0)}    # MuJoCo's own
         for label, solver in (('solref (2 dt, 1), solimp 0.9999 (ours)', None), ("MuJoCo's defaults", defaults)):
             p = MujocoDeltaPlant(robot, PlantConfig(engine='mujoco'), solver)
-            law = FOSMCLaw(make_model(robot), robot.effort_limit)
-            worst = 0.0
-            step = p.step
-
-            def tracked(tau, step=step, p=p):
-                nonlocal worst
-                out = step(tau)
-                worst = max(worst, p.loop_closure_error())
-                return out
-            p.step = tracked
-            res = V.spiral_run(p, law, TrackingMemory(1e-3, law.alpha), 'spiral1', 10.0)
+            res, worst = loop_tracked_run(p, FOSMCLaw(make_model(robot), robot.effort_limit), 'spiral1')
             e = res.q - res.q_d
             print(f'\nloop constraints with {label}: largest loop-closure error along spiral1 {worst:.2e} m, '
                   f'joint error RMS {np.sqrt(np.mean(e ** 2)):.3e} rad')

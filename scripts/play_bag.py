@@ -16,6 +16,7 @@ import argparse
 import signal
 import sys
 
+from delta_bringup.bringup import LINGER_ANNOUNCEMENT, VIEW_ANNOUNCEMENT
 from delta_description import exit_codes
 from delta_ident.bags import BagError
 
@@ -43,7 +44,7 @@ def start_view(node, executor, args, stop):
             return None
         executor.spin_once(timeout_sec=0.05)     # graph events wake it; the timeout bounds a poll
     url = open(url_file).read().strip()
-    print(f'play_bag: live view at {url}', file=sys.stderr, flush=True)
+    print(f'play_bag: {VIEW_ANNOUNCEMENT}{url}', file=sys.stderr, flush=True)
     return group, url
 
 
@@ -110,7 +111,7 @@ def main(argv=None) -> int:
             print('play_bag: a subscriber did not acknowledge everything within 30 s', file=sys.stderr)
         if view is not None and not stop['flag']:
             group, url = view
-            print(f'play_bag: done; the live view stays up at {url} until Ctrl-C', file=sys.stderr, flush=True)
+            print(f'play_bag: done; {LINGER_ANNOUNCEMENT} at {url} until Ctrl-C', file=sys.stderr, flush=True)
             while not stop['flag'] and group.children[0].alive():
                 executor.spin_once(timeout_sec=0.2)
             stop['flag'] = False            # Ctrl-C after a complete playback is the normal end

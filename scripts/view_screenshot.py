@@ -13,6 +13,7 @@ import signal
 import subprocess
 import sys
 
+from delta_bringup.bringup import announced_view
 from delta_description import exit_codes
 from delta_viz.browser import CHROMIUM_ENV, chromium_path, launch, shot_until, wait_for_text
 
@@ -37,12 +38,7 @@ def main(argv=None) -> int:
            '--view-port', '0', '--controller', args.controller, '--trajectory', args.trajectory]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
-        url = None
-        for line in proc.stderr:
-            if 'live view at ' in line and url is None:
-                url = line.split('live view at ')[1].split()[0]
-            if 'the live view stays up' in line:
-                break
+        url = announced_view(proc.stderr)
         if url is None:
             print('view_screenshot: bringup ended before the run did', file=sys.stderr)
             return exit_codes.NODE_FAILED

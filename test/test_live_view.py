@@ -139,12 +139,8 @@ def test_bringup_view_serves_the_page_headless_and_keeps_it_after_the_run(browse
                              '--view-port', '0', '--log-dir', str(tmp_path / 'logs')],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=tmp_path)
     try:
-        url = None
-        for line in proc.stderr:
-            if 'live view at ' in line and url is None:
-                url = line.split('live view at ')[1].split()[0]
-            if 'the live view stays up' in line:
-                break
+        from delta_bringup.bringup import announced_view
+        url = announced_view(proc.stderr)
         assert url, 'bringup never announced the live view'
         page = browser.new_page(viewport={'width': 1000, 'height': 700})
         page.goto(url, timeout=BROWSER_TIMEOUT_MS)

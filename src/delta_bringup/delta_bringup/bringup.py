@@ -226,6 +226,8 @@ NODE_MODULES = {PLANT_NODE: 'delta_sim.plant_node', CONTROLLER_NODE: 'delta_cont
                 TRAJECTORY_NODE: 'delta_control.trajectory_node', RECORDER_NODE: 'delta_ident.recorder_node',
                 MARKERS_NODE: 'delta_viz.markers_node', VIEW_NODE: 'delta_viz.view_node'}
 DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
+VIEW_ANNOUNCEMENT = 'live view at '            # --view: the page's address follows
+LINGER_ANNOUNCEMENT = 'the live view stays up'   # --view: the run is over, the page is still served
 
 
 def default_cpus(args) -> str:
@@ -239,6 +241,18 @@ def announced_domain(stderr) -> int | None:
     for line in stderr:
         if DOMAIN_ANNOUNCEMENT in line:
             return int(line.split(DOMAIN_ANNOUNCEMENT)[1].split()[0])
+    return None
+
+
+def announced_view(stderr) -> str | None:
+    """Read bringup's stderr (text) up to the line saying the run ended with the view still up; the
+    page's address, or None if bringup ended first. Lets a test or tool open the page after a run."""
+    url = None
+    for line in stderr:
+        if VIEW_ANNOUNCEMENT in line and url is None:
+            url = line.split(VIEW_ANNOUNCEMENT)[1].split()[0]
+        if LINGER_ANNOUNCEMENT in line:
+            return url
     return None
 
 
@@ -285,7 +299,7 @@ def wait_for_view(node, group: ProcessGroup, args, abort) -> str:
 def linger_with_view(group: ProcessGroup, url: str, stop: dict) -> dict:
     """After the run: keep the live view up (the page shows the last state) until a signal or
     the view ends; then stop it. Its exit status."""
-    print(f'bringup: the run ended; the live view stays up at {url} until Ctrl-C', file=sys.stderr, flush=True)
+    print(f'bringup: the run ended; {LINGER_ANNOUNCEMENT} at {url} until Ctrl-C', file=sys.stderr, flush=True)
     view = next(c for c in group.children if c.name == VIEW_NODE)
     while not stop['signal'] and view.alive():
         try:
@@ -405,7 +419,7 @@ def run(args) -> int:
             wait_for_nodes(node, cmds, abort=abort_reason)
             if args.view:
                 view_url = wait_for_view(node, group, args, abort_reason)
-                print(f'bringup: live view at {view_url}', file=sys.stderr, flush=True)
+                print(f'bringup: {VIEW_ANNOUNCEMENT}{view_url}', file=sys.stderr, flush=True)
             status = observe(node, group, collector, args, stop)
             if status == exit_codes.OK:
                 result = collector.metrics()[0], collector.steps_per_second()

@@ -54,13 +54,14 @@ from delta_node_common.main import run_node
 from delta_node_common.parameters import Param, declare
 from delta_description import exit_codes, load_robot
 from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
-from delta_description.names import CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH, JOINT_STATES, PLANT_NODE, SCENARIOS
+from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, ENGINES, GROUND_TRUTH, INTEGRATORS,
+                                     JOINT_STATES, PLANT_NODE, SCENARIOS)
 from delta_node_common.qos import header_stamp_ns, stack_qos
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
 from .latency import LatencyStats
-from .plant import ENGINES, INTEGRATORS, PlantDiverged, make_plant
+from .plant import PlantDiverged, make_plant
 from .scenarios import Sensor, scenario as make_scenario
 
 EXIT_DIVERGED = exit_codes.DIVERGED

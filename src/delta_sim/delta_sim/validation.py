@@ -9,10 +9,10 @@ import numpy as np
 from delta_description import DeltaDynamics, ikine
 from delta_description.trajectories import sample_grid
 
-from .plant import ClosedChainPlant as DeltaPlant
+from .plant import ClosedChainPlant
 
 
-def plant_response(plant: DeltaPlant, q, tau, periods: int = 1) -> np.ndarray:
+def plant_response(plant: ClosedChainPlant, q, tau, periods: int = 1) -> np.ndarray:
     """Mean joint acceleration (rad/s^2) of the plant from rest at q under tau over ``periods``.
 
     One period is exact for a rigid constraint solve (pybullet); MuJoCo's soft loop constraints
@@ -25,7 +25,7 @@ def plant_response(plant: DeltaPlant, q, tau, periods: int = 1) -> np.ndarray:
     return plant.qd / (periods * plant.period)
 
 
-def static_holding_torque(plant: DeltaPlant, q, guess, delta: float = 0.01,
+def static_holding_torque(plant: ClosedChainPlant, q, guess, delta: float = 0.01,
                           periods: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """The plant's own holding torque at q, and its joint-space inertia there.
 
@@ -40,7 +40,7 @@ def static_holding_torque(plant: DeltaPlant, q, guess, delta: float = 0.01,
     return guess - M @ a0, M
 
 
-def inverse_dynamics_residual(plant: DeltaPlant, model: DeltaDynamics, run_result) -> np.ndarray:
+def inverse_dynamics_residual(plant: ClosedChainPlant, model: DeltaDynamics, run_result) -> np.ndarray:
     """Applied torque minus model torque along a closed-loop run, (N-1, 3) N m.
 
     The plant integrates qd[k+1] = qd[k] + h qdd[k] under tau[k] (semi-implicit
@@ -51,7 +51,7 @@ def inverse_dynamics_residual(plant: DeltaPlant, model: DeltaDynamics, run_resul
     return run_result.tau[:-1] - model.rne(run_result.q[:-1], run_result.qd[:-1], qdd)
 
 
-def spiral_run(plant: DeltaPlant, law, memory, name: str, duration: float):
+def spiral_run(plant: ClosedChainPlant, law, memory, name: str, duration: float):
     from delta_control.simulate import closed_loop
     return closed_loop(plant, law, memory, sample_grid(plant.robot, name, duration, plant.period))
 
@@ -59,7 +59,7 @@ def spiral_run(plant: DeltaPlant, law, memory, name: str, duration: float):
 HOLD_POINTS = ([0.0, 0.0, -0.285], [0.05, 0.03, -0.30], [-0.06, -0.05, -0.27])
 
 
-def static_gravity_errors(plant: DeltaPlant, model: DeltaDynamics, periods: int = 1) -> list[float]:
+def static_gravity_errors(plant: ClosedChainPlant, model: DeltaDynamics, periods: int = 1) -> list[float]:
     """max |tau_hold - G| / max |G| at the test poses (holding torque probed over ``periods``)."""
     out = []
     for p in HOLD_POINTS:

@@ -121,14 +121,16 @@ class LiveView:
                                                     thickness=STYLE[name][1])
                       for name in ('reference', 'travelled')}
         self.header = gui.add_markdown(self._header_text())
+        self.error_plot = self._plot(gui, self.errors, 'joint error e = theta - theta_d, mrad (x: sim time, s)', 'e')
+        self.torque_plot = self._plot(gui, self.torques, 'applied torque, N m (x: sim time, s)', 'tau')
+
+    @staticmethod
+    def _plot(gui, history: 'History', title: str, name: str):
+        """A uPlot of one History: a line per joint against sim time."""
         colours = ('#d62728', '#2ca02c', '#1f77b4')
-        self.error_plot = gui.add_uplot(
-            data=self.errors.columns(), title='joint error e = theta - theta_d, mrad (x: sim time, s)',
-            series=({'label': 't, s'}, *({'label': f'e{i + 1}', 'stroke': c, 'width': 1.5} for i, c in enumerate(colours))),
-            scales={'x': {'time': False, 'auto': True}}, axes=({}, {'size': 70}), aspect=2.0)
-        self.torque_plot = gui.add_uplot(
-            data=self.torques.columns(), title='applied torque, N m (x: sim time, s)',
-            series=({'label': 't, s'}, *({'label': f'tau{i + 1}', 'stroke': c, 'width': 1.5} for i, c in enumerate(colours))),
+        return gui.add_uplot(
+            data=history.columns(), title=title,
+            series=({'label': 't, s'}, *({'label': f'{name}{i + 1}', 'stroke': c, 'width': 1.5} for i, c in enumerate(colours))),
             scales={'x': {'time': False, 'auto': True}}, axes=({}, {'size': 70}), aspect=2.0)
 
     def _header_text(self) -> str:
