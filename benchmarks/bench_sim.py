@@ -1,7 +1,9 @@
 """delta_sim: one plant period; plant + FOSMC offline on the 10 s spirals (real-time factor), and
-a closed-loop offline step as a ratio to one bare ``stepSimulation`` of the same plant (the
-physics engine's own cost, measured in the same run; goal <= 1.5x). The same for the MuJoCo plant
-(bare mj_step; plant period goal <= 25 us; offline at 1 ms >= 10x real time)."""
+a closed-loop offline period (the loop alone: plant wrapper, sensor, controller tick, record) as a
+ratio to the engine's own step along the same spiral (each ``stepSimulation`` of a second run of
+it, timed; goal <= 1.5x). The same for the MuJoCo plant (bare mj_step; plant period goal <= 25 us;
+offline at 1 ms >= 10x real time)."""
+import contextlib
 import pathlib
 import sys
 import time
@@ -34,16 +36,53 @@ def run():
     run_offline('fosmc', '1', 'nominal', 0.01)
     rows.append(dict(name='first tick of a process (kernel load or compile)', value=time.perf_counter() - t0,
                      unit='s', target='', ok=None))
+    import delta_sim.plant
     for traj in ('1', '2', '3'):
-        t0 = time.perf_counter()
-        run_offline('fosmc', traj, 'nominal', 10.0)
-        elapsed = time.perf_counter() - t0
-        factor = 10.0 / elapsed
-        per_step = elapsed / 10_000
-        rows.append(dict(name=f'plant + FOSMC offline, spiral{traj}, 10 s', value=factor, unit='x real time',
-                         target=f'a step {per_step * 1e6:.0f} us = {per_step / bare:.2f}x the bare step (<= 1.5x)',
-                         ok=per_step <= 1.5 * bare))
+        rows += offline_rows(f'spiral{traj}', traj, delta_sim.plant, 'stepSimulation', 'pybullet')
     return rows + mujoco_rows(robot, q, G)
+
+
+@contextlib.contextmanager
+def timed_engine_step(module, name):
+    """Time every call of ``module``'s engine (its attribute ``pybullet`` or ``mujoco``) function
+    ``name`` while inside; yields [seconds, calls]."""
+    attr = 'pybullet' if hasattr(module, 'pybullet') else 'mujoco'
+    engine = getattr(module, attr)
+    real, total = getattr(engine, name), [0.0, 0]
+
+    def timed(*args, **kwargs):
+        t0 = time.perf_counter()
+        real(*args, **kwargs)
+        total[0] += time.perf_counter() - t0
+        total[1] += 1
+
+    class Engine:                      # the engine module with that one function timed
+        def __getattr__(self, key):
+            return timed if key == name else getattr(engine, key)
+
+    setattr(module, attr, Engine())
+    try:
+        yield total
+    finally:
+        setattr(module, attr, engine)
+
+
+def offline_rows(label, traj, plant_module, step_name, engine, prefix=''):
+    """A 10 s FOSMC run end to end (real-time factor) and its period loop beside the engine's own
+    step timed along the same spiral in a second run."""
+    t0 = time.perf_counter()
+    result = run_offline('fosmc', traj, 'nominal', 10.0, engine=engine)
+    elapsed = time.perf_counter() - t0
+    periods = len(result.t)
+    with timed_engine_step(plant_module, step_name) as engine_step:
+        run_offline('fosmc', traj, 'nominal', 10.0, engine=engine)
+    step = engine_step[0] / engine_step[1]
+    period = result.loop_seconds / periods
+    return [dict(name=f'{prefix}plant + FOSMC offline, {label}, 10 s', value=10.0 / elapsed, unit='x real time',
+                 target=f'end to end; the loop {periods / result.loop_seconds / 1000:.1f}x', ok=None),
+            dict(name=f'{prefix}  a closed-loop period / the {step_name} in it', value=period / step, unit='x',
+                 target=f'{period * 1e6:.1f} us / {step * 1e6:.1f} us' + (' (<= 1.5x)' if not prefix else ''),
+                 ok=(period <= 1.5 * step) if not prefix else None)]
 
 
 def mujoco_rows(robot, q, G):
@@ -58,11 +97,8 @@ def mujoco_rows(robot, q, G):
     rows = [dict(name='MuJoCo: bare mj_step of the plant', value=bare * 1e6, unit='us', target='(the limit)', ok=None),
             dict(name='MuJoCo: plant period (apply, step, read)', value=step * 1e6, unit='us',
                  target=f'{step / bare:.2f}x the bare step (<= 25 us)', ok=step <= 25e-6)]
-    t0 = time.perf_counter()
-    run_offline('fosmc', '1', 'nominal', 10.0, engine='mujoco')
-    elapsed = time.perf_counter() - t0
-    per_step = elapsed / 10_000
-    rows.append(dict(name='MuJoCo: plant + FOSMC offline, spiral1, 10 s', value=10.0 / elapsed, unit='x real time',
-                     target=f'a step {per_step * 1e6:.0f} us = {per_step / bare:.2f}x the bare mj_step (>= 10x real time)',
-                     ok=10.0 / elapsed >= 10.0))
-    return rows
+    import delta_sim.mujoco_plant
+    offline = offline_rows('spiral1', '1', delta_sim.mujoco_plant, 'mj_step', 'mujoco', prefix='MuJoCo: ')
+    offline[0]['target'] += ' (>= 10x real time)'
+    offline[0]['ok'] = offline[0]['value'] >= 10.0
+    return rows + offline

@@ -104,8 +104,12 @@ class ControllerCore:
         t0, t1, t2 = out.tau.tolist()
         if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
             # e.g. a model evaluated at a singular pose: never command NaN
-            raise BadSample(f'law {self.controller_type} produced a non-finite torque at q = {q.tolist()}')
+            raise self.non_finite_torque(q)
         return out
+
+    def non_finite_torque(self, q) -> BadSample:
+        """The error of a tick whose torque came out NaN or inf at the measured q."""
+        return BadSample(f'law {self.controller_type} produced a non-finite torque at q = {list(map(float, q))}')
 
 
 def zero_output() -> LawOutput:

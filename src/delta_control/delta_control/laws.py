@@ -129,9 +129,22 @@ class ComputedTorqueLaw:
         Runs the compiled tick (delta_control.kernel) for the lumped model with an Oustaloup
         memory, else :meth:`step_reference`; the two agree to 1e-11 (test_kernel.py).
         """
-        if self._kernel_args is not None and isinstance(memory.op, Oustaloup):
+        if self.runs_compiled(memory):
             return self._step_compiled(memory, q, qd, q_d, qd_d, qdd_d)
         return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d)
+
+    def runs_compiled(self, memory: TrackingMemory) -> bool:
+        """True when :meth:`step` runs the fused compiled tick: the lumped model, an Oustaloup memory."""
+        return self._kernel_args is not None and isinstance(memory.op, Oustaloup)
+
+    def tick_arguments(self, memory: TrackingMemory) -> tuple:
+        """kernel.tick's arguments around the sample, for a caller that fuses the tick into its own
+        compiled loop (delta_sim.offline_kernel): (model and law constants, memory arrays). Only
+        when :meth:`runs_compiled`; GainError if the memory does not suit the law."""
+        if not self.runs_compiled(memory):
+            raise ValueError(f'law {self.name} does not run compiled with this model and memory')
+        self._check_memory(memory)
+        return self._kernel_args, memory.op.modal_state()
 
     def step_reference(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
         """The tick with any model and memory: the law's source (tick_core.law_output) run as Python

@@ -98,5 +98,11 @@ class MujocoDeltaPlant(ClosedChainPlant):
         w, x, y, z = d.qpos[qa + 3:qa + 7]
         return d.qpos[qa:qa + 3].copy(), d.qvel[va:va + 3].copy(), np.array([x, y, z, w])
 
+    def platform_motion(self) -> tuple[list, list]:
+        """Platform position (m) and linear velocity (m/s) as 3 floats each (the offline loop's read)."""
+        d = self.data
+        qa, va = self._platform_free
+        return d.qpos[qa:qa + 3].tolist(), d.qvel[va:va + 3].tolist()
+
     def close(self) -> None:
         self.data = None

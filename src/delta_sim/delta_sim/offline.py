@@ -8,6 +8,7 @@ No ROS import.
 from __future__ import annotations
 
 import dataclasses
+import time
 
 import numpy as np
 
@@ -15,6 +16,7 @@ from delta_control.core import ControllerCore
 from delta_control.metrics import Metrics, tracking_metrics
 from delta_description import DeltaRobot, load_robot
 from delta_description.trajectories import Reference, resolve_name, sample_grid
+from delta_sim import offline_kernel
 from delta_sim.plant import ClosedChainPlant, make_plant
 from delta_sim.scenarios import Sensor, scenario as make_scenario
 
@@ -32,16 +34,24 @@ class OfflineResult:
     saturated: np.ndarray    # bool
     reference: Reference
     metrics: Metrics
+    loop_seconds: float = 0.0  # wall clock of the period loop alone (no set-up, no metrics): make bench
 
 
 def run_offline(controller_type: str = 'fosmc', trajectory: str = 'spiral1', scenario: str = 'nominal',
                 duration: float = 10.0, period: float = 1e-3, seed: int = 0, gains: dict | None = None,
                 robot: DeltaRobot | None = None, model=None, plant: ClosedChainPlant | None = None,
-                engine: str = 'pybullet', substeps: int = 1, integrator: str = 'Euler') -> OfflineResult:
+                engine: str = 'pybullet', substeps: int = 1, integrator: str = 'Euler',
+                fused: bool = True) -> OfflineResult:
     """Run one experiment without ROS and return the signals and the Eq. 32-35 metrics.
 
     ``engine`` (delta_sim.plant.ENGINES), ``substeps`` (physics steps per control period) and
-    ``integrator`` (MuJoCo's) choose the plant, unless a ``plant`` is given."""
+    ``integrator`` (MuJoCo's) choose the plant, unless a ``plant`` is given.
+
+    The loop runs fused (:mod:`delta_sim.offline_kernel`: measurement, controller tick and record
+    in one compiled call per period) whenever the controller's law runs compiled (the lumped
+    model and an Oustaloup memory) and the sensor adds only position noise; else, or with
+    ``fused=False``, each object's own method per period: the definition the fused loop is tested
+    against (bitwise equal). Both raise the same errors."""
     robot = robot or load_robot()
     ref = sample_grid(robot, resolve_name(trajectory), duration, period)
     plant_cfg, sensor_cfg = make_scenario(scenario, period, seed)
@@ -52,22 +62,64 @@ def run_offline(controller_type: str = 'fosmc', trajectory: str = 'spiral1', sce
     sensor = Sensor(sensor_cfg, period)
     core = ControllerCore(robot, period, controller_type, gains=gains, model=model)
     n = len(ref) - 1                      # states 0..N-1 are answered; the last grid point ends the run
-    rec = {k: np.zeros((n, 3)) for k in ('q', 'qd', 'qm', 'p', 'pd', 'tau', 's')}
-    sat = np.zeros((n, 3), dtype=bool)
+    record = np.zeros((offline_kernel.ROWS, n, 3))
     try:
         plant.reset(ref.q[0])
-        for k in range(n):
-            q, qd = plant.q, plant.qd
-            p, pd, _ = plant.platform_state()
-            qm, qdm = sensor.measure(q, qd)
-            out = core.compute(qm, qdm, ref.q[k], ref.qd[k], ref.qdd[k])
-            rec['q'][k], rec['qd'][k], rec['qm'][k], rec['p'][k], rec['pd'][k] = q, qd, qm, p, pd
-            rec['tau'][k], rec['s'][k], sat[k] = out.tau, out.s, out.saturated
-            plant.step(out.tau)
+        started = time.perf_counter()
+        if fused and core.law.runs_compiled(core.memory) and not sensor_cfg.velocity_from_position:
+            _fused_loop(plant, sensor, core, ref, record)
+        else:
+            _object_loop(plant, sensor, core, ref, record)
+        loop_seconds = time.perf_counter() - started
     finally:
         if own_plant:
             plant.close()
-    metrics = tracking_metrics(rec['q'], rec['qd'], ref.q[:n], ref.qd[:n], rec['p'], rec['pd'],
-                               ref.p[:n], ref.pd[:n], rec['tau'])
-    return OfflineResult(ref.t[:n], rec['q'], rec['qd'], rec['qm'], rec['p'], rec['pd'], rec['tau'],
-                         rec['s'], sat, ref, metrics)
+    R = offline_kernel
+    q, qd, qm, p, pd, tau, s = (record[row] for row in (R.Q, R.QD, R.Q_MEASURED, R.P, R.PD, R.TAU_ROW, R.S_ROW))
+    metrics = tracking_metrics(q, qd, ref.q[:n], ref.qd[:n], p, pd, ref.p[:n], ref.pd[:n], tau)
+    return OfflineResult(ref.t[:n], q, qd, qm, p, pd, tau, s, record[R.SATURATED_ROW] > 0.5, ref, metrics,
+                         loop_seconds)
+
+
+def _object_loop(plant: ClosedChainPlant, sensor: Sensor, core: ControllerCore, ref: Reference,
+                 record: np.ndarray) -> None:
+    """One period at a time through the plant's, the sensor's and the controller's own methods."""
+    R = offline_kernel
+    for k in range(record.shape[1]):
+        q, qd = plant.q, plant.qd
+        p, pd, _ = plant.platform_state()
+        qm, qdm = sensor.measure(q, qd)
+        out = core.compute(qm, qdm, ref.q[k], ref.qd[k], ref.qdd[k])
+        record[R.Q, k], record[R.QD, k], record[R.Q_MEASURED, k], record[R.P, k], record[R.PD, k] = q, qd, qm, p, pd
+        record[R.TAU_ROW, k], record[R.S_ROW, k], record[R.SATURATED_ROW, k] = out.tau, out.s, out.saturated
+        plant.step(out.tau)
+
+
+def _fused_loop(plant: ClosedChainPlant, sensor: Sensor, core: ControllerCore, ref: Reference,
+                record: np.ndarray) -> None:
+    """The same periods with the measurement, the tick and the record in one compiled call each."""
+    n = record.shape[1]
+    noise = sensor.noise_draws(n)
+    kernel_args, memory_arrays = core.law.tick_arguments(core.memory)
+    qm, qdm, out = np.empty(3), np.empty(3), np.empty((offline_kernel.OUT_ROWS, 3))
+    constants = (noise, ref.q, ref.qd, ref.qdd, record, *kernel_args, *memory_arrays, qm, qdm, out)
+    control_period, advance, platform_motion = offline_kernel.control_period, plant.advance, plant.platform_motion
+    q, qd = plant.q.tolist(), plant.qd.tolist()
+    for k in range(n):
+        p, pd = platform_motion()
+        status, t0, t1, t2 = control_period(k, q[0], q[1], q[2], qd[0], qd[1], qd[2], p[0], p[1], p[2],
+                                            pd[0], pd[1], pd[2], *constants)
+        if status:
+            _raise_as_object_loop(status, core, qm, qdm, ref, k)
+        q, qd = advance(t0, t1, t2)
+    memory = core.memory
+    memory.frac, memory.dfrac = out[offline_kernel.MEM_FRAC].copy(), out[offline_kernel.MEM_DFRAC].copy()
+    memory.ticks += n
+
+
+def _raise_as_object_loop(status: int, core: ControllerCore, qm, qdm, ref: Reference, k: int):
+    """Raise what core.compute raises for period k's sample (the fused tick found it bad)."""
+    if status == offline_kernel.NON_FINITE_TORQUE:
+        raise core.non_finite_torque(qm)        # the memory has moved: no second tick
+    core.compute(qm.copy(), qdm.copy(), ref.q[k], ref.qd[k], ref.qdd[k])   # input or pose: raises, memory untouched
+    raise AssertionError(f'the fused tick refused period {k} (status {status}) and the controller core did not')

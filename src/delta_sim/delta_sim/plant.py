@@ -152,7 +152,8 @@ class ClosedChainPlant:
 
     ``q``, ``qd`` (rad, rad/s) are the true actuated joint states after the last step; ``t`` the
     sim time (s). Create, :meth:`reset`, then step. An engine implements ``_build``,
-    ``_set_state``, ``_substep``, :meth:`loop_closure_error`, :meth:`platform_state`, :meth:`close`.
+    ``_set_state``, ``_substep``, :meth:`loop_closure_error`, :meth:`platform_state`,
+    :meth:`platform_motion`, :meth:`close`.
     """
 
     engine = ''
@@ -163,12 +164,30 @@ class ClosedChainPlant:
         self.period = self.config.period
         self._build()
         self.t = 0.0
-        self.q = np.zeros(3)
-        self.qd = np.zeros(3)
-        self.applied = np.zeros(3)        # motor torque after saturation, N m
-        self.disturbance = np.zeros(3)    # injected this step, N m
         self.steps = 0
         self.reset()
+
+    # the state after the last step, kept as plain floats (the step is the offline loop's hot path)
+    # and handed out as fresh arrays
+    @property
+    def q(self) -> np.ndarray:
+        """True actuated joint angles after the last step, rad (3,)."""
+        return np.array(self._q_list)
+
+    @property
+    def qd(self) -> np.ndarray:
+        """True actuated joint rates after the last step, rad/s (3,)."""
+        return np.array(self._qd_list)
+
+    @property
+    def applied(self) -> np.ndarray:
+        """Motor torque of the last step after saturation, N m (3,)."""
+        return np.array(self._applied)
+
+    @property
+    def disturbance(self) -> np.ndarray:
+        """Torque injected at the joints in the last step, N m (3,)."""
+        return np.array(self._disturbance)
 
     def reset(self, q=None, qd=None) -> None:
         """Put the whole mechanism in a closed-loop-consistent state (default: home, at rest)."""
@@ -177,10 +196,8 @@ class ClosedChainPlant:
         qd = np.zeros(3) if qd is None else np.asarray(qd, dtype=float)
         self._set_state(q, qd, *closed_chain_state(robot, q, qd))
         self.t, self.steps = 0.0, 0
-        self.q, self.qd = q.copy(), qd.copy()
-        self._qd_list = qd.tolist()
-        self.applied = np.zeros(3)
-        self.disturbance = np.zeros(3)
+        self._q_list, self._qd_list = q.tolist(), qd.tolist()
+        self._applied = self._disturbance = [0.0, 0.0, 0.0]
 
     def step(self, tau) -> tuple[np.ndarray, np.ndarray]:
         """Apply torque tau (N m, (3,)) for one period; return the true (q, qd) after it.
@@ -195,6 +212,12 @@ class ClosedChainPlant:
             raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}') from None
         if not (math.isfinite(t0) and math.isfinite(t1) and math.isfinite(t2)):
             raise ValueError(f'tau must be 3 finite torques (N m), got {tau!r}')
+        q, qd = self.advance(t0, t1, t2)
+        return np.array(q), np.array(qd)
+
+    def advance(self, t0: float, t1: float, t2: float) -> tuple[list, list]:
+        """:meth:`step` for a torque already known to be three finite floats (N m); returns the
+        true (q, qd) after the period as lists. The fused offline loop steps through this."""
         cfg, robot = self.config, self.robot
         # plain floats: this runs 1000 times per simulated second
         if cfg.limit_effort:
@@ -205,26 +228,29 @@ class ClosedChainPlant:
         if dist is not None:
             d0, d1, d2 = (float(v) for v in dist)
             base = [t0 + d0, t1 + d1, t2 + d2]
+            self._disturbance = [d0, d1, d2]
         else:
             base = applied
+            self._disturbance = [0.0, 0.0, 0.0]
         fv, fc = robot.viscous_friction, robot.coulomb_friction
-        use_friction = cfg.friction and (fv or fc)
+        substep, copysign = self._substep, math.copysign
+        b0, b1, b2 = base
         qd = self._qd_list
-        substep = self._substep
         for _ in range(cfg.substeps):
-            total = base
-            if use_friction:
-                total = [b - fv * w - (math.copysign(fc, w) if w else 0.0) for b, w in zip(base, qd)]
-            q, qd = substep(total)
-        self._qd_list = qd
+            if cfg.friction and (fv or fc):     # viscous + Coulomb at this substep's rates
+                w0, w1, w2 = qd
+                q, qd = substep([b0 - fv * w0 - (copysign(fc, w0) if w0 else 0.0),
+                                 b1 - fv * w1 - (copysign(fc, w1) if w1 else 0.0),
+                                 b2 - fv * w2 - (copysign(fc, w2) if w2 else 0.0)])
+            else:
+                q, qd = substep(base)
+        self._applied = applied
         self.steps += 1
         self.t = self.steps * cfg.period
-        self.applied = np.array(applied)
-        self.disturbance = np.zeros(3) if dist is None else np.array([d0, d1, d2])
         if not math.isfinite(q[0] + q[1] + q[2] + qd[0] + qd[1] + qd[2]):
             raise PlantDiverged(f't = {self.t:.3f} s: the simulation produced a non-finite joint state')
-        self.q, self.qd = np.array(q), np.array(qd)
-        return self.q.copy(), self.qd.copy()
+        self._q_list, self._qd_list = q, qd
+        return q, qd
 
     def check_loops(self) -> float:
         """The loop-closure error (m); raise PlantDiverged above the threshold."""
@@ -346,6 +372,12 @@ class DeltaPlant(ClosedChainPlant):
         pos, orn = pybullet.getBasePositionAndOrientation(self.platform, physicsClientId=self._client)
         vel, _ = pybullet.getBaseVelocity(self.platform, physicsClientId=self._client)
         return np.array(pos), np.array(vel), np.array(orn)
+
+    def platform_motion(self) -> tuple[tuple, tuple]:
+        """Platform position (m) and linear velocity (m/s) as 3 floats each (the offline loop's read)."""
+        pos, _ = pybullet.getBasePositionAndOrientation(self.platform, physicsClientId=self._client)
+        vel, _ = pybullet.getBaseVelocity(self.platform, physicsClientId=self._client)
+        return pos, vel
 
     def close(self) -> None:
         if self._client is not None and pybullet.isConnected(self._client):

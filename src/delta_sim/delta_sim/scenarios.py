@@ -57,6 +57,14 @@ class Sensor:
         self._prev_q = None
         self._vel = np.zeros(3)
 
+    def noise_draws(self, n: int) -> np.ndarray:
+        """The position noise of the next n measurements (n, 3) rad, drawn now from this sensor's
+        stream: the same numbers n calls of :meth:`measure` would add (the fused offline loop)."""
+        cfg = self.config
+        if cfg.noise_amplitude > 0:
+            return self._rng.uniform(-cfg.noise_amplitude, cfg.noise_amplitude, size=(n, 3))
+        return np.zeros((n, 3))
+
     def measure(self, q, qd) -> tuple[np.ndarray, np.ndarray]:
         cfg = self.config
         q = np.asarray(q, dtype=float)
