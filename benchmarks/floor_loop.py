@@ -6,7 +6,8 @@ stack's QoS and middleware profile), answered by ``echo`` in a second process wi
 std_msgs/Float64MultiArray that names the state it answers (data[0] = the tick). No physics,
 no control: what the middleware and the Python executor cost. The ticker counts the ticks at
 which the previous state is still unanswered (deadline misses, as the plant counts them) and
-the state-to-answer latency, and writes them as JSON (the plant's ``stats_file`` keys).
+the state-to-answer latency of every answered state, late ones included, and writes them as JSON
+(the plant's ``stats_file`` keys): both measured as the plant measures them.
 
     floor_loop.py echo
     floor_loop.py ticker PERIOD_S DURATION_S STATS_JSON
@@ -48,7 +49,7 @@ class Ticker(Node):
         self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self.on_answer, stack_qos(latched=False))
         self.msg = JointState(name=['j1', 'j2', 'j3'], position=[0.0] * 3, velocity=[0.0] * 3, effort=[0.0] * 3)
         self.tick = 0
-        self.sent_at = None
+        self.sent_at = {}               # tick -> publication time, until answered (as the plant keeps them)
         self.answered = True
         self.misses = 0
         self.latencies = []
@@ -66,13 +67,21 @@ class Ticker(Node):
         self.tick += 1
         self.msg.header.stamp.sec, self.msg.header.stamp.nanosec = divmod(self.tick, 1_000_000_000)
         self.answered = False
-        self.sent_at = time.perf_counter()
+        self.sent_at[self.tick] = time.perf_counter()
+        if len(self.sent_at) > 1000:                # never answered: forget the oldest
+            for tick in sorted(self.sent_at)[:500]:
+                del self.sent_at[tick]
         self.pub.publish(self.msg)
 
     def on_answer(self, msg):
-        if int(msg.data[0]) == self.tick and not self.answered:
-            self.answered = True
-            self.latencies.append(time.perf_counter() - self.sent_at)
+        # every answer counts, also one that comes after the next tick went out: the plant's
+        # latency is measured so (a late answer is a miss and a long latency, not a lost sample)
+        tick = int(msg.data[0])
+        sent = self.sent_at.pop(tick, None)
+        if sent is not None:
+            self.latencies.append(time.perf_counter() - sent)
+            if tick == self.tick:
+                self.answered = True
 
 
 def main(argv):

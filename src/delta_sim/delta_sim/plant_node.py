@@ -184,8 +184,6 @@ class PlantNode(Node):
     def _advance(self, tau) -> None:
         try:
             self.plant.step(tau)
-            if self.plant.steps % LOOP_CHECK_EVERY == 0:
-                self.loop_error = self.plant.check_loops()
         except PlantDiverged as exc:
             self._fail(str(exc))
             return
@@ -207,7 +205,14 @@ class PlantNode(Node):
             self._last_stamp = t_ns
         if plant.steps % self.clock_every == 0:
             self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
-        # the ground truth is gathered while the controller computes its answer
+        # the loop check and the ground truth run while the controller computes its answer: off the
+        # critical path (a check costs as much as a physics step)
+        if plant.steps and plant.steps % LOOP_CHECK_EVERY == 0:
+            try:
+                self.loop_error = plant.check_loops()
+            except PlantDiverged as exc:
+                self._fail(str(exc))
+                return
         p, pd, _ = plant.platform_state()
         self._truth.add(t_ns, plant.q, plant.qd, p, pd, plant.disturbance, plant.applied, self.loop_error)
         if self._truth.full:
