@@ -34,6 +34,7 @@ from __future__ import annotations
 import delta_node_common  # noqa: F401 - first: an incomplete install then ends in one clear line
 
 import array
+import math
 import sys
 import time
 
@@ -50,6 +51,7 @@ from delta_node_common.parameters import Param, declare
 from delta_description import load_robot
 from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
 from delta_node_common.qos import stack_qos
+from delta_node_common.throttle import ThrottledLogger
 from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 
@@ -115,6 +117,7 @@ def load_gains_file(path: str) -> dict:
 class ControllerNode(Node):
     def __init__(self):
         super().__init__(CONTROLLER_NODE)
+        self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
         config = declare(self, CONFIG_PARAMETERS)
         self.mode = mode = config['mode']
         self.period = float(config['period'])
@@ -228,18 +231,17 @@ class ControllerNode(Node):
             bad = self.policy.add_reference(decode(msg, REFERENCE_LAYOUT))
         except ChunkError as exc:
             self.dropped_reference += 1
-            self.get_logger().warn(f'dropped reference chunk (#{self.dropped_reference} dropped): {exc}',
-                                   throttle_duration_sec=1.0)
+            self._say.warn('dropped reference', f'dropped reference chunk (#{self.dropped_reference} dropped): {exc}')
             return
         if bad:
             self.dropped_reference += bad
-            self.get_logger().warn(f'dropped {bad} non-finite reference sample(s) ({self.dropped_reference} dropped '
-                                   'so far)', throttle_duration_sec=1.0)
+            self._say.warn('bad reference', f'dropped {bad} non-finite reference sample(s) '
+                                            f'({self.dropped_reference} dropped so far)')
         self._serve()
 
     def _drop_state(self, why: str) -> None:
         self.dropped_state += 1
-        self.get_logger().warn(f'dropped state #{self.dropped_state}: {why}', throttle_duration_sec=1.0)
+        self._say.warn('dropped state', f'dropped state #{self.dropped_state}: {why}')
 
     # -- the tick -------------------------------------------------------------------------
     def _serve(self) -> None:
@@ -248,11 +250,10 @@ class ControllerNode(Node):
             if self.policy.waiting_for_first_reference:
                 # realtime, before the first reference: no command at all, so that the plant keeps
                 # its brakes on (it starts with the first command) instead of falling under zero torque
-                self.get_logger().info('waiting for the first reference: no command yet', once=True)
+                self._say.info('first reference', 'waiting for the first reference: no command yet', math.inf)
             return
         if answer.stale:
-            self.get_logger().warn(f'no current reference for t = {answer.t_ns * 1e-9:.3f} s: zero effort',
-                                   throttle_duration_sec=1.0)
+            self._say.warn('stale reference', f'no current reference for t = {answer.t_ns * 1e-9:.3f} s: zero effort')
             self._publish(answer.t_ns, zero_output(), None)
             return
         ref = answer.reference
@@ -286,7 +287,7 @@ class ControllerNode(Node):
         if time.monotonic() - self.last_state_wall > self.state_timeout_periods * self.period:
             if not self.zeroed_for_stale_state:       # once per outage: the plant's watchdog does the rest
                 self.zeroed_for_stale_state = True
-                self.get_logger().warn('joint states stopped: zero effort', throttle_duration_sec=1.0)
+                self._say.warn('states stopped', 'joint states stopped: zero effort')
                 cmd = Float64MultiArray()
                 cmd.data = [0.0, 0.0, 0.0]
                 self.pub_cmd.publish(cmd)

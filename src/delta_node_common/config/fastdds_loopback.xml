@@ -8,6 +8,13 @@
 
   Transports: shared memory first (the samples between processes on this host),
   and UDPv4 restricted to 127.0.0.1 (discovery and anything SHM cannot carry).
+  The user-data locators are not listed: Fast DDS derives them from these two
+  transports (a shared-memory port, and UDP on the allowed 127.0.0.1 only). A
+  list holding only UDP 127.0.0.1, as this profile had until session 6, makes
+  every sample go over UDP loopback with shared memory unused: measured with
+  realtime bringup runs of 15 s (docs/performance.md), two pairs alternated,
+  6.7 % of the periods missed and p99 1.57 ms over UDP against 3.6-4.7 % and
+  1.30-1.34 ms over shared memory.
   Discovery is unicast over loopback: no multicast; each participant announces
   itself to the well-known ports of the first 32 participant ids of the domain on
   127.0.0.1 (a ROS 2 process on this host with the usual settings still sees the
@@ -40,9 +47,6 @@
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </initialPeersList>
       </builtin>
-      <defaultUnicastLocatorList>
-        <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
-      </defaultUnicastLocatorList>
       <userTransports>
         <transport_id>delta_shm</transport_id>
         <transport_id>delta_loopback_udp</transport_id>

@@ -9,8 +9,8 @@ This loop keeps one ``WaitSet`` (the C++ object rclpy's executor and
 ``rclpy.wait_for_message`` use), refills it with the node's subscriptions,
 timers, services and clients each turn (a few pybind calls), and:
 
-- runs ready subscriptions and timers itself, with the same callbacks the
-  executor would call;
+- runs ready subscriptions, then ready timers, itself, with the same callbacks
+  the executor would call;
 - hands anything else that is ready (a parameter service request, a client
   response) to a SingleThreadedExecutor for one ``spin_once``;
 - lets that executor look at everything once every ``housekeeping_s`` anyway,
@@ -132,12 +132,8 @@ class FastSpinner:
         wait_set.wait(int(min(timeout_sec, self.housekeeping_s) * 1e9))
         if not context.ok():
             raise ExternalShutdownException()
-        if timers:
-            ready = wait_set.get_ready_entities('timer')
-            for ptr, handle, callback in self._timers:
-                if ptr in ready and handle.is_timer_ready():
-                    handle.call_timer()
-                    callback()
+        # messages before timers: a timer that comes due together with a message sees it (the
+        # realtime plant's tick applies a command that arrived just before it, not the one before)
         ready = wait_set.get_ready_entities('subscription')
         for ptr, handle, msg_type, raw, callback, with_info in self._subs:
             if ptr in ready:
@@ -149,6 +145,12 @@ class FastSpinner:
                         callback(*taken)
                     else:
                         callback(taken[0])
+        if timers:
+            ready = wait_set.get_ready_entities('timer')
+            for ptr, handle, callback in self._timers:
+                if ptr in ready and handle.is_timer_ready():
+                    handle.call_timer()
+                    callback()
         other_ready = (wait_set.get_ready_entities('service') if services else ()) or \
             (wait_set.get_ready_entities('client') if clients else ())
         now = time.monotonic()

@@ -27,11 +27,14 @@ warning); the last valid command (or zero) applies. A diverging simulation
 stops the node with an error and exit status 3.
 
 Realtime statistics (``stats_file``): ticks, deadline misses (the previous
-state still unanswered at a tick) and the state-to-answer latency. Commands
+state still unanswered at a tick) and the state-to-answer latency: from the
+state's publication to this node taking the command that answers it. Commands
 carry no stamp, so with ``stats_file`` set the plant also follows
 ``/delta/controller_state`` (raw), which delta_controller publishes right
-after each command and which names the state it answered: exact matching;
-the latency includes building and sending that message (conservative).
+after each command and which names the state it answered: the answer to
+state k is the last command taken before that ControllerState (the two are
+sent in this order, and this node takes commands before the controller's
+states of the same turn).
 """
 from __future__ import annotations
 
@@ -57,6 +60,7 @@ from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
 from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, ENGINES, GROUND_TRUTH, INTEGRATORS,
                                      JOINT_STATES, PLANT_NODE, SCENARIOS)
 from delta_node_common.qos import header_stamp_ns, stack_qos
+from delta_node_common.throttle import ThrottledLogger
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
@@ -99,6 +103,7 @@ PARAMETERS = (
 class PlantNode(Node):
     def __init__(self):
         super().__init__(PLANT_NODE)
+        self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
         values = declare(self, PARAMETERS)
         self.mode = mode = values['mode']
         self.period = float(values['period'])
@@ -130,6 +135,7 @@ class PlantNode(Node):
         # ControllerState, which delta_controller publishes right after the command and which
         # names the state it answered: exact matching, slightly conservative latency
         self._unanswered: dict[int, float] = {}
+        self._command_taken = -math.inf     # monotonic time the last command (valid or not) was taken
         self._last_stamp = None
         self._measure = self.mode == 'realtime' and bool(self.get_parameter('stats_file').value)
 
@@ -162,13 +168,14 @@ class PlantNode(Node):
         # math.isfinite per entry: an order of magnitude cheaper than numpy for three values
         if len(data) != 3 or not all(map(math.isfinite, data)):
             self.dropped += 1
-            self.get_logger().warn(
-                f'dropped command #{self.dropped}: expected 3 finite torques, got {len(data)} value(s) '
-                f'{list(data)[:6]}', throttle_duration_sec=1.0)
+            self._say.warn('dropped command', f'dropped command #{self.dropped}: expected 3 finite torques, '
+                                              f'got {len(data)} value(s) {list(data)[:6]}')
             return None
         return np.array(data, dtype=float)
 
     def _on_command(self, msg: Float64MultiArray) -> None:
+        if self._measure:
+            self._command_taken = time.monotonic()
         data = self._valid(msg)
         if data is not None:
             self.command = data
@@ -240,8 +247,8 @@ class PlantNode(Node):
             return
         timeout = self.get_parameter('resend_timeout').value
         if self.waiting_since is not None and time.monotonic() - self.waiting_since > timeout:
-            self.get_logger().warn(f'state at t = {self.plant.t:.3f} s unanswered for {timeout} s: '
-                                   'publishing it again', throttle_duration_sec=5.0)
+            self._say.warn('resend', f'state at t = {self.plant.t:.3f} s unanswered for {timeout} s: '
+                                     'publishing it again', every_s=5.0)
             self.pub_clock.publish(Clock(clock=self._last_state.header.stamp))
             self.pub_state.publish(self._last_state)
             self.waiting_since = time.monotonic()
@@ -264,13 +271,16 @@ class PlantNode(Node):
         fresh = self.ticks_since_command < limit
         self.ticks_since_command += 1
         if not fresh:
-            self.get_logger().warn(f'no valid command for {limit} periods: zero torque', throttle_duration_sec=1.0)
+            self._say.warn('watchdog', f'no valid command for {limit} periods: zero torque')
         self._advance(self.command if fresh else np.zeros(3))
 
     def _on_answer_seen(self, data: bytes) -> None:
         published = self._unanswered.pop(header_stamp_ns(data), None)
         if published is not None:
-            self.stats.record(time.monotonic() - published, self.plant.t)
+            # the command taken last answers this state; one taken before the state went out cannot
+            # (a lost command): then the ControllerState's own arrival, later, is what we know
+            taken = self._command_taken if self._command_taken >= published else time.monotonic()
+            self.stats.record(taken - published, self.plant.t)
 
     def realtime_stats(self) -> dict:
         return {**self.stats.summary(), 'commands': self.received, 'dropped_commands': self.dropped}

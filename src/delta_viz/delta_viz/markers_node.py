@@ -30,6 +30,7 @@ from delta_msgs.msg import PlantGroundTruthChunk, TrackingReferenceChunk
 from delta_node_common.main import run_node
 from delta_node_common.parameters import Param, declare
 from delta_node_common.qos import stack_qos
+from delta_node_common.throttle import ThrottledLogger
 
 # the markers node's parameters, written once (delta_node_common.parameters)
 PARAMETERS = (
@@ -47,6 +48,7 @@ def _point(xyz) -> Point:
 class MarkersNode(Node):
     def __init__(self):
         super().__init__(MARKERS_NODE)
+        self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
         values = declare(self, PARAMETERS)
         self.robot = load_robot(values['robot_file'] or None)
         self.every_ns = int(round(1e9 / values['rate']))
@@ -69,7 +71,7 @@ class MarkersNode(Node):
             return decode(msg, layout)
         except ChunkError as exc:
             self.dropped += 1
-            self.get_logger().warn(f'dropped chunk #{self.dropped}: {exc}', throttle_duration_sec=1.0)
+            self._say.warn('dropped chunk', f'dropped chunk #{self.dropped}: {exc}')
             return None
 
     def _on_reference(self, msg) -> None:

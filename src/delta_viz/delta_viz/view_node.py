@@ -31,6 +31,7 @@ from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingRefer
 from delta_node_common.main import run_node
 from delta_node_common.parameters import Param, ParameterError, declare
 from delta_node_common.qos import stack_qos
+from delta_node_common.throttle import ThrottledLogger
 
 from .live_view import DEFAULT_PORT, LOOPBACK, LiveView, PortInUse
 
@@ -50,6 +51,7 @@ PARAMETERS = (
 class ViewNode(Node):
     def __init__(self):
         super().__init__(VIEW_NODE)
+        self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
         values = declare(self, PARAMETERS)
         robot = load_robot(values['robot_file'] or None)
         try:
@@ -75,7 +77,7 @@ class ViewNode(Node):
         try:
             return decode(msg, layout)
         except ChunkError as exc:
-            self.get_logger().warn(f'dropped chunk: {exc}', throttle_duration_sec=1.0)
+            self._say.warn('dropped chunk', f'dropped chunk: {exc}')
             return None
 
     def _on_truth(self, msg) -> None:
