@@ -7,14 +7,24 @@ import pytest
 from delta_bringup.processes import ProcessGroup, cpu_plan
 
 
-def test_the_loop_gets_the_last_cpu_and_the_rest_the_others():
+def test_each_placement_puts_the_loop_where_it_says():
     plan = cpu_plan('loop', allowed={0, 1, 2, 3})
-    assert plan.loop == {3} and plan.others == {0, 1, 2}
+    assert plan.plant == plan.controller == plan.loop == {3} and plan.others == {0, 1, 2}
     assert cpu_plan('loop', allowed={5, 2}).loop == {5}
-    assert cpu_plan('loop', allowed={0}).loop is None          # one CPU: nothing to separate
-    assert cpu_plan('none', allowed={0, 1}).loop is None
-    with pytest.raises(ValueError, match="'loop' or 'none'"):
+    split = cpu_plan('split', allowed={0, 1, 2, 3})
+    assert split.plant == {3} and split.controller == {0} and split.others is None and split.loop == {0, 3}
+    assert cpu_plan('split', allowed={4}) == cpu_plan('loop', allowed={4})       # one CPU: nothing to separate
+    assert cpu_plan('loop', allowed={0}).loop is None
+    assert cpu_plan('none', allowed={0, 1}).loop is None and cpu_plan('none', allowed={0, 1}).plant is None
+    with pytest.raises(ValueError, match="'loop', 'split', 'none'"):
         cpu_plan('fast')
+
+
+def test_bringup_defaults_to_the_measured_placement_of_each_mode():
+    from delta_bringup.bringup import default_cpus, parse_args
+    assert default_cpus(parse_args([])) == 'loop'
+    assert default_cpus(parse_args(['--realtime'])) == 'split'
+    assert default_cpus(parse_args(['--realtime', '--cpus', 'none'])) == 'none'
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='needs two CPUs')

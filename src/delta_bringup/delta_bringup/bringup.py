@@ -32,10 +32,9 @@ from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
 from delta_viz.live_view import DEFAULT_PORT, LOOPBACK
 
-from .processes import ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
+from .processes import CPU_PLACEMENTS, ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
 from delta_node_common.middleware import MIDDLEWARE_VARIABLES
 
-LOOP_NODES = (PLANT_NODE, CONTROLLER_NODE)      # the processes of the control loop (cpu_plan)
 
 TRAJECTORY_CHOICES = ('1', '2', '3')
 OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
@@ -75,10 +74,11 @@ def parse_args(argv=None) -> argparse.Namespace:
                     help='address of the live view (default: this host only; 0.0.0.0 for every interface)')
     ap.add_argument('--keep-logs', action='store_true', help='keep the temporary log folder after a successful run')
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
-    ap.add_argument('--cpus', default=None, choices=('loop', 'none'),
+    ap.add_argument('--cpus', default=None, choices=CPU_PLACEMENTS,
                     help='loop: plant and controller share one CPU, the other processes use the rest; '
-                         'none: no pinning. Default: loop in lockstep (1.7x faster), none in realtime (fewer '
-                         'missed periods); measured by make bench, see docs/performance.md')
+                         'split: plant and controller on CPUs of their own, the rest unpinned; none: no '
+                         'pinning. Default: loop in lockstep, split in realtime (the faster of each, '
+                         'measured by make bench; docs/performance.md)')
     ap.add_argument('--no-cpu-latency-qos', action='store_true',
                     help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/performance.md)')
     ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
@@ -231,8 +231,8 @@ LINGER_ANNOUNCEMENT = 'the live view stays up'   # --view: the run is over, the 
 
 
 def default_cpus(args) -> str:
-    """The CPU placement: --cpus, or the measured best of the mode (loop in lockstep, none in realtime)."""
-    return args.cpus or ('none' if args.realtime else 'loop')
+    """The CPU placement: --cpus, or the measured best of the mode (loop in lockstep, split in realtime)."""
+    return args.cpus or ('split' if args.realtime else 'loop')
 
 
 def announced_domain(stderr) -> int | None:
@@ -386,6 +386,7 @@ def run(args) -> int:
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
 
     plan = cpu_plan(default_cpus(args))
+    node_cpus = {PLANT_NODE: plan.plant, CONTROLLER_NODE: plan.controller}
     own_cpus = os.sched_getaffinity(0)
     if plan.others:
         os.sched_setaffinity(0, plan.others)       # bringup itself (and its middleware threads) too
@@ -406,7 +407,7 @@ def run(args) -> int:
             collector = Collector(node, args.period, args.duration)
             cmds = node_commands(args, args.period)
             for name, argv in cmds.items():
-                group.start(name, argv, cpus=plan.loop if name in LOOP_NODES else plan.others)
+                group.start(name, argv, cpus=node_cpus.get(name, plan.others))
             print(f'bringup: {", ".join(cmds)} {DOMAIN_ANNOUNCEMENT}{domain} '
                   f'({"network" if args.network else "localhost only"}), logs in {args.log_dir}', file=sys.stderr)
 

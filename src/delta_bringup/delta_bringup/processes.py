@@ -87,30 +87,49 @@ def ros_environment(domain_id: int, localhost_only: bool = True) -> dict[str, st
     return env
 
 
+CPU_PLACEMENTS = ('loop', 'split', 'none')      # bringup.py --cpus; docs/performance.md has the measurements
+
+
 @dataclasses.dataclass(frozen=True)
 class CpuPlan:
-    """Where the stack's processes run: the control loop's processes (plant, controller) on
-    ``loop``, everything else (trajectory, recorder, bringup) on ``others``. None: no pinning."""
-    loop: frozenset | None
+    """Where the stack's processes run: the plant, the controller, everything else (trajectory,
+    recorder, bringup itself). None: no pinning."""
+    plant: frozenset | None
+    controller: frozenset | None
     others: frozenset | None
+
+    @property
+    def loop(self) -> frozenset | None:
+        """The CPUs of the control loop's two processes together (None if either is unpinned)."""
+        if self.plant is None or self.controller is None:
+            return None
+        return self.plant | self.controller
 
 
 def cpu_plan(mode: str, allowed=None) -> CpuPlan:
-    """The CPU placement for ``mode`` 'loop' (default of bringup) or 'none'.
+    """The CPU placement ``mode`` (:data:`CPU_PLACEMENTS`) on the ``allowed`` CPUs (default: ours).
 
-    Why: the lockstep loop (and the realtime state -> command path) is a strict
-    alternation plant -> controller -> plant. On two CPUs the scheduler spreads the
-    two across CPUs, so every hop wakes a thread on the other (virtual) CPU and the
-    processes migrate with cold caches; on one CPU a hop is a plain context switch.
-    Measured by ``benchmarks/bench_graph.py`` (make bench). 'loop' puts plant and controller on the
-    last allowed CPU and the rest on the others (with one CPU allowed: no pinning).
+    * 'loop' (lockstep's default): plant and controller on the last CPU, the rest on the others.
+      The lockstep loop is a strict alternation plant -> controller -> plant: on one CPU each hop
+      is a plain context switch; spread over two, every hop wakes a thread on the other (virtual)
+      CPU and the processes migrate with cold caches.
+    * 'split' (realtime's default): the plant on the last CPU, the controller on the first, the
+      rest unpinned. In realtime the plant's work after a state went out (ground truth, loop
+      check) then runs beside the controller's answer instead of before it.
+    * 'none': no pinning.
+
+    Measured by ``make bench`` (benchmarks/bench_graph.py, bench_realtime.py); with one CPU
+    allowed nothing is pinned.
     """
-    if mode not in ('loop', 'none'):
-        raise ValueError(f"cpu placement must be 'loop' or 'none', got {mode!r}")
+    if mode not in CPU_PLACEMENTS:
+        raise ValueError(f'cpu placement must be one of {", ".join(map(repr, CPU_PLACEMENTS))}, got {mode!r}')
     cpus = sorted(os.sched_getaffinity(0) if allowed is None else allowed)
     if mode == 'none' or len(cpus) < 2:
-        return CpuPlan(None, None)
-    return CpuPlan(frozenset(cpus[-1:]), frozenset(cpus[:-1]))
+        return CpuPlan(None, None, None)
+    last, first = frozenset(cpus[-1:]), frozenset(cpus[:1])
+    if mode == 'split':
+        return CpuPlan(last, first, None)
+    return CpuPlan(last, last, frozenset(cpus[:-1]))
 
 
 CPU_DMA_LATENCY = '/dev/cpu_dma_latency'
