@@ -1,12 +1,12 @@
 """delta_sim: one plant period; plant + FOSMC offline on the 10 s spirals (real-time factor), and
 a closed-loop offline period (the loop alone: plant wrapper, sensor, controller tick, record) as a
-ratio to the engine's own step along the same spiral (each ``stepSimulation`` of a second run of
-it, timed; goal <= 1.5x). The same for the MuJoCo plant (bare mj_step; plant period goal <= 25 us;
+ratio to the engine's own step in the same run (each ``stepSimulation`` of it timed; goal <= 1.5x). The same for the MuJoCo plant (bare mj_step; plant period goal <= 25 us;
 offline at 1 ms >= 10x real time)."""
 import contextlib
 import pathlib
 import sys
 import time
+import types
 
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
@@ -56,11 +56,9 @@ def timed_engine_step(module, name):
         total[0] += time.perf_counter() - t0
         total[1] += 1
 
-    class Engine:                      # the engine module with that one function timed
-        def __getattr__(self, key):
-            return timed if key == name else getattr(engine, key)
-
-    setattr(module, attr, Engine())
+    # the engine module with that one function timed; a plain namespace, so that every other
+    # attribute costs the plant what the module's would
+    setattr(module, attr, types.SimpleNamespace(**{**vars(engine), name: timed}))
     try:
         yield total
     finally:
@@ -68,18 +66,19 @@ def timed_engine_step(module, name):
 
 
 def offline_rows(label, traj, plant_module, step_name, engine, prefix=''):
-    """A 10 s FOSMC run end to end (real-time factor) and its period loop beside the engine's own
-    step timed along the same spiral in a second run."""
+    """A 10 s FOSMC run end to end (real-time factor), then a second run whose period loop is timed
+    beside every engine step in it (the same run: the host's speed moves between runs; the
+    timing of the steps, ~0.4 us a call, is counted in the loop: the ratio errs high)."""
     t0 = time.perf_counter()
-    result = run_offline('fosmc', traj, 'nominal', 10.0, engine=engine)
+    run_offline('fosmc', traj, 'nominal', 10.0, engine=engine)
     elapsed = time.perf_counter() - t0
-    periods = len(result.t)
     with timed_engine_step(plant_module, step_name) as engine_step:
-        run_offline('fosmc', traj, 'nominal', 10.0, engine=engine)
+        result = run_offline('fosmc', traj, 'nominal', 10.0, engine=engine)
+    periods = len(result.t)
     step = engine_step[0] / engine_step[1]
     period = result.loop_seconds / periods
     return [dict(name=f'{prefix}plant + FOSMC offline, {label}, 10 s', value=10.0 / elapsed, unit='x real time',
-                 target=f'end to end; the loop {periods / result.loop_seconds / 1000:.1f}x', ok=None),
+                 target='end to end (set-up and metrics included)', ok=None),
             dict(name=f'{prefix}  a closed-loop period / the {step_name} in it', value=period / step, unit='x',
                  target=f'{period * 1e6:.1f} us / {step * 1e6:.1f} us' + (' (<= 1.5x)' if not prefix else ''),
                  ok=(period <= 1.5 * step) if not prefix else None)]
