@@ -12,7 +12,7 @@ def test_each_placement_puts_the_loop_where_it_says():
     assert plan.plant == plan.controller == plan.loop == {3} and plan.others == {0, 1, 2}
     assert cpu_plan('loop', allowed={5, 2}).loop == {5}
     split = cpu_plan('split', allowed={0, 1, 2, 3})
-    assert split.plant == {3} and split.controller == {0} and split.others is None and split.loop == {0, 3}
+    assert split.plant == {3} and split.controller == {0} and split.others == {0, 1, 2} and split.loop == {0, 3}
     assert cpu_plan('split', allowed={4}) == cpu_plan('loop', allowed={4})       # one CPU: nothing to separate
     assert cpu_plan('loop', allowed={0}).loop is None
     assert cpu_plan('none', allowed={0, 1}).loop is None and cpu_plan('none', allowed={0, 1}).plant is None

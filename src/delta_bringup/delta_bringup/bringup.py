@@ -76,8 +76,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--realtime-stats', metavar='FILE', help='realtime: the plant writes deadline/latency stats here')
     ap.add_argument('--cpus', default=None, choices=CPU_PLACEMENTS,
                     help='loop: plant and controller share one CPU, the other processes use the rest; '
-                         'split: plant and controller on CPUs of their own, the rest unpinned; none: no '
-                         'pinning. Default: loop in lockstep, split in realtime (the faster of each, '
+                         'split: the plant on a CPU of its own, the controller and the rest on the others; '
+                         'none: no pinning. Default: loop in lockstep, split in realtime (the faster of each, '
                          'measured by make bench; docs/performance.md)')
     ap.add_argument('--no-cpu-latency-qos', action='store_true',
                     help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/performance.md)')

@@ -113,9 +113,10 @@ def cpu_plan(mode: str, allowed=None) -> CpuPlan:
       The lockstep loop is a strict alternation plant -> controller -> plant: on one CPU each hop
       is a plain context switch; spread over two, every hop wakes a thread on the other (virtual)
       CPU and the processes migrate with cold caches.
-    * 'split' (realtime's default): the plant on the last CPU, the controller on the first, the
-      rest unpinned. In realtime the plant's work after a state went out (ground truth, loop
-      check) then runs beside the controller's answer instead of before it.
+    * 'split' (realtime's default): the plant alone on the last CPU, the controller on the first,
+      the rest on all but the last. In realtime the plant's work after a state went out (ground
+      truth, loop check) then runs beside the controller's answer instead of before it, and no
+      other process takes the plant's CPU (or its caches) between its ticks.
     * 'none': no pinning.
 
     Measured by ``make bench`` (benchmarks/bench_graph.py, bench_realtime.py); with one CPU
@@ -127,9 +128,10 @@ def cpu_plan(mode: str, allowed=None) -> CpuPlan:
     if mode == 'none' or len(cpus) < 2:
         return CpuPlan(None, None, None)
     last, first = frozenset(cpus[-1:]), frozenset(cpus[:1])
+    rest = frozenset(cpus[:-1])
     if mode == 'split':
-        return CpuPlan(last, first, None)
-    return CpuPlan(last, last, frozenset(cpus[:-1]))
+        return CpuPlan(last, first, rest)
+    return CpuPlan(last, last, rest)
 
 
 CPU_DMA_LATENCY = '/dev/cpu_dma_latency'

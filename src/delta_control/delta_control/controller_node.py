@@ -51,6 +51,7 @@ from delta_node_common.parameters import Param, declare
 from delta_description import load_robot
 from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
 from delta_node_common.qos import stack_qos
+from delta_node_common.period_trace import COMMAND_SENT, STATE_TAKEN, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
 from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk
@@ -118,6 +119,7 @@ class ControllerNode(Node):
     def __init__(self):
         super().__init__(CONTROLLER_NODE)
         self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
+        self._trace = PeriodTrace.from_env(CONTROLLER_NODE)   # DELTA_TRACE_DIR: scripts/period_trace.py
         config = declare(self, CONFIG_PARAMETERS)
         self.mode = mode = config['mode']
         self.period = float(config['period'])
@@ -214,6 +216,8 @@ class ControllerNode(Node):
 
     def _on_state(self, msg: JointState) -> None:
         t = stamp_ns(msg.header.stamp)
+        if self._trace:
+            self._trace.mark(STATE_TAKEN, t // self.period_ns)
         try:
             q, qd = self._state_vectors(msg)
         except BadSample as exc:
@@ -268,6 +272,8 @@ class ControllerNode(Node):
         cmd = self._cmd                   # one object refilled each tick (publish copies it)
         cmd.data = array.array('d', out.tau.tobytes())
         self.pub_cmd.publish(cmd)
+        if self._trace:
+            self._trace.mark(COMMAND_SENT, t // self.period_ns)
         st = self._st                     # one object refilled each tick (publish copies it)
         st.header.stamp.sec, st.header.stamp.nanosec = divmod(t, 1_000_000_000)
         st.controller_type = self.core.controller_type

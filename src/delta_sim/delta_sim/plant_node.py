@@ -60,6 +60,7 @@ from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
 from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, ENGINES, GROUND_TRUTH, INTEGRATORS,
                                      JOINT_STATES, PLANT_NODE, SCENARIOS)
 from delta_node_common.qos import header_stamp_ns, stack_qos
+from delta_node_common.period_trace import COMMAND_TAKEN, STATE_SENT, TICK, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
@@ -104,6 +105,7 @@ class PlantNode(Node):
     def __init__(self):
         super().__init__(PLANT_NODE)
         self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
+        self._trace = PeriodTrace.from_env(PLANT_NODE)     # DELTA_TRACE_DIR: scripts/period_trace.py
         values = declare(self, PARAMETERS)
         self.mode = mode = values['mode']
         self.period = float(values['period'])
@@ -174,6 +176,8 @@ class PlantNode(Node):
         return np.array(data, dtype=float)
 
     def _on_command(self, msg: Float64MultiArray) -> None:
+        if self._trace:
+            self._trace.mark(COMMAND_TAKEN, self.plant.steps)
         if self._measure:
             self._command_taken = time.monotonic()
         data = self._valid(msg)
@@ -207,6 +211,8 @@ class PlantNode(Node):
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
         js.position, js.velocity, js.effort = qm.tolist(), qdm.tolist(), plant.applied.tolist()
         self.pub_state.publish(js)        # first: the controller's input is on the critical path
+        if self._trace:
+            self._trace.mark(STATE_SENT, plant.steps)
         if self._measure:
             self._unanswered[t_ns] = time.monotonic()
             self._last_stamp = t_ns
@@ -254,6 +260,8 @@ class PlantNode(Node):
             self.waiting_since = time.monotonic()
 
     def _realtime_tick(self) -> None:
+        if self._trace:
+            self._trace.mark(TICK, self.plant.steps)
         if self.failed:
             return
         if self.command_stamp is None:
