@@ -73,3 +73,43 @@ def test_fast_spinner_refuses_a_node_it_cannot_run(ros_graph):
             FastSpinner(node)
     finally:
         node.destroy_node()
+
+
+def test_a_timer_due_with_a_message_runs_after_it(ros_graph):
+    """The realtime plant's tick must see a command that arrived with it: messages first."""
+    import rclpy
+    from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+    ctx = ros_graph.context
+    served = rclpy.create_node('fast_spin_order', context=ctx)
+    client_exec = SingleThreadedExecutor(context=ctx)
+    client_exec.add_node(ros_graph.node)
+    events = []
+    try:
+        sub = served.create_subscription(Int32, '/fast_spin/order', lambda m: events.append('message'), 10)
+        timer = served.create_timer(1e-4, lambda: events.append('tick'))
+        pub = ros_graph.node.create_publisher(Int32, '/fast_spin/order', 10)
+        with FastSpinner(served, housekeeping_s=10.0) as spinner:
+            _turn(spinner, client_exec, lambda: pub.get_subscription_count() > 0, 'discovery')
+            pub.publish(Int32(data=1))
+            # wait (on the middleware, not on time) until the message is there and the timer due
+            wait_set = _rclpy.WaitSet(1, 0, 1, 0, 0, 0, ctx.handle)
+            deadline = time.monotonic() + 60
+            ready = set()
+            while ready != {'subscription', 'timer'}:
+                assert time.monotonic() < deadline, 'the message never arrived'
+                wait_set.clear_entities()
+                if 'subscription' not in ready:
+                    wait_set.add_subscription(sub.handle)
+                if 'timer' not in ready:
+                    wait_set.add_timer(timer.handle)
+                wait_set.wait(int(0.1e9))
+                if sub.handle.pointer in wait_set.get_ready_entities('subscription'):
+                    ready.add('subscription')
+                if timer.handle.pointer in wait_set.get_ready_entities('timer'):
+                    ready.add('timer')
+            events.clear()
+            spinner.spin_once(0)
+            assert events[:2] == ['message', 'tick']
+    finally:
+        client_exec.remove_node(ros_graph.node)
+        served.destroy_node()
