@@ -156,6 +156,27 @@ def test_latency_statistics_percentiles_misses_and_windows():
     assert LatencyStats().percentile(50) != LatencyStats().percentile(50)        # NaN without answers
 
 
+def test_an_answer_is_timed_to_the_command_that_carries_it():
+    from delta_sim.latency import AnswerMatcher
+    m = AnswerMatcher(keep=10)
+    m.state_sent(1_000_000, now=1.0000)
+    assert m.last_state_unanswered()
+    m.command_taken(now=1.0003)                       # the command, then its ControllerState
+    assert m.answer_seen(1_000_000, now=1.0004) == pytest.approx(300e-6)
+    assert not m.last_state_unanswered()
+    assert m.answer_seen(1_000_000, now=1.0005) is None            # a duplicate ControllerState
+    m.state_sent(2_000_000, now=1.0010)               # no command after it (lost): its ControllerState's time
+    assert m.answer_seen(2_000_000, now=1.0017) == pytest.approx(700e-6)
+    m.state_sent(3_000_000, now=1.0020)               # a late answer: taken after the next state went out
+    m.state_sent(4_000_000, now=1.0030)
+    assert m.last_state_unanswered()
+    m.command_taken(now=1.0031)
+    assert m.answer_seen(3_000_000, now=1.0032) == pytest.approx(1100e-6)
+    for k in range(5, 30):                            # never answered: only the newest are kept
+        m.state_sent(k * 1_000_000, now=2.0)
+    assert m.answer_seen(5_000_000, now=2.1) is None and m.answer_seen(29_000_000, now=2.1) is not None
+
+
 def test_loops_stay_closed_on_a_spiral_and_in_a_stress_swing(plant):
     law = FOSMCLaw(make_model(ROBOT), ROBOT.effort_limit)
     worst = []

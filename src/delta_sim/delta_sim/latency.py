@@ -52,3 +52,42 @@ class LatencyStats:
         return {'p99_by_10s_of_sim_time': windows, 'ticks': self.ticks, 'deadline_misses': self.deadline_misses,
                 'latency_p50_s': self.percentile(50), 'latency_p99_s': self.percentile(99),
                 'latency_max_s': self.max}
+
+
+class AnswerMatcher:
+    """Which answer belongs to which state, for the realtime statistics (no ROS).
+
+    The plant publishes state k (:meth:`state_sent`), takes commands (:meth:`command_taken`; they
+    carry no stamp) and then sees the controller's ControllerState naming the state it answered
+    (:meth:`answer_seen`), which delta_controller sends right after that command. The answer to k
+    is the last command taken before its ControllerState; one taken before state k went out
+    cannot be (a lost command): then the ControllerState's own arrival, later, is what is known.
+    Times in s of one monotonic clock; states never answered are forgotten beyond ``keep``."""
+
+    def __init__(self, keep: int = 1000):
+        self.keep = keep
+        self._sent: dict[int, float] = {}
+        self._last_sent = None
+        self._command_taken = float('-inf')
+
+    def state_sent(self, stamp_ns: int, now: float) -> None:
+        self._sent[stamp_ns] = now
+        self._last_sent = stamp_ns
+        if len(self._sent) > self.keep:       # never answered: forget the oldest half
+            for stamp in sorted(self._sent)[:self.keep // 2]:
+                del self._sent[stamp]
+
+    def last_state_unanswered(self) -> bool:
+        """At a tick: the state sent last has no answer yet (a deadline miss)."""
+        return self._last_sent in self._sent
+
+    def command_taken(self, now: float) -> None:
+        self._command_taken = now
+
+    def answer_seen(self, stamp_ns: int, now: float) -> float | None:
+        """The latency (s) of the state ``stamp_ns`` answered, or None for a state not waited for."""
+        sent = self._sent.pop(stamp_ns, None)
+        if sent is None:
+            return None
+        taken = self._command_taken if self._command_taken >= sent else now
+        return taken - sent

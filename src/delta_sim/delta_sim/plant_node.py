@@ -65,7 +65,7 @@ from delta_node_common.throttle import ThrottledLogger
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
-from .latency import LatencyStats
+from .latency import AnswerMatcher, LatencyStats
 from .plant import PlantDiverged, make_plant
 from .scenarios import Sensor, scenario as make_scenario
 
@@ -132,13 +132,7 @@ class PlantNode(Node):
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
         self.failed = None                  # set when the simulation diverged
         self.stats = LatencyStats()         # realtime statistics (stats_file), delta_sim.latency
-        # realtime statistics (only with stats_file): publication time of each state not answered
-        # yet, by stamp. Commands carry no stamp, so the answer is recognised by the controller's
-        # ControllerState, which delta_controller publishes right after the command and which
-        # names the state it answered: exact matching, slightly conservative latency
-        self._unanswered: dict[int, float] = {}
-        self._command_taken = -math.inf     # monotonic time the last command (valid or not) was taken
-        self._last_stamp = None
+        self._answers = AnswerMatcher()     # which command answers which state (module docstring)
         self._measure = self.mode == 'realtime' and bool(self.get_parameter('stats_file').value)
 
         self._js = JointState()
@@ -179,7 +173,7 @@ class PlantNode(Node):
         if self._trace:
             self._trace.mark(COMMAND_TAKEN, self.plant.steps)
         if self._measure:
-            self._command_taken = time.monotonic()
+            self._answers.command_taken(time.monotonic())
         data = self._valid(msg)
         if data is not None:
             self.command = data
@@ -214,8 +208,7 @@ class PlantNode(Node):
         if self._trace:
             self._trace.mark(STATE_SENT, plant.steps)
         if self._measure:
-            self._unanswered[t_ns] = time.monotonic()
-            self._last_stamp = t_ns
+            self._answers.state_sent(t_ns, time.monotonic())
         if plant.steps % self.clock_every == 0:
             self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
         # the loop check and the ground truth run while the controller computes its answer: off the
@@ -269,10 +262,7 @@ class PlantNode(Node):
             self.pub_state.publish(self._last_state)
             return
         if self._measure:
-            self.stats.tick(previous_unanswered=self._last_stamp in self._unanswered)
-            if len(self._unanswered) > 1000:    # never answered: forget the oldest
-                for stamp in sorted(self._unanswered)[:500]:
-                    del self._unanswered[stamp]
+            self.stats.tick(previous_unanswered=self._answers.last_state_unanswered())
         # counted in plant periods, not wall time: if this process itself was descheduled, the
         # controller is not to blame for the periods that did not happen
         limit = self.get_parameter('watchdog_periods').value
@@ -283,12 +273,9 @@ class PlantNode(Node):
         self._advance(self.command if fresh else np.zeros(3))
 
     def _on_answer_seen(self, data: bytes) -> None:
-        published = self._unanswered.pop(header_stamp_ns(data), None)
-        if published is not None:
-            # the command taken last answers this state; one taken before the state went out cannot
-            # (a lost command): then the ControllerState's own arrival, later, is what we know
-            taken = self._command_taken if self._command_taken >= published else time.monotonic()
-            self.stats.record(taken - published, self.plant.t)
+        latency = self._answers.answer_seen(header_stamp_ns(data), time.monotonic())
+        if latency is not None:
+            self.stats.record(latency, self.plant.t)
 
     def realtime_stats(self) -> dict:
         return {**self.stats.summary(), 'commands': self.received, 'dropped_commands': self.dropped}
