@@ -176,8 +176,9 @@ def test_bad_reference_chunks_are_dropped_and_counted(ros_graph):
 
 
 def test_realtime_controller_sends_nothing_before_its_first_reference(ros_graph):
-    """So that the realtime plant keeps its brakes on (it starts with the first command)."""
-    rig = ControllerRig(ros_graph, '--ros-args', '-p', 'mode:=realtime')
+    """So that the realtime plant keeps its brakes on (it starts with the first command); not even
+    the state watchdog's zero while the states pause (its timeout here 1 period: it would fire)."""
+    rig = ControllerRig(ros_graph, '--ros-args', '-p', 'mode:=realtime', '-p', 'state_timeout_periods:=1')
     for k in range(5):
         rig.send_state(k, *states_for(k))
     spin_until(ros_graph, lambda: 'waiting for the first reference' in ros_graph.group.children[0].log_tail(50),

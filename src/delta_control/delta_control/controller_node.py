@@ -23,10 +23,11 @@ saturate, publish. It never raises and never publishes NaN: NaN/inf or
 wrong-length states, malformed reference chunks and non-finite reference
 samples are dropped and counted;
 a stale reference (older than ``stale_periods`` periods) gives zero effort and
-a warning; in realtime, no command goes out before the first reference, and
-joint states that stop for ``state_timeout_periods`` periods (checked every
-WATCH_EVERY_PERIODS periods) give one zero command and a warning (short gaps
-are the plant watchdog's business). In lockstep it answers exactly one
+a warning; in realtime, no command goes out before the first reference (not
+even a zero), and once commands go out, joint states that stop for
+``state_timeout_periods`` periods (checked every WATCH_EVERY_PERIODS periods)
+give one zero command and a warning (short gaps are the plant watchdog's
+business). In lockstep it answers exactly one
 command per state stamp (duplicates and out-of-order states are dropped).
 """
 from __future__ import annotations
@@ -141,6 +142,7 @@ class ControllerNode(Node):
 
         self.last_state_wall = None
         self.dropped_state = 0
+        self.commanded = False              # a command has been sent (the state watchdog then acts)
         self.dropped_reference = 0
 
         self._cmd = Float64MultiArray()
@@ -272,6 +274,7 @@ class ControllerNode(Node):
         cmd = self._cmd                   # one object refilled each tick (publish copies it)
         cmd.data = array.array('d', out.tau.tobytes())
         self.pub_cmd.publish(cmd)
+        self.commanded = True
         if self._trace:
             self._trace.mark(COMMAND_SENT, t // self.period_ns)
         st = self._st                     # one object refilled each tick (publish copies it)
@@ -288,7 +291,9 @@ class ControllerNode(Node):
         self.pub_state.publish(st)
 
     def _watch_state(self) -> None:
-        if self.last_state_wall is None:
+        if self.last_state_wall is None or not self.commanded:
+            # nothing sent yet, nothing to zero: a zero now would release the realtime plant's
+            # brakes before the first reference (it starts with the first command)
             return
         if time.monotonic() - self.last_state_wall > self.state_timeout_periods * self.period:
             if not self.zeroed_for_stale_state:       # once per outage: the plant's watchdog does the rest
