@@ -1,8 +1,8 @@
 """Throttled log lines, decided before rclpy is asked.
 
 Why: rclpy applies ``throttle_duration_sec`` and ``once`` only after the logger has located its
-caller (``inspect`` walks the stack and stats the source files): 0.2-0.5 ms a call on this
-machine, suppressed or not. In a 1 kHz callback a suppressed warning then costs most of a
+caller (``inspect`` walks the stack and stats the source files): 0.2-0.8 ms a call on this
+machine, suppressed or not (``scripts/bench.py logging``). In a 1 kHz callback a suppressed warning then costs most of a
 period, exactly when the loop is already in trouble (a stalled controller makes the plant's
 watchdog warn on every tick). Here the decision is a dict lookup and rclpy is called only for
 the lines that are printed.
