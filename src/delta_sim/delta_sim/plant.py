@@ -146,6 +146,11 @@ def closed_chain_state(robot: DeltaRobot, q, qd):
     return p, pd, rods
 
 
+def _fresh_array(attr: str, doc: str) -> property:
+    """A read-only attribute: a new array of the float list ``attr`` at each access."""
+    return property(lambda self: np.array(getattr(self, attr)), doc=doc)
+
+
 class ClosedChainPlant:
     """What every engine's Delta plant shares: the torque path (saturation, disturbance,
     friction, per physics substep), the reset to a closed state, divergence detection.
@@ -169,25 +174,10 @@ class ClosedChainPlant:
 
     # the state after the last step, kept as plain floats (the step is the offline loop's hot path)
     # and handed out as fresh arrays
-    @property
-    def q(self) -> np.ndarray:
-        """True actuated joint angles after the last step, rad (3,)."""
-        return np.array(self._q_list)
-
-    @property
-    def qd(self) -> np.ndarray:
-        """True actuated joint rates after the last step, rad/s (3,)."""
-        return np.array(self._qd_list)
-
-    @property
-    def applied(self) -> np.ndarray:
-        """Motor torque of the last step after saturation, N m (3,)."""
-        return np.array(self._applied)
-
-    @property
-    def disturbance(self) -> np.ndarray:
-        """Torque injected at the joints in the last step, N m (3,)."""
-        return np.array(self._disturbance)
+    q = _fresh_array('_q_list', 'True actuated joint angles after the last step, rad (3,).')
+    qd = _fresh_array('_qd_list', 'True actuated joint rates after the last step, rad/s (3,).')
+    applied = _fresh_array('_applied', 'Motor torque of the last step after saturation, N m (3,).')
+    disturbance = _fresh_array('_disturbance', 'Torque injected at the joints in the last step, N m (3,).')
 
     def reset(self, q=None, qd=None) -> None:
         """Put the whole mechanism in a closed-loop-consistent state (default: home, at rest)."""
@@ -233,11 +223,12 @@ class ClosedChainPlant:
             base = applied
             self._disturbance = [0.0, 0.0, 0.0]
         fv, fc = robot.viscous_friction, robot.coulomb_friction
+        use_friction = cfg.friction and (fv or fc)
         substep, copysign = self._substep, math.copysign
         b0, b1, b2 = base
         qd = self._qd_list
         for _ in range(cfg.substeps):
-            if cfg.friction and (fv or fc):     # viscous + Coulomb at this substep's rates
+            if use_friction:                    # viscous + Coulomb at this substep's rates
                 w0, w1, w2 = qd
                 q, qd = substep([b0 - fv * w0 - (copysign(fc, w0) if w0 else 0.0),
                                  b1 - fv * w1 - (copysign(fc, w1) if w1 else 0.0),
