@@ -129,7 +129,7 @@ def test_each_node_starts_from_the_install_space_and_joins_the_graph(full_build,
                        if proc.poll() is not None else None)
     finally:
         proc.terminate()
-        proc.wait(timeout=30)
+        proc.wait(timeout=180)      # a node still compiling its kernel ends after that (busy machine)
         log.close()
 
 

@@ -26,8 +26,15 @@ class GravityCommander(Node):
         self.create_subscription(JointState, JOINT_STATES, self.on_state, stack_qos(latched=False))
 
         self.q0 = None
+        self.answered = None
 
     def on_state(self, msg):
+        # each state once, as delta_controller does: the lockstep plant republishes a state left
+        # unanswered, and a second answer to it would be taken as the answer to the next state
+        stamp = (msg.header.stamp.sec, msg.header.stamp.nanosec)
+        if self.answered is not None and stamp <= self.answered:
+            return
+        self.answered = stamp
         q, qd = np.array(msg.position), np.array(msg.velocity)
         if self.q0 is None:
             self.q0 = q
