@@ -188,3 +188,47 @@ def test_paper_model_interface():
     assert np.asarray(nominal.mcg([0.2, 0.3, 0.4], [0, 0, 0])[0]).shape == (3, 3)
     with pytest.raises(ValueError, match='parameter file'):
         make_model(ROBOT, 'identified')
+
+
+def test_resync_offset_hermite_basis_and_derivatives():
+    """H0, H1 have the stated end values (module docstring of delta_control.resync), and the
+    offset's velocity and acceleration are its finite differences."""
+    from delta_control.resync import ReferenceResync, hermite
+    (h0, h0d, h0dd), (h1, h1d, h1dd) = hermite(0.0)
+    assert (h0, h0d, h0dd, h1, h1d, h1dd) == (1, 0, 0, 0, 1, 0)
+    for v in (*hermite(1.0)[0], *hermite(1.0)[1]):
+        assert abs(v) < 1e-12
+    sync = ReferenceResync(0.4)
+    zero = np.zeros(3)
+    sync.start(1_000_000_000, Q, QD, QR, QDR)
+    ts = 1_000_000_000 + np.arange(0, 400_000_000, 1_000_000)
+    d = np.array([sync.apply(int(t), zero, zero, zero)[0] for t in ts])
+    sync.start(1_000_000_000, Q, QD, QR, QDR)
+    dd = np.array([sync.apply(int(t), zero, zero, zero)[1] for t in ts])
+    sync.start(1_000_000_000, Q, QD, QR, QDR)
+    ddd = np.array([sync.apply(int(t), zero, zero, zero)[2] for t in ts])
+    np.testing.assert_allclose(d[0], Q - QR, atol=1e-15)
+    np.testing.assert_allclose(dd[0], QD - QDR, atol=1e-15)
+    np.testing.assert_allclose(np.gradient(d, 1e-3, axis=0)[1:-1], dd[1:-1], atol=2e-5)
+    np.testing.assert_allclose(np.gradient(dd, 1e-3, axis=0)[1:-1], ddd[1:-1], atol=2e-3)
+    assert sync.apply(1_400_000_000, QR, QDR, QDDR) == (QR, QDR, QDDR) and not sync.active
+
+
+@pytest.mark.parametrize('kind', ['pd', 'smc', 'fosmc'])
+def test_resynced_first_tick_is_the_models_computed_torque(kind):
+    """After re-activation (memory reset, reference re-synced) every law's first torque is
+    M qdd_r + C qd + G: no error, no switching, no memory term (the bound of a bumpless restart)."""
+    from delta_control.resync import ReferenceResync
+    law = make_law(kind, FixedModel(), 10.0)
+    memory = TrackingMemory(H, alpha=getattr(law, 'alpha', 0.5))
+    for _ in range(50):                        # some history, as in a run
+        law.step(memory, Q + 0.05, QD, QR, QDR, QDDR)
+    memory.reset()
+    sync = ReferenceResync(0.5)
+    sync.start(7_000_000, Q, QD, QR + 0.3, QDR - 0.4)      # the plan moved on while the robot was held
+    q_d, qd_d, qdd_d = sync.apply(7_000_000, QR + 0.3, QDR - 0.4, QDDR)
+    out = law.step(memory, Q, QD, q_d, qd_d, qdd_d)
+    np.testing.assert_allclose(out.e, 0, atol=1e-15)
+    np.testing.assert_allclose(out.edot, 0, atol=1e-15)
+    expected = FixedModel.M @ QDDR + FixedModel.C @ QD + FixedModel.G
+    np.testing.assert_allclose(out.tau, expected, atol=1e-12)

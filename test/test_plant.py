@@ -5,7 +5,7 @@ import pytest
 
 from delta_control.laws import FOSMCLaw, TrackingMemory
 from delta_control.models import make_model
-from delta_description import DeltaDynamics, ikine, load_robot
+from delta_description import DeltaDynamics, fkine, ikine, load_robot
 from delta_sim.plant import ENGINES, PlantConfig, PlantDiverged, make_plant, paper_disturbance
 from delta_sim import validation as V
 
@@ -212,3 +212,31 @@ def test_the_engines_agree_in_closed_loop_at_a_fine_step():
     assert abs(a['global_norm'] - b['global_norm']) < 0.012 * a['global_norm']
     assert np.allclose(a['rms_torque'], b['rms_torque'], rtol=3e-3)
     assert a['global_norm'] != b['global_norm']                  # two models, not one
+
+
+def test_brakes_stop_a_moving_arm_and_hold_it_until_released(engine):
+    """hold(): the first braked period puts the mechanism at rest where it is; later ones keep it
+    exactly there with zero motor torque while time runs on; step() continues from there."""
+    plant = new_plant(engine)
+    try:
+        plant.reset(ikine(ROBOT, ROBOT.home_position))
+        for _ in range(30):                                   # no torque: the arms fall and move
+            plant.step(np.zeros(3))
+        assert np.max(np.abs(plant.qd)) > 0.05
+        q_braked, steps = plant.q, plant.steps
+        for _ in range(200):
+            plant.hold()
+        assert plant.steps == steps + 200 and plant.t == pytest.approx((steps + 200) * plant.period)
+        np.testing.assert_array_equal(plant.q, q_braked)
+        np.testing.assert_array_equal(plant.qd, np.zeros(3))
+        np.testing.assert_array_equal(plant.applied, np.zeros(3))
+        p, pd, _ = plant.platform_state()
+        np.testing.assert_allclose(p, fkine(ROBOT, q_braked), atol=1e-6)
+        assert np.max(np.abs(pd)) < 1e-9
+        assert plant.check_loops() < 1e-4
+        # released with the model's gravity torque, the arm barely moves (it was at rest)
+        for _ in range(20):
+            plant.step(MODEL.gravload(plant.q))
+        assert np.max(np.abs(plant.q - q_braked)) < 1e-3
+    finally:
+        plant.close()

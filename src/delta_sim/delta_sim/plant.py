@@ -243,6 +243,23 @@ class ClosedChainPlant:
         self._q_list, self._qd_list = q, qd
         return q, qd
 
+    def hold(self) -> tuple[list, list]:
+        """One period with the brakes on: the actuated joints locked where they are, at rest; no
+        motor torque and nothing integrated. Returns the true (q, qd) as lists.
+
+        Ideal brakes: an arm that was moving stops within the period (the whole mechanism is put
+        at rest at its current closed pose); the joint disturbance is taken by the brakes, so the
+        recorded disturbance is zero. :meth:`step` continues from the held state.
+        """
+        if self._qd_list != [0.0, 0.0, 0.0]:
+            q, rest = np.array(self._q_list), np.zeros(3)
+            self._set_state(q, rest, *closed_chain_state(self.robot, q, rest))
+            self._qd_list = [0.0, 0.0, 0.0]
+        self._applied = self._disturbance = [0.0, 0.0, 0.0]
+        self.steps += 1
+        self.t = self.steps * self.config.period
+        return self._q_list, self._qd_list
+
     def check_loops(self) -> float:
         """The loop-closure error (m); raise PlantDiverged above the threshold."""
         err = self.loop_closure_error()
