@@ -169,3 +169,129 @@ def test_a_view_port_in_use_ends_the_node_with_one_line(ros_graph):
     assert child.popen.returncode == 3
     line = pathlib.Path(child.log_path).read_text().strip().splitlines()[-1]
     assert line.startswith(f'delta_view: bad parameter: port = {port} is not allowed: port {port} on 127.0.0.1 is in use')
+
+
+# --- the stack's health from /diagnostics (no ROS) ------------------------------------------------
+
+def _status(name, level, message='', **values):
+    """A plain stand-in for diagnostic_msgs/DiagnosticStatus (values: key=value, spaces as _)."""
+    from types import SimpleNamespace
+    kvs = [SimpleNamespace(key=k.replace('_', ' '), value=v) for k, v in values.items()]
+    return SimpleNamespace(name=name, level=level, message=message, values=kvs)
+
+
+class _Clock:
+    """Wall time the test sets, s."""
+
+    def __init__(self):
+        self.t = 100.0
+
+    def __call__(self):
+        return self.t
+
+
+def test_health_keeps_the_latest_status_per_name_and_shows_the_worst_level():
+    from delta_viz.health import ERROR, OK, WARN, Health
+    health = Health(clock=_Clock())
+    assert health.worst() == (None, []) and 'no diagnostics yet' in health.text()
+    health.update([_status('delta_plant: plant', b'\x00', 'running'),
+                   _status('delta_controller: controller', 1, 'deadline missed 3 times')])
+    assert health.worst() == (WARN, [('delta_controller: controller', 'deadline missed 3 times')])
+    assert 'WARN' in health.text() and 'deadline missed 3 times' in health.text() and 'running' not in health.text()
+    # bytes (as rclpy gives the level) and int levels alike; the latest status of a name replaces its last one
+    health.update([_status('delta_trajectory: trajectory', b'\x02', 'reference lost')])
+    health.update([_status('delta_controller: controller', b'\x00', 'ok')])
+    assert health.worst() == (ERROR, [('delta_trajectory: trajectory', 'reference lost')])
+    health.update([_status('delta_trajectory: trajectory', 0, 'ok')])
+    level, at = health.worst()
+    assert level == OK and [name for name, _ in at] == ['delta_controller: controller', 'delta_plant: plant',
+                                                         'delta_trajectory: trajectory']
+    assert health.text().startswith('**health:** OK')
+
+
+def test_health_lists_a_few_short_messages_escaped_and_counts_the_rest():
+    from delta_viz.health import MESSAGE_CHARS, NAMES_SHOWN, Health, level_of
+    health = Health(clock=_Clock())
+    health.update([_status(f'node{k}: part', b'\x02', 'x' * 200) for k in range(NAMES_SHOWN + 2)])
+    text = health.text()
+    assert text.count('x' * (MESSAGE_CHARS - 1) + '…') == NAMES_SHOWN and '(+2 more)' in text
+    health = Health(clock=_Clock())
+    health.update([_status('delta_plant: plant', b'\x01', 'torque *limit* <hit>')])
+    assert r'torque \*limit\* \<hit\>' in health.text()      # a node's message is not read as Markdown
+    assert level_of(b'\x07') == level_of(9) == level_of(b'') == 2      # undefined levels read as ERROR
+
+
+def test_health_turns_a_silent_name_stale_after_3_s_of_wall_time():
+    from delta_viz.health import OK, STALE, STALE_AFTER_S, Health
+    clock = _Clock()
+    health = Health(clock=clock)
+    health.update([_status('delta_plant: plant', b'\x00', 'running'), _status('delta_recorder: recorder', b'\x00', 'ok')])
+    clock.t += STALE_AFTER_S - 0.5
+    health.update([_status('delta_plant: plant', b'\x00', 'running')])       # the recorder stays silent
+    assert health.worst()[0] == OK
+    clock.t += 1.0
+    assert health.worst() == (STALE, [('delta_recorder: recorder', 'no status for 3.5 s')])
+    assert health.text().startswith('**health:** STALE') and 'delta\\_recorder: recorder' in health.text()
+    health.update([_status('delta_recorder: recorder', b'\x00', 'ok')])        # heard again: fresh
+    assert health.worst()[0] == OK
+    health.update([_status('delta_plant: plant', b'\x03', 'engine not stepping')])  # STALE as the node says it
+    assert health.worst() == (STALE, [('delta_plant: plant', 'engine not stepping')])
+
+
+def test_a_latched_safe_stop_is_shown_first_and_goes_when_released():
+    from delta_description.names import SAFE_STOP_KEY, SAFE_STOP_LATCHED, SAFE_STOP_RELEASED
+    from delta_viz.health import Health
+    assert SAFE_STOP_KEY == 'safe stop'                  # _status spells the key with an underscore
+    clock = _Clock()
+    health = Health(clock=clock)
+    health.update([_status('delta_plant: plant', b'\x00', 'running', safe_stop=SAFE_STOP_RELEASED)])
+    assert 'SAFE STOP' not in health.text()
+    health.update([_status('delta_plant: plant', b'\x02', 'safe stop latched (button)', safe_stop=SAFE_STOP_LATCHED)])
+    text = health.text()
+    assert text.startswith('### SAFE STOP latched\n\n**health:** ERROR') and 'safe stop latched (button)' in text
+    clock.t += 10.0                                      # the plant went silent: the last state stays on the page
+    assert health.text().startswith('### SAFE STOP latched\n\n**health:** STALE')
+    health.update([_status('delta_plant: plant', b'\x00', 'running', safe_stop=SAFE_STOP_RELEASED)])
+    assert 'SAFE STOP' not in health.text()
+
+
+def test_the_header_shows_the_health_above_the_rest():
+    from delta_viz.live_view import LiveView
+    view = LiveView(ROBOT, port=0)
+    try:
+        view.refresh()
+        assert view.header.content.startswith('**controller:**')          # no health given: none shown
+        view.set_health('### SAFE STOP latched\n\n**health:** ERROR')
+        view.refresh()
+        assert view.header.content.startswith('### SAFE STOP latched\n\n**health:** ERROR\n\n**controller:**')
+    finally:
+        view.close()
+
+
+@pytest.mark.ros
+def test_the_page_shows_the_worst_health_the_safe_stop_and_a_silent_node_as_stale(ros_graph, browser, tmp_path):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+    from delta_description.names import DIAGNOSTICS, SAFE_STOP_KEY, SAFE_STOP_LATCHED
+    from rosutil import spin_until
+    url_file = tmp_path / 'url'
+    ros_graph.start_module('view', 'delta_viz.view_node', '--ros-args', '-p', 'port:=0', '-p', f'url_file:={url_file}')
+    diagnostics = ros_graph.node.create_publisher(
+        DiagnosticArray, DIAGNOSTICS,
+        QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE))
+    spin_until(ros_graph, lambda: url_file.exists() and diagnostics.get_subscription_count(),
+               what="the view's page and its /diagnostics subscription")
+    page = browser.new_page(viewport={'width': 1000, 'height': 700})
+    page.goto(url_file.read_text().strip(), timeout=BROWSER_TIMEOUT_MS)
+    wait_for_text(page, 'no diagnostics yet')
+    diagnostics.publish(DiagnosticArray(status=[
+        DiagnosticStatus(level=DiagnosticStatus.ERROR, name='delta_plant: plant', message='stop button pressed',
+                         values=[KeyValue(key=SAFE_STOP_KEY, value=SAFE_STOP_LATCHED)]),
+        DiagnosticStatus(level=DiagnosticStatus.WARN, name='delta_controller: controller', message='slow')]))
+    wait_for_text(page, 'SAFE STOP latched')
+    wait_for_text(page, 'ERROR')
+    wait_for_text(page, 'delta_plant: plant: stop button pressed')
+    assert 'slow' not in page.evaluate('document.body.innerText')      # only the worst level is listed
+    wait_for_text(page, 'STALE')       # nothing more is published: after 3 s of wall time both are stale
+    page.close()

@@ -8,8 +8,8 @@ binary. Why viser and not rerun or the Foxglove SDK: docs/viewing.md.
 :class:`LiveView` draws what :mod:`delta_description.markers` computes (the
 same kinematics as the plant and the controller): the base, upper arms,
 parallelogram rods and platform, the reference path and the path travelled,
-plus the joint errors and torques as time series and which controller is
-active. The ROS adapter is :mod:`delta_viz.view_node`; this module is driven
+plus the joint errors and torques as time series, which controller is
+active and the stack's health (:mod:`delta_viz.health`, from ``/diagnostics``). The ROS adapter is :mod:`delta_viz.view_node`; this module is driven
 by plain arrays, so it is tested without a graph.
 """
 from __future__ import annotations
@@ -81,7 +81,7 @@ class History:
 
 class LiveView:
     """The page: call :meth:`show_pose`, :meth:`add_travelled`, :meth:`add_sample`, :meth:`set_reference_path`,
-    :meth:`set_controller` from any thread; :meth:`refresh` pushes the plots; :meth:`close` ends it."""
+    :meth:`set_controller`, :meth:`set_status`, :meth:`set_health` from any thread; :meth:`refresh` pushes the plots; :meth:`close` ends it."""
 
     def __init__(self, robot: DeltaRobot, host: str = LOOPBACK, port: int = DEFAULT_PORT,
                  window_s: float = 5.0, plot_points: int = 500, path_points: int = 2000):
@@ -97,6 +97,7 @@ class LiveView:
         self.torques = History(window_s, plot_points)
         self.controller = '?'
         self.status = 'waiting for the stack'
+        self.health = ''            # Markdown from delta_viz.health, above the rest (empty: none)
         self.t = 0.0
         self._build_scene()
 
@@ -134,7 +135,8 @@ class LiveView:
             scales={'x': {'time': False, 'auto': True}}, axes=({}, {'size': 70}), aspect=2.0)
 
     def _header_text(self) -> str:
-        return (f'**controller:** `{self.controller}` &nbsp; **sim time:** {self.t:.2f} s  \n'
+        return (f'{self.health}\n\n' if self.health else '') + (
+                f'**controller:** `{self.controller}` &nbsp; **sim time:** {self.t:.2f} s  \n'
                 f'**{self.robot.name}** &nbsp; {self.status}')
 
     def show_pose(self, t: float, q, p) -> None:
@@ -171,6 +173,12 @@ class LiveView:
     def set_status(self, text: str) -> None:
         with self.lock:
             self.status = text
+
+    def set_health(self, markdown: str) -> None:
+        """The health lines (:meth:`delta_viz.health.Health.text`), shown first: a latched safe stop is
+        why the robot does not move."""
+        with self.lock:
+            self.health = markdown
 
     def refresh(self) -> None:
         """Push the plots and the header (a few times per second is plenty for a person)."""
