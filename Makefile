@@ -25,7 +25,7 @@ PIP := $(PY) -m pip --disable-pip-version-check -q
 BUILD := build
 
 MSG_PKG := src/delta_msgs
-MSG_INPUTS := $(wildcard $(MSG_PKG)/msg/*.msg) $(MSG_PKG)/CMakeLists.txt \
+MSG_INPUTS := $(wildcard $(MSG_PKG)/msg/*.msg) $(wildcard $(MSG_PKG)/srv/*.srv) $(MSG_PKG)/CMakeLists.txt \
               $(MSG_PKG)/package.xml $(wildcard $(MSG_PKG)/cmake/*.cmake)
 PY_PKGS := delta_description delta_node_common delta_control delta_sim delta_ident delta_viz delta_bringup delta_experiments
 PY_PKG_INPUTS := $(foreach p,$(PY_PKGS),src/$(p)/setup.py src/$(p)/setup.cfg src/$(p)/package.xml) scripts/index_venv.py
@@ -73,7 +73,7 @@ $(STAMP_MSGS): $(MSG_INPUTS) $(STAMP_REQ)
 	  || { tail -50 $(BUILD)/delta_msgs.build.log >&2; echo "delta_msgs: build FAILED" >&2; exit 1; }
 	cmake --install $(BUILD)/delta_msgs > $(BUILD)/delta_msgs.install.log 2>&1 \
 	  || { tail -50 $(BUILD)/delta_msgs.install.log >&2; echo "delta_msgs: install FAILED" >&2; exit 1; }
-	$(PY) -c "import delta_msgs.msg as m; m.TrackingReferenceChunk(); m.ControllerState(); m.PlantGroundTruthChunk()"
+	$(PY) -c "import delta_msgs.msg as m; m.TrackingReferenceChunk(); m.ControllerState(); m.PlantGroundTruthChunk(); import delta_msgs.srv as s; s.GetEndpoints.Request()"
 	touch $@
 
 $(STAMP_PKGS): $(PY_PKG_INPUTS) $(STAMP_MSGS)

@@ -20,12 +20,15 @@ def tables() -> dict[str, str]:
     from delta_control.trajectory_node import PARAMETERS as TRAJECTORY
     from delta_description.names import CONTROLLER_NODE, MARKERS_NODE, PLANT_NODE, RECORDER_NODE, TRAJECTORY_NODE, VIEW_NODE
     from delta_ident.recorder_node import PARAMETERS as RECORDER
+    from delta_node_common.managed import AUTOSTART
     from delta_node_common.parameters import markdown_table
     from delta_sim.plant_node import PARAMETERS as PLANT
     from delta_viz.markers_node import PARAMETERS as MARKERS
     from delta_viz.view_node import PARAMETERS as VIEW
-    return {PLANT_NODE: markdown_table(PLANT), CONTROLLER_NODE: markdown_table(CONFIG_PARAMETERS + run_parameters()),
-            TRAJECTORY_NODE: markdown_table(TRAJECTORY), RECORDER_NODE: markdown_table(RECORDER),
+    # the lifecycle nodes' autostart (delta_node_common.managed) comes first
+    return {PLANT_NODE: markdown_table((AUTOSTART, *PLANT)),
+            CONTROLLER_NODE: markdown_table((AUTOSTART, *CONFIG_PARAMETERS, *run_parameters())),
+            TRAJECTORY_NODE: markdown_table((AUTOSTART, *TRAJECTORY)), RECORDER_NODE: markdown_table(RECORDER),
             MARKERS_NODE: markdown_table(MARKERS), VIEW_NODE: markdown_table(VIEW)}
 
 

@@ -5,7 +5,8 @@ row. Every run must pass.
 
     scripts/stress_test.py [--runs 3] [--no-load] [--keep]
 
-Clones the committed HEAD of this checkout (what CI would see), so commit first. The first run
+Then, under the same load, ten recorded two-second runs, each bag checked message by message
+(``scripts/record_check.py``). Clones the committed HEAD of this checkout (what CI would see), so commit first. The first run
 also builds the clone's environment (``make test`` does that itself). Prints one line per run
 (exit status, wall time) and exits non-zero if any run failed.
 """
@@ -57,6 +58,13 @@ def main(argv=None) -> int:
                             if ' passed' in line or ' failed' in line or 'error' in line.lower()), '')
             results.append(code)
             print(f'stress: run {run}: exit {code} in {elapsed:.0f} s: {summary.strip("= ")}  ({log})', flush=True)
+        # recordings under the same load: ten two-second runs, with and without markers, every
+        # message of each run in its bag (scripts/record_check.py)
+        env = {k: v for k, v in os.environ.items() if k not in INHERITED}
+        code = subprocess.run([str(clone / '.venv' / 'bin' / 'python'), 'scripts/record_check.py', '--runs', '10'],
+                              cwd=clone, env=env).returncode
+        results.append(code)
+        print(f'stress: recordings: exit {code}', flush=True)
     finally:
         if load is not None:
             load.kill()

@@ -27,7 +27,8 @@ ROSDEP_KEYS = {
 }
 # ROS packages imported by their own name
 ROS_PACKAGES = {'rclpy', 'rosidl_default_runtime', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs',
-                'sensor_msgs', 'std_msgs', 'visualization_msgs', 'geometry_msgs'}
+                'sensor_msgs', 'std_msgs', 'visualization_msgs', 'geometry_msgs', 'diagnostic_msgs',
+                'lifecycle_msgs', 'std_srvs'}
 # where the ROS client library may be imported: the node modules and the ROS-side packages
 ROS_SIDE_PACKAGES = {'delta_node_common', 'delta_bringup', 'delta_experiments'}
 ROS_RUNTIME = {'rclpy'} | {p for p in ROS_PACKAGES if p.endswith(('_msgs', '_interfaces'))} | {'delta_msgs'}

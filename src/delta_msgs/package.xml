@@ -3,7 +3,7 @@
 <package format="3">
   <name>delta_msgs</name>
   <version>0.1.0</version>
-  <description>ROS 2 interfaces of the Delta robot control stack: tracking reference, controller state and plant ground truth.</description>
+  <description>ROS 2 interfaces of the Delta robot control stack: tracking reference, controller state and plant ground truth; the endpoint report every node serves.</description>
   <maintainer email="maintainers@delta-control.example.org">Delta control stack maintainers</maintainer>
   <license>Apache-2.0</license>
 

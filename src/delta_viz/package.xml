@@ -10,9 +10,9 @@
   <exec_depend>delta_description</exec_depend>
   <exec_depend>delta_msgs</exec_depend>
   <exec_depend>delta_node_common</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-pil</exec_depend>

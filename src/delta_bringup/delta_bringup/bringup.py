@@ -38,6 +38,7 @@ from delta_node_common.middleware import MIDDLEWARE_VARIABLES
 
 TRAJECTORY_CHOICES = ('1', '2', '3')
 OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
+RECORDER_DRAIN_TIMEOUT_S = 120.0   # bounds the wait for the recorder to take what was sent (a hang)
 
 
 
@@ -81,6 +82,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                          'measured by make bench; docs/performance.md)')
     ap.add_argument('--no-cpu-latency-qos', action='store_true',
                     help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/performance.md)')
+    ap.add_argument('--params-file', metavar='YAML',
+                    help='a standard ROS 2 parameters file passed to every node (--ros-args --params-file); '
+                         "bringup's own options win over it")
     ap.add_argument('--timeout', type=float, default=600.0, help='give up after this many s of wall time')
     ap.add_argument('--stall-timeout', type=float, default=20.0,
                     help='give up when no sample arrived for this many s of wall time')
@@ -225,6 +229,8 @@ def metrics_from_series(truth, ref, n: int | None = None):
 NODE_MODULES = {PLANT_NODE: 'delta_sim.plant_node', CONTROLLER_NODE: 'delta_control.controller_node',
                 TRAJECTORY_NODE: 'delta_control.trajectory_node', RECORDER_NODE: 'delta_ident.recorder_node',
                 MARKERS_NODE: 'delta_viz.markers_node', VIEW_NODE: 'delta_viz.view_node'}
+# the lifecycle nodes, in the order bringup activates them (the plant last: its first state starts the run)
+MANAGED_NODES = (CONTROLLER_NODE, TRAJECTORY_NODE, PLANT_NODE)
 DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
 VIEW_ANNOUNCEMENT = 'live view at '            # --view: the page's address follows
 LINGER_ANNOUNCEMENT = 'the live view stays up'   # --view: the run is over, the page is still served
@@ -256,8 +262,9 @@ def announced_view(stderr) -> str | None:
     return None
 
 
-def node_commands(args, period: float) -> dict[str, list[str]]:
-    """The children: name -> argv (ROS parameters via --ros-args -p)."""
+def node_commands(args, period: float, managed: bool = True) -> dict[str, list[str]]:
+    """The children: name -> argv (ROS parameters via --ros-args -p). ``managed``: the lifecycle
+    nodes wait for bringup's transitions (``autostart:=false``); else they come up active by themselves."""
     py = sys.executable
     mode = 'realtime' if args.realtime else 'lockstep'
     traj = resolve_name(args.trajectory)
@@ -280,6 +287,15 @@ def node_commands(args, period: float) -> dict[str, list[str]]:
                            '-p', f'port:={args.view_port}', '-p', f'url_file:={view_url_file(args)}']
     if args.record:
         cmds[RECORDER_NODE] = [py, '-m', NODE_MODULES[RECORDER_NODE], '--ros-args', '-p', f'output:={args.record}']
+    for name, argv in cmds.items():
+        if '--ros-args' not in argv:
+            argv.append('--ros-args')
+        at = argv.index('--ros-args') + 1
+        # a parameters file first: bringup's own options (given with -p after it) win over it
+        if args.params_file:
+            argv[at:at] = ['--params-file', str(args.params_file)]
+        if managed and name in MANAGED_NODES:
+            argv += ['-p', 'autostart:=false']        # bringup drives their lifecycle
     return cmds
 
 
@@ -373,11 +389,88 @@ def report(args, metrics, rate: float) -> None:
         pathlib.Path(args.metrics_json).write_text(json.dumps(payload, indent=2, sort_keys=True))
 
 
+class StartFailed(RuntimeError):
+    """A node failed a lifecycle transition at start-up; the message names it and why."""
+
+
+def configure_all(supervisor, group: ProcessGroup) -> None:
+    """configure every managed node; StartFailed naming the first that fails, with its reason."""
+    from .supervisor import TransitionRefused
+    for name in supervisor.managed:
+        try:
+            supervisor.transition(name, 'configure')
+        except TransitionRefused:
+            child = next(c for c in group.children if c.name == name)
+            lines = [ln for ln in child.log_tail(50).splitlines() if 'configure failed' in ln]
+            why = lines[-1].split('configure failed:', 1)[1].strip() if lines else f'see {child.log_path}'
+            raise StartFailed(f'node {name} failed to configure: {why}') from None
+
+
+def wind_down(supervisor, group: ProcessGroup, recording: bool) -> dict | None:
+    """Deactivate the managed nodes that still run (their safe output; the plant first, which ends
+    the loop). Recording: the messages each topic's publishers sent, once the recorder took them
+    all (or did not within the hang bound: :func:`check_recording` then names the shortfall)."""
+    from .graph import GraphTimeout, spin_until
+    from .supervisor import published_counts
+    alive = {c.name for c in group.children if c.alive()}
+    supervisor.abort = lambda: None if RECORDER_NODE in alive and all(
+        c.alive() for c in group.children if c.name in alive) else 'a node exited'
+    try:
+        for name in (PLANT_NODE, CONTROLLER_NODE, TRAJECTORY_NODE):
+            if name in alive and supervisor.state(name) == 'active':
+                supervisor.transition(name, 'deactivate')
+        if not recording or RECORDER_NODE not in alive:
+            return None
+        rows = supervisor.all_endpoints()
+        recorder = {t: n for t, is_pub, _m, n in rows.pop(RECORDER_NODE) if not is_pub}
+        sent = {t: n for t, n in published_counts(rows).items() if t in recorder}
+
+        def taken_all() -> bool:
+            taken = {t: n for t, is_pub, _m, n in supervisor.endpoints(RECORDER_NODE) if not is_pub}
+            return all(taken.get(t, 0) >= n for t, n in sent.items())
+        try:
+            spin_until(supervisor.node, taken_all, RECORDER_DRAIN_TIMEOUT_S, lambda: 'recorder behind')
+        except GraphTimeout:
+            pass                    # check_recording names what is missing
+        return sent
+    except GraphTimeout as exc:
+        print(f'bringup: winding down: {exc}', file=sys.stderr)
+        return None
+
+
+def check_recording(folder: str, sent: dict | None) -> int:
+    """Compare the bag's messages per topic with what the publishers sent: a shortfall is an error
+    (one line, RECORDING_INCOMPLETE), never a silent incomplete bag."""
+    from delta_ident.bags import BagError, message_counts
+    from .supervisor import shortfall
+    try:
+        recorded = message_counts(folder)
+    except BagError as exc:
+        print(f'bringup: the recording is unreadable: {exc}', file=sys.stderr)
+        return exit_codes.RECORDING_INCOMPLETE
+    if sent is None:
+        print(f'bringup: the recording could not be checked (the publishers\' counts are unknown): {folder}',
+              file=sys.stderr)
+        return exit_codes.RECORDING_INCOMPLETE
+    missing = shortfall(sent, {t: recorded.get(t, 0) for t in sent})
+    if missing:
+        print('bringup: the recording is incomplete: ' + ', '.join(
+            f'{t} {got} of {want}' for t, (got, want) in sorted(missing.items())) + f' messages ({folder})',
+            file=sys.stderr)
+        return exit_codes.RECORDING_INCOMPLETE
+    print(f'bringup: recorded every message sent ({sum(sent.values())} on {len(sent)} topics) into {folder}',
+          file=sys.stderr)
+    return exit_codes.OK
+
+
 def run(args) -> int:
     """Set up (signals, CPUs, domain, middleware, the nodes), observe, tear down, report."""
     import rclpy
 
+    from delta_node_common.managed import endpoints
+
     from .graph import GraphTimeout, wait_for_nodes
+    from .supervisor import Supervisor
 
     stop = {'signal': None}
 
@@ -402,6 +495,7 @@ def run(args) -> int:
         node = rclpy.create_node('delta_bringup', context=context)
         result = None
         view_url = None
+        supervisor = None
         status = exit_codes.ERROR
         try:
             collector = Collector(node, args.period, args.duration)
@@ -418,12 +512,22 @@ def run(args) -> int:
                 return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
 
             wait_for_nodes(node, cmds, abort=abort_reason)
+            supervisor = Supervisor(node, MANAGED_NODES, cmds, abort_reason)
+            configure_all(supervisor, group)
             if args.view:
                 view_url = wait_for_view(node, group, args, abort_reason)
                 print(f'bringup: {VIEW_ANNOUNCEMENT}{view_url}', file=sys.stderr, flush=True)
+            # nothing moves until every publisher has matched every subscription of the run
+            # (the recorder's, the markers', the view's and bringup's own): a late subscriber misses nothing
+            supervisor.wait_until_matched(own=lambda: endpoints(node))
+            for name in MANAGED_NODES:
+                supervisor.transition(name, 'activate')
             status = observe(node, group, collector, args, stop)
             if status == exit_codes.OK:
                 result = collector.metrics()[0], collector.steps_per_second()
+        except StartFailed as exc:
+            status = exit_codes.NODE_FAILED
+            print(f'bringup: {exc}', file=sys.stderr)
         except GraphTimeout as exc:
             dead = group.exited()
             if stop['signal'] and not dead:
@@ -435,6 +539,7 @@ def run(args) -> int:
             for child in dead:
                 print(_node_failed(child), file=sys.stderr)
         finally:
+            sent = wind_down(supervisor, group, recording=bool(args.record)) if supervisor else None
             node.destroy_node()
             rclpy.shutdown(context=context)
             lingering = view_url is not None and status == exit_codes.OK
@@ -442,6 +547,8 @@ def run(args) -> int:
             if result is not None:
                 report(args, *result)
                 sys.stdout.flush()
+            if status == exit_codes.OK and args.record:
+                status = check_recording(args.record, sent)
             if lingering:
                 exits.update(linger_with_view(group, view_url, stop))
             for s, h in old_handlers.items():

@@ -29,6 +29,11 @@ even a zero), and once commands go out, joint states that stop for
 give one zero command and a warning (short gaps are the plant watchdog's
 business). In lockstep it answers exactly one
 command per state stamp (duplicates and out-of-order states are dropped).
+
+A lifecycle node (delta_node_common.managed; docs/lifecycle.md): inactive, it sends
+nothing (the plant's watchdog then holds the robot); a re-activation restarts the
+memory at zero error and re-syncs the reference to the robot (delta_control.resync), so
+its first torque is the model's computed torque. Health on ``/diagnostics`` at 1 Hz.
 """
 from __future__ import annotations
 
@@ -42,12 +47,12 @@ import time
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
 import yaml
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from delta_node_common.main import run_node
+from delta_node_common.managed import ERROR, OK, WARN, Diagnostics, ManagedNode, Window, worst
 from delta_node_common.parameters import Param, declare
 from delta_description import load_robot
 from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
@@ -62,6 +67,7 @@ from .fractional import OPERATORS
 from .gains import DEFAULT_GAINS, GAINS, GainError
 from .models import MODEL_KINDS, make_model
 from .references import AnswerPolicy
+from .resync import ReferenceResync
 
 WATCH_EVERY_PERIODS = 10     # realtime: how often the joint-state timeout is checked (periods)
 
@@ -96,6 +102,12 @@ def run_parameters(gains: dict | None = None) -> tuple:
     table += [
         Param('stale_periods', 3, 'zero effort when the matching reference is older than this', 'periods',
               settable=True, low=1, high=1_000_000),
+        Param('resync_time', 0.5, 'on re-activation, blend from the robot back to the reference over this long '
+              '(delta_control.resync)', 's', settable=True, low=0.0, high=60.0),
+        Param('diagnostics.tick_warn', 0.5, 'WARN when a tick of the last second took longer than this fraction '
+              'of the period', settable=True, low=0.0, open_low=True, high=100.0),
+        Param('diagnostics.error_warn', 0.05, 'WARN when the largest joint tracking error of the last second '
+              'exceeds this', 'rad', settable=True, low=0.0, open_low=True, high=10.0),
         Param('state_timeout_periods', 100, "realtime: zero effort when no joint state came for this long (the "
               "plant's own watchdog covers short gaps; scheduling jitter of a few ms is normal)", 'periods',
               settable=True, low=1, high=1_000_000),
@@ -116,53 +128,78 @@ def load_gains_file(path: str) -> dict:
     return gains
 
 
-class ControllerNode(Node):
+class ControllerNode(ManagedNode):
     def __init__(self):
         super().__init__(CONTROLLER_NODE)
         self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
         self._trace = PeriodTrace.from_env(CONTROLLER_NODE)   # DELTA_TRACE_DIR: scripts/period_trace.py
         config = declare(self, CONFIG_PARAMETERS)
-        self.mode = mode = config['mode']
+        self.mode = config['mode']
         self.period = float(config['period'])
+        # the robot, the model and the gains are read here, not at configure: the gains' parameters
+        # are declared with the file's values and validated by the laws they build
         self.robot = load_robot(config['robot_file'] or None)
-        model = make_model(self.robot, config['model'], config['model_file'] or None)
+        self.model = make_model(self.robot, config['model'], config['model_file'] or None)
         file_gains = load_gains_file(config['gains_file']) if config['gains_file'] else None
-        self.core = ControllerCore(self.robot, self.period, 'fosmc', gains=file_gains, model=model,
+        self.core = ControllerCore(self.robot, self.period, 'fosmc', gains=file_gains, model=self.model,
                                    operator=config['fractional_operator'])
         self.switches = 0
         self.period_ns = int(round(self.period * 1e9))
         # which state to answer with which reference, and when: a ROS-free policy (stale_periods set below)
         self.policy = AnswerPolicy(self.period_ns, self.mode, stale_periods=1)
+        self.resync = ReferenceResync()
         # one path for start-up values and run-time sets: checked by the table and the gains'
         # laws (on_set), applied after they were accepted (post_set)
         self.add_post_set_parameters_callback(self._apply_parameters)
         running = declare(self, run_parameters(self.core.gains), extra_check=self._check_gains)
         self._apply_parameters([Parameter(n, value=v) for n, v in running.items()])
-        self.zeroed_for_stale_state = False
+        self.activations = 0
+        self.resync_pending = False
+        self._window = Window()
+        self.last_error = np.zeros(3)
+        Diagnostics(self, 'controller', self._diagnostics)
 
+    def configure(self) -> None:
+        self.zeroed_for_stale_state = False
         self.last_state_wall = None
         self.dropped_state = 0
         self.commanded = False              # a command has been sent (the state watchdog then acts)
         self.dropped_reference = 0
-
+        self.policy = AnswerPolicy(self.period_ns, self.mode, stale_periods=self.get_parameter('stale_periods').value)
+        self.core.reset()
+        self.activations = 0
         self._cmd = Float64MultiArray()
         self._st = ControllerState()
         self._st.header.frame_id = self.robot.base_frame
-        self.pub_cmd = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
-        self.pub_state = self.create_publisher(ControllerState, CONTROLLER_STATE, stack_qos())
+        self.pub_cmd = self.publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        self.pub_state = self.publisher(ControllerState, CONTROLLER_STATE, stack_qos())
         # realtime: only the newest state is worth an answer; after this process was descheduled a
         # queue of older ones would make every later answer late (a skipped state is a deadline miss)
         state_qos = stack_qos(latched=False)
         if self.mode == 'realtime':
             state_qos.depth = 1
-        self.create_subscription(JointState, JOINT_STATES, self._on_state, state_qos)
+        self.subscription(JointState, JOINT_STATES, self._on_state, state_qos)
         # the reference stream is taken from its start, also when this node started late
-        self.create_subscription(TrackingReferenceChunk, REFERENCE, self._on_reference,
-                                 stack_qos(topic=REFERENCE))
+        self.subscription(TrackingReferenceChunk, REFERENCE, self._on_reference, stack_qos(topic=REFERENCE))
         if self.mode == 'realtime':
             # a 100-period outage is seen within a tenth of it: no need for a wake-up every period
-            self.create_timer(self.period * WATCH_EVERY_PERIODS, self._watch_state)
-        self.get_logger().info(f'{mode} controller up: {self.core.controller_type}, model {model.name}')
+            self.timer(self.period * WATCH_EVERY_PERIODS, self._watch_state)
+        self.get_logger().info(f'{self.mode} controller up (configured): {self.core.controller_type}, '
+                               f'model {self.model.name}')
+
+    def activate(self) -> None:
+        # a re-activation mid-run is bumpless: the memory restarts at zero error and the reference
+        # is re-synced to the robot at the first state (delta_control.resync); the first activation
+        # starts the run as the paper does (at rest at the plan's first pose)
+        self.activations += 1
+        self.resync_pending = self.activations > 1
+        self.commanded = False
+        self.zeroed_for_stale_state = False
+        self.last_state_wall = None
+
+    def deactivate(self) -> None:
+        """Stop commanding (the plant's watchdog then holds the robot: zero torque, then brakes)."""
+        self.resync.start_ns = None
 
     # -- parameters --------------------------------------------------------------
     def _staged_gains(self, params) -> dict:
@@ -194,6 +231,8 @@ class ControllerNode(Node):
                 self.policy.stale_periods = p.value
             elif p.name == 'state_timeout_periods':
                 self.state_timeout_periods = p.value
+            elif p.name == 'resync_time':
+                self.resync.duration_s = p.value
 
     # -- inputs ------------------------------------------------------------------------
     def _state_vectors(self, msg: JointState):
@@ -217,6 +256,8 @@ class ControllerNode(Node):
     _perm: list | None = None
 
     def _on_state(self, msg: JointState) -> None:
+        if not self.active:
+            return                          # inactive: no command at all
         t = stamp_ns(msg.header.stamp)
         if self._trace:
             self._trace.mark(STATE_TAKEN, t // self.period_ns)
@@ -237,20 +278,25 @@ class ControllerNode(Node):
             bad = self.policy.add_reference(decode(msg, REFERENCE_LAYOUT))
         except ChunkError as exc:
             self.dropped_reference += 1
+            self._window.add('dropped references')
             self._say.warn('dropped reference', f'dropped reference chunk (#{self.dropped_reference} dropped): {exc}')
             return
         if bad:
             self.dropped_reference += bad
+            self._window.add('dropped references', bad)
             self._say.warn('bad reference', f'dropped {bad} non-finite reference sample(s) '
                                             f'({self.dropped_reference} dropped so far)')
         self._serve()
 
     def _drop_state(self, why: str) -> None:
         self.dropped_state += 1
+        self._window.add('dropped states')
         self._say.warn('dropped state', f'dropped state #{self.dropped_state}: {why}')
 
     # -- the tick -------------------------------------------------------------------------
     def _serve(self) -> None:
+        if not self.active:
+            return
         answer = self.policy.next_answer()
         if answer is None:
             if self.policy.waiting_for_first_reference:
@@ -263,11 +309,29 @@ class ControllerNode(Node):
             self._publish(answer.t_ns, zero_output(), None)
             return
         ref = answer.reference
+        q_d, qd_d, qdd_d = ref[1], ref[2], ref[3]
+        if self.resync_pending:             # the first tick after a re-activation (activate())
+            self.resync_pending = False
+            self.core.reset()
+            self.resync.start(answer.t_ns, answer.q, answer.qd, q_d, qd_d)
+        if self.resync.active:
+            q_d, qd_d, qdd_d = self.resync.apply(answer.t_ns, q_d, qd_d, qdd_d)
+        started = time.perf_counter()
         try:
-            out = self.core.compute(answer.q, answer.qd, ref[1], ref[2], ref[3])
+            out = self.core.compute(answer.q, answer.qd, q_d, qd_d, qdd_d)
         except BadSample as exc:
             self._drop_state(str(exc))
             out = zero_output()
+        window = self._window.counts
+        tick_s = time.perf_counter() - started
+        window['ticks'] = window.get('ticks', 0) + 1
+        window['tick time (s)'] = window.get('tick time (s)', 0.0) + tick_s
+        if tick_s > window.get('max tick time (s)', 0.0):
+            window['max tick time (s)'] = tick_s
+        self.last_error = out.e
+        error = float(np.max(np.abs(out.e)))
+        if error > window.get('max error (rad)', 0.0):
+            window['max error (rad)'] = error
         self._publish(answer.t_ns, out, ref[0])
 
     def _publish(self, t: int, out, k_ref) -> None:
@@ -304,6 +368,30 @@ class ControllerNode(Node):
                 self.pub_cmd.publish(cmd)
         else:
             self.zeroed_for_stale_state = False
+
+
+    # -- diagnostics ---------------------------------------------------------------------
+    def _diagnostics(self):
+        window = self._window.take()
+        ticks = window.get('ticks', 0)
+        values = {'controller type': self.core.controller_type, 'mode': self.mode, 'ticks': ticks,
+                  'mean tick time (s)': window.get('tick time (s)', 0.0) / max(ticks, 1),
+                  'max tick time (s)': window.get('max tick time (s)', 0.0),
+                  'max tracking error (rad)': window.get('max error (rad)', 0.0),
+                  'dropped states': getattr(self, 'dropped_state', 0),
+                  'dropped references': getattr(self, 'dropped_reference', 0), 'switches': self.switches}
+        if not self.active:
+            return OK, self.state, values
+        tick_limit = self.get_parameter('diagnostics.tick_warn').value * self.period
+        error_limit = self.get_parameter('diagnostics.error_warn').value
+        return worst((WARN, f'a tick took {values["max tick time (s)"] * 1e3:.2f} ms')
+                     if values['max tick time (s)'] > tick_limit else (OK, ''),
+                     (WARN, f'tracking error {values["max tracking error (rad)"]:.3f} rad')
+                     if values['max tracking error (rad)'] > error_limit else (OK, ''),
+                     (ERROR if not ticks else WARN, f'dropped {window["dropped states"]:.0f} state(s)')
+                     if window.get('dropped states') else (OK, ''),
+                     (WARN, f'dropped {window["dropped references"]:.0f} reference sample(s)')
+                     if window.get('dropped references') else (OK, '')) + (values,)
 
 
 def main(args=None) -> int:

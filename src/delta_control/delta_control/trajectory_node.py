@@ -16,11 +16,11 @@ import sys
 
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
-from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 
 from delta_node_common.main import run_node
+from delta_node_common.managed import OK, WARN, Diagnostics, ManagedNode
 from delta_node_common.parameters import Param, ParameterError, declare
 from delta_description import load_robot
 from delta_description.names import CLOCK, REFERENCE, TRAJECTORY_NODE
@@ -39,6 +39,8 @@ PARAMETERS = (
           low=0.0, open_low=True, high=3600.0),
     Param('chunk', 50, 'samples per message', low=1, high=100_000),
     Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
+    Param('diagnostics.margin_warn', 0.1, 'WARN when less than this much reference is ahead of /clock', 's',
+          settable=True, low=0.0, high=3600.0),
 )
 
 
@@ -49,37 +51,66 @@ def _lookahead_covers_a_period(params) -> str | None:
     return None
 
 
-class TrajectoryNode(Node):
+class TrajectoryNode(ManagedNode):
     def __init__(self):
         super().__init__(TRAJECTORY_NODE)
         values = declare(self, PARAMETERS)
         reason = _lookahead_covers_a_period([Parameter(n, value=v) for n, v in values.items()])
         if reason:
             raise ParameterError(reason)
+        self.values = values
         self.name_ = resolve_name(values['trajectory'])
         self.duration = float(values['duration'])
         self.period = float(values['period'])
         self.lookahead = float(values['lookahead'])
         self.chunk = values['chunk']
-        self.robot = load_robot(values['robot_file'] or None)
         self.period_ns = int(round(self.period * 1e9))
         self.last_index = int(round(self.duration / self.period))
         self.next_index = 0
-        self.pub = self.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos(topic=REFERENCE))
+        self.clock_ns = None                # the newest /clock
+        Diagnostics(self, 'trajectory', self._diagnostics)
+
+    def configure(self) -> None:
+        self.robot = load_robot(self.values['robot_file'] or None)
+        self.next_index = 0
+        self.pub = self.publisher(TrackingReferenceChunk, REFERENCE, stack_qos(topic=REFERENCE))
         # only the newest clock matters (depth 1): a backlog of 1 kHz clock messages on a busy
         # machine would make this node fall behind the time it must stay ahead of
-        self.create_subscription(Clock, CLOCK, self._on_clock, 1)
+        self.subscription(Clock, CLOCK, self._on_clock, 1)
         # the first window does not wait for /clock: the plant's first clock
         # message may go out before this node has discovered it
-        self.create_timer(0.05, self._first_window)
+        self.timer(0.05, self._first_window)
         self.get_logger().info(f'streaming {self.name_} for {self.duration} s, {self.lookahead} s ahead of /clock')
 
+    def activate(self) -> None:
+        # the plan is one of time: streaming resumes at the clock's time (what was sent stays valid)
+        if self.clock_ns is not None:
+            self._publish_until(self.clock_ns)
+
+    def _diagnostics(self):
+        sent_s = self.next_index * self.period
+        values = {'trajectory': self.name_, 'samples sent': self.next_index, 'sent up to (s)': sent_s}
+        if self.clock_ns is None:
+            return OK, ('waiting for /clock' if self.active else self.state), values
+        clock_s = self.clock_ns * 1e-9
+        margin = sent_s - clock_s
+        values.update({'clock (s)': clock_s, 'lookahead margin (s)': margin})
+        if not self.active:
+            return OK, self.state, values
+        if self.next_index > self.last_index:
+            return OK, 'whole trajectory sent', values
+        if margin < self.get_parameter('diagnostics.margin_warn').value:
+            return WARN, f'only {margin:.3f} s ahead of /clock', values
+        return OK, f'{margin:.2f} s ahead of /clock', values
+
     def _first_window(self) -> None:
-        if self.next_index == 0 and self.count_subscribers(REFERENCE) > 0:
+        if self.active and self.next_index == 0 and self.count_subscribers(REFERENCE) > 0:
             self._publish_until(0)
 
     def _on_clock(self, msg: Clock) -> None:
-        self._publish_until(stamp_ns(msg.clock))
+        self.clock_ns = stamp_ns(msg.clock)
+        if self.active:
+            self._publish_until(self.clock_ns)
 
     def _publish_until(self, now: int) -> None:
         # top up once less than half the lookahead is left, up to the full lookahead, in whole

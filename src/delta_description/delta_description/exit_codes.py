@@ -13,6 +13,7 @@ DIVERGED = 5             # delta_plant: the simulation diverged (loop-closure er
 WRITE_FAILED = 6         # delta_recorder: the bag could not be created or written (disk full, read-only)
 NODE_FAILED = 7          # bringup: a node exited with an error (its name and log tail are printed)
 TIMED_OUT = 8            # bringup: the run made no progress or did not end in time
+RECORDING_INCOMPLETE = 9   # bringup --record: the bag holds fewer messages than the publishers sent
 INTERRUPTED = 130        # SIGINT/SIGTERM (128 + SIGINT, the shell's convention)
 
 MEANINGS = {
@@ -25,5 +26,6 @@ MEANINGS = {
     WRITE_FAILED: 'delta_recorder: the bag could not be created or written',
     NODE_FAILED: 'bringup: a node failed',
     TIMED_OUT: 'bringup: no progress, or not done in time',
+    RECORDING_INCOMPLETE: 'bringup: the recording holds fewer messages than were sent',
     INTERRUPTED: 'interrupted (SIGINT/SIGTERM)',
 }

@@ -14,6 +14,18 @@ GROUND_TRUTH = '/delta/ground_truth'                # delta_msgs/PlantGroundTrut
 CLOCK = '/clock'                                    # rosgraph_msgs/Clock
 ROBOT_DESCRIPTION = '/robot_description'            # std_msgs/String, the URDF (transient-local, once)
 MARKERS = '/delta/markers'                          # visualization_msgs/MarkerArray, the robot for viewers
+DIAGNOSTICS = '/diagnostics'                        # diagnostic_msgs/DiagnosticArray, every node at 1 Hz
+STOP_BUTTON = '/delta/stop_button'                  # std_msgs/Bool, plant: true latches the safe stop
+
+# Services (std_srvs/srv/Trigger) of the plant's safe stop: stop latches, reset releases
+STOP_SERVICE = '/delta/stop'
+RESET_SERVICE = '/delta/reset'
+# Every node of the stack: its publishers and subscriptions, matched peers and message counts
+# (delta_msgs/srv/GetEndpoints, relative: /<node>/get_endpoints)
+ENDPOINTS_SERVICE = '~/get_endpoints'
+# The diagnostics' key of the plant's safe stop and its values (read by the live view)
+SAFE_STOP_KEY = 'safe stop'
+SAFE_STOP_LATCHED, SAFE_STOP_RELEASED = 'latched', 'released'
 
 # Node names
 PLANT_NODE = 'delta_plant'

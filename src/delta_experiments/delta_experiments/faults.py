@@ -325,7 +325,7 @@ def fault_parameter_abuse() -> FaultResult:
         states = []
         node.create_subscription(ControllerState, CONTROLLER_STATE, states.append, stack_qos())
         args = parse_args(['--duration', '30'])    # long enough to outlast the abuse at any speed
-        for name, argv in node_commands(args, 1e-3).items():
+        for name, argv in node_commands(args, 1e-3, managed=False).items():
             group.start(name, argv)
         wait_for_nodes(node, ['delta_plant', 'delta_controller', 'delta_trajectory'])
         set_cli = node.create_client(SetParameters, '/delta_controller/set_parameters')

@@ -122,6 +122,18 @@ def read_bag(path, topics=None) -> dict[str, TopicData]:
     return out
 
 
+def message_counts(path) -> dict[str, int]:
+    """Messages per topic of a bag, from its index. BagError as :func:`read_bag`."""
+    path = pathlib.Path(path)
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a rosbag2 bag (no metadata.yaml)')
+    try:
+        with Reader(path) as reader:
+            return {topic: info.msgcount for topic, info in reader.topics.items()}
+    except Exception as exc:  # noqa: BLE001 - rosbags/mcap/sqlite raise many types for broken files
+        raise BagError(f'{path}: cannot read the bag ({type(exc).__name__}: {exc})') from exc
+
+
 def raw_messages(path, topics=None) -> tuple[dict[str, str], list[tuple[int, str, bytes]]]:
     """The serialized messages of a bag as recorded: ({topic: type}, [(time ns, topic, CDR bytes)])
     in time order (for a player: no deserialization). BagError as :func:`read_bag`."""

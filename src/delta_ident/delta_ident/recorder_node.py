@@ -22,12 +22,14 @@ from __future__ import annotations
 import delta_node_common  # noqa: F401 - first: an incomplete install then ends in one clear line
 
 import pathlib
+import shutil
 import sys
 
 import rclpy  # noqa: F401 - ROS node module
 from rclpy.node import Node
 
 from delta_node_common.main import run_node
+from delta_node_common.managed import ERROR, OK, WARN, Diagnostics, serve_endpoints
 from delta_node_common.messages import message_class
 from delta_node_common.parameters import Param, ParameterError, declare
 from delta_description import exit_codes
@@ -45,6 +47,8 @@ PARAMETERS = (
     Param('output', '', 'bag folder to create (required; must not exist)'),
     Param('storage', 'mcap', 'rosbag2 storage format', choices=tuple(STORAGES)),
     Param('topics', tuple(TOPIC_TYPES), "topics to record (any of the stack's)"),
+    Param('diagnostics.free_disk_warn', 100e6, 'WARN when the bag\'s disk has less free space than this', 'bytes',
+          settable=True, low=0.0),
 )
 
 
@@ -61,6 +65,8 @@ class RecorderNode(Node):
             raise ParameterError(f'topics: cannot record {unknown}: known topics are {sorted(TOPIC_TYPES)}')
         self.writer = BagWriter(pathlib.Path(output), values['storage'])
         self.counts = {t: 0 for t in topics}
+        self.bytes_written = 0
+        self.output = pathlib.Path(output)
         self.failed = None
         self.stop_wall_ns = None            # set at SIGINT/SIGTERM: drain what was sent before
         self.taken_from_before_stop = 0
@@ -73,6 +79,9 @@ class RecorderNode(Node):
         # a killed recorder (SIGKILL, power loss) loses at most the last CHECKPOINT_S of messages:
         # scripts/recover_bag.py rebuilds a bag from what is on disk
         self.create_timer(CHECKPOINT_S, self._checkpoint)
+        # bringup compares what this node took per topic with what the publishers sent
+        serve_endpoints(self, taken=lambda topic: self.counts.get(topic, -1))
+        Diagnostics(self, 'recorder', self._diagnostics)
         self.get_logger().info(f'recording {len(topics)} topics into {output} ({self.writer.storage})')
 
     def _checkpoint(self) -> None:
@@ -84,6 +93,7 @@ class RecorderNode(Node):
             return
         self._guarded(self.writer.write, topic, self.get_clock().now().nanoseconds, data)
         self.counts[topic] += 1
+        self.bytes_written += len(data)
         if self.stop_wall_ns is not None and sent_ns <= self.stop_wall_ns:
             self.taken_from_before_stop += 1
         if self.counts[topic] == 1:
@@ -97,6 +107,16 @@ class RecorderNode(Node):
             self.failed = f'cannot write to the bag: {exc}'
             self.get_logger().error(self.failed)
             raise SystemExit(EXIT_WRITE_FAILED) from exc
+
+    def _diagnostics(self):
+        free = shutil.disk_usage(self.output if self.output.exists() else self.output.parent).free
+        values = {'bag': str(self.output), 'messages': sum(self.counts.values()), 'bytes written': self.bytes_written,
+                  'free disk (bytes)': free, **{f'messages {t}': n for t, n in self.counts.items()}}
+        if self.failed:
+            return ERROR, self.failed, values
+        if free < self.get_parameter('diagnostics.free_disk_warn').value:
+            return WARN, f'only {free / 1e6:.0f} MB free on the bag\'s disk', values
+        return OK, f'recording: {values["messages"]} messages', values
 
     def close(self) -> None:
         try:

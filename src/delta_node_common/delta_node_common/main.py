@@ -5,6 +5,9 @@ services through a SingleThreadedExecutor), which costs a fraction of
 ``rclpy.spin`` per message. (rclpy's experimental EventsExecutor of these
 wheels was tried: nodes spinning with it busy-looped and were not discovered
 by their peers.)
+A managed node (:class:`delta_node_common.managed.ManagedNode`) with ``autostart``
+goes through configure and activate before the spin, and through deactivate and
+shutdown after it (also on SIGINT/SIGTERM).
 A ``SystemExit`` raised in a callback ends the node with that status; any
 other exception is printed as one clear line and gives status 1.
 
@@ -30,6 +33,7 @@ from rclpy.signals import SignalHandlerOptions
 from delta_description import exit_codes
 
 from delta_node_common.fast_spin import spin_fast
+from delta_node_common.managed import ManagedNode
 from delta_node_common.middleware import use_middleware_defaults
 from delta_node_common.parameters import ParameterError
 from delta_node_common.startup import DEBUG_ENV, debug, report_install_problem
@@ -68,6 +72,8 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     status = 0
     try:
         node = factory()
+        if isinstance(node, ManagedNode) and node.autostart:
+            node.bring_up()     # started alone: unconfigured -> inactive -> active by itself
         # everything built so far lives for the whole run: keep it out of the cyclic GC's scans,
         # so that a full collection in the 1 kHz loop stays short
         gc.collect()
@@ -100,11 +106,22 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         status = _report(name, exc)
     finally:
         if node is not None:
+            if isinstance(node, ManagedNode):
+                _shut_down(node)
             if on_close is not None:
                 on_close(node)
             node.destroy_node()
         rclpy.try_shutdown()
     return status
+
+
+def _shut_down(node) -> None:
+    """The lifecycle's way out (deactivate: the safe output; then shutdown), best effort: the
+    process is ending either way."""
+    try:
+        node.shut_down()
+    except Exception as exc:  # noqa: BLE001 - already on the way out; say it, do not mask the status
+        print(f'{node.get_name()}: shutdown transition failed: {type(exc).__name__}: {exc}', file=sys.stderr)
 
 
 def _report(name: str, exc: Exception) -> int:

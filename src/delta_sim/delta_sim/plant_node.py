@@ -20,7 +20,16 @@ Modes (parameter ``mode``, read-only):
 * ``realtime``: a wall-clock timer at the period applies the newest valid
   command (until the first one arrives the robot is held at its start pose,
   as by brakes, and the start state is repeated); if none arrived during the last ``watchdog_periods``
-  periods (counted in plant ticks) the torque is zero and a (throttled) warning says so.
+  periods (counted in plant ticks) the torque is zero, after ``brake_periods`` the brakes
+  go on (:meth:`ClosedChainPlant.hold`) until the next valid command, and a (throttled)
+  warning says so.
+
+A lifecycle node (delta_node_common.managed; docs/lifecycle.md): configure builds the
+engine and publishes ``/robot_description`` (the URDF, transient-local, once),
+activate starts the loop, deactivate stops it (nothing is integrated: the platform
+stays where it is). The safe stop is its own, in every state: ``/delta/stop`` and
+``/delta/reset`` (std_srvs/Trigger) and ``/delta/stop_button`` (std_msgs/Bool) latch
+and release the brakes whatever the commands are. Health on ``/diagnostics`` at 1 Hz.
 
 A command with NaN/inf or the wrong length is dropped and counted (throttled
 warning); the last valid command (or zero) applies. A diverging simulation
@@ -48,17 +57,21 @@ import time
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
 from builtin_interfaces.msg import Time
-from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import Float64MultiArray
+from std_msgs.msg import Bool, Float64MultiArray, String
+from std_srvs.srv import Trigger
 
 from delta_node_common.main import run_node
+from delta_node_common.managed import ERROR, OK, WARN, Diagnostics, ManagedNode, StackPublisher, Window, worst
 from delta_node_common.parameters import Param, declare
 from delta_description import exit_codes, load_robot
 from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
 from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, ENGINES, GROUND_TRUTH, INTEGRATORS,
-                                     JOINT_STATES, PLANT_NODE, SCENARIOS)
+                                     JOINT_STATES, PLANT_NODE, RESET_SERVICE, ROBOT_DESCRIPTION, SAFE_STOP_KEY,
+                                     SAFE_STOP_LATCHED, SAFE_STOP_RELEASED, SCENARIOS, STOP_BUTTON, STOP_SERVICE)
+from delta_description.urdf import urdf
 from delta_node_common.qos import header_stamp_ns, stack_qos
 from delta_node_common.period_trace import COMMAND_TAKEN, STATE_SENT, TICK, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
@@ -70,6 +83,8 @@ from .plant import PlantDiverged, make_plant
 from .scenarios import Sensor, scenario as make_scenario
 
 EXIT_DIVERGED = exit_codes.DIVERGED
+# /robot_description: reliable, transient-local, once (what robot_state_publisher does)
+DESCRIPTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOOP_CHECK_EVERY = 10   # steps between loop-closure checks (each costs ~50 us)
 TRUTH_FLUSH_S = 0.02    # lockstep: publish a partial ground-truth chunk once the loop is idle this long (wall, s)
 
@@ -96,22 +111,42 @@ PARAMETERS = (
     Param('stats_file', '', 'realtime: write deadline and latency statistics (JSON) here at exit'),
     Param('watchdog_periods', 3, 'realtime: zero torque after this many periods without a valid command',
           'periods', settable=True, low=1, high=100_000),
+    Param('brake_periods', 20, 'realtime: brakes on after this many periods without a valid command (off again '
+          'with the next one)', 'periods', settable=True, low=1, high=100_000),
+    Param('diagnostics.miss_warn', 0.25, 'realtime: WARN when more than this fraction of the last second\'s '
+          'periods went unanswered', settable=True, low=0.0, high=1.0),
+    Param('diagnostics.saturation_warn', 0.5, 'WARN when the command saturated in more than this fraction of '
+          'the last second\'s periods', settable=True, low=0.0, high=1.0),
+    Param('diagnostics.loop_error_warn', 0.5, 'WARN when the loop-closure error exceeds this fraction of '
+          'max_loop_error', settable=True, low=0.0, high=1.0),
     Param('resend_timeout', 1.0, 'lockstep: republish an unanswered state after this long (wall clock)', 's',
           settable=True, low=1e-3, high=3600.0),
 )
 
 
-class PlantNode(Node):
+class PlantNode(ManagedNode):
     def __init__(self):
         super().__init__(PLANT_NODE)
         self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
         self._trace = PeriodTrace.from_env(PLANT_NODE)     # DELTA_TRACE_DIR: scripts/period_trace.py
-        values = declare(self, PARAMETERS)
-        self.mode = mode = values['mode']
-        self.period = float(values['period'])
-        scen = values['scenario']
-        robot_file = values['robot_file'] or None
-        self.robot = load_robot(robot_file)
+        self.values = declare(self, PARAMETERS)
+        self.mode = self.values['mode']
+        self.period = float(self.values['period'])
+        self.stop_latched = False           # the safe stop: latched by stop, released only by reset
+        self.stop_reason = ''
+        self.stop_t = 0.0                   # sim time of the last period before the stop (s)
+        self.plant = None
+        # the stop is the plant's own, in every lifecycle state, whatever the controller does
+        self.create_service(Trigger, STOP_SERVICE, self._on_stop)
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset)
+        self.create_subscription(Bool, STOP_BUTTON, self._on_stop_button, 10)
+        self._window = Window()
+        Diagnostics(self, 'plant', self._diagnostics)
+
+    def configure(self) -> None:
+        values = self.values
+        mode, scen = self.mode, values['scenario']
+        self.robot = load_robot(values['robot_file'] or None)
         plant_cfg, sensor_cfg = make_scenario(scen, self.period, values['seed'])
         plant_cfg = dataclasses.replace(plant_cfg, limit_effort=values['limit_effort'],
                                         max_loop_error=float(values['max_loop_error']), engine=values['engine'],
@@ -128,48 +163,145 @@ class PlantNode(Node):
         self.ticks_since_command = 0        # realtime: plant periods since the last valid command
         self.dropped = 0
         self.received = 0
+        self.watchdog_trips = 0
+        self.output = 'brakes'              # what the last period applied: command, zero (watchdog), brakes
         self.loop_error = self.plant.loop_closure_error()
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
         self.failed = None                  # set when the simulation diverged
-        self.stats = LatencyStats()         # realtime statistics (stats_file), delta_sim.latency
+        self.stats = LatencyStats()         # realtime statistics (stats_file, diagnostics), delta_sim.latency
         self._answers = AnswerMatcher()     # which command answers which state (module docstring)
-        self._measure = self.mode == 'realtime' and bool(self.get_parameter('stats_file').value)
+        self._measure = self.mode == 'realtime'
 
         self._js = JointState()
         self._js.name = list(self.robot.joint_names)
-        truth_chunk = int(self.get_parameter('truth_chunk').value)
-        if truth_chunk < 1:
-            raise ValueError(f'truth_chunk must be >= 1, got {truth_chunk}')
-        self._truth = ChunkBuilder(TRUTH_LAYOUT, truth_chunk, self.period_ns)
-        self.pub_state = self.create_publisher(JointState, JOINT_STATES, stack_qos())
-        self.pub_clock = self.create_publisher(Clock, CLOCK, stack_qos(latched=False))
-        self.pub_truth = self.create_publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(topic=GROUND_TRUTH))
-        self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos(latched=False))
+        self._last_state = None
+        self._truth = ChunkBuilder(TRUTH_LAYOUT, values['truth_chunk'], self.period_ns)
+        # the robot, once, for viewers and every recording (transient-local: a late reader gets it)
+        description = self.create_publisher(String, ROBOT_DESCRIPTION, DESCRIPTION_QOS, publisher_class=StackPublisher)
+        description.on_activate(None)       # not the loop's: sent now, whatever the state
+        description.publish(String(data=urdf(self.robot)))
+        self._owned.append(description)
+        self.pub_state = self.publisher(JointState, JOINT_STATES, stack_qos())
+        self.pub_clock = self.publisher(Clock, CLOCK, stack_qos(latched=False))
+        self.pub_truth = self.publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(topic=GROUND_TRUTH))
+        self.subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos(latched=False))
         if self._measure:
-            self.create_subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen,
-                                     stack_qos(latched=False), raw=True)
+            self.subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen, stack_qos(latched=False),
+                              raw=True)
         if self.mode == 'lockstep':
             self.started = False
-            self.create_timer(0.05, self._lockstep_housekeeping)
+            self.timer(0.05, self._lockstep_housekeeping, autostart=False)
         else:
-            self.create_timer(self.period, self._realtime_tick)
-            self._publish_state()
-        self.get_logger().info(f'{mode} plant up: scenario {scen}, period {self.period} s, '
+            self.timer(self.period, self._realtime_tick, autostart=False)
+        self.get_logger().info(f'{mode} plant up (configured): scenario {scen}, period {self.period} s, '
                                f'start pose of {start}')
 
-    # -- parameters ------------------------------------------------------------
+    def activate(self) -> None:
+        for timer in self._owned:
+            if hasattr(timer, 'timer_period_ns'):
+                timer.reset()
+        if self.mode == 'lockstep':
+            self.started = False
+            self._lockstep_housekeeping()       # the first state now if someone listens and commands
+        else:
+            # brakes on until the first valid command of this activation: show the current state
+            self.command_stamp = None
+            self._publish_state()
+
+    def deactivate(self) -> None:
+        """Brakes on: the loop stops, so the platform stays where it is (nothing is integrated);
+        the ground truth so far goes out."""
+        for timer in self._owned:
+            if hasattr(timer, 'timer_period_ns'):
+                timer.cancel()
+        self.waiting_since = None
+        self.output = 'brakes'
+        if self._truth.n:
+            self._publish_truth()
+
+    def cleanup(self) -> None:
+        if self.plant is not None:
+            self.plant.close()
+            self.plant = None
+
+    # -- the safe stop -----------------------------------------------------------------
+    def _latch_stop(self, why: str) -> str:
+        """Latch the stop; every period after the current one is braked. The answer names the sim
+        time of the last period that was not (a client can check the record from there)."""
+        if not self.stop_latched:
+            self.stop_latched, self.stop_reason = True, why
+            self.stop_t = self.plant.t if self.plant is not None else 0.0
+            self.get_logger().warn(f'safe stop latched at t = {self.stop_t:.3f} s ({why}): brakes on, commands '
+                                   f'ignored until {RESET_SERVICE}')
+        return f'safe stop latched at t = {self.stop_t:.3f} s ({self.stop_reason}): brakes on until {RESET_SERVICE}'
+
+    def _on_stop(self, _request, response):
+        response.success, response.message = True, self._latch_stop(f'{STOP_SERVICE} called')
+        return response
+
+    def _on_stop_button(self, msg: Bool) -> None:
+        if msg.data:
+            self._latch_stop(f'{STOP_BUTTON} pressed')
+
+    def _on_reset(self, _request, response):
+        if self.stop_latched:
+            self.stop_latched, self.stop_reason = False, ''
+            self.get_logger().info('safe stop released: brakes stay on until a fresh valid command')
+            response.message = 'safe stop released: brakes stay on until a fresh valid command'
+        else:
+            response.message = 'no safe stop was latched'
+        # a fresh command is needed to release the brakes (realtime): the last one predates the stop
+        self.ticks_since_command = max(self.ticks_since_command, self.values['brake_periods'])
+        response.success = True
+        return response
+
+    # -- diagnostics --------------------------------------------------------------------
+    def _diagnostics(self):
+        values = {SAFE_STOP_KEY: SAFE_STOP_LATCHED if self.stop_latched else SAFE_STOP_RELEASED}
+        if self.stop_latched:
+            values['stop latched at (s)'] = self.stop_t
+        if self.plant is None:
+            level = ERROR if self.stop_latched else OK
+            return level, (f'safe stop latched ({self.stop_reason})' if self.stop_latched else 'not configured'), \
+                values
+        window = self._window.take()
+        periods = max(window.get('periods', 0), 1)
+        missed = window.get('misses', 0) / max(window.get('ticks', 0), 1)
+        saturated = window.get('saturated', 0) / periods
+        limit = self.get_parameter('diagnostics.miss_warn').value
+        values.update({'mode': self.mode, 'sim time (s)': self.plant.t, 'output': self.output,
+                       'commands': self.received, 'dropped commands': self.dropped,
+                       'watchdog trips': self.watchdog_trips, 'saturated fraction': saturated,
+                       'loop-closure error (m)': self.loop_error})
+        if self._measure:
+            values.update({'deadline misses': self.stats.deadline_misses, 'missed fraction': missed,
+                           'latency p50 (s)': self.stats.percentile(50), 'latency p99 (s)': self.stats.percentile(99)})
+        loop_limit = self.get_parameter('diagnostics.loop_error_warn').value * self.plant.config.max_loop_error
+        return worst((ERROR, f'safe stop latched ({self.stop_reason})') if self.stop_latched else (OK, ''),
+                     (WARN, f'watchdog tripped {window["trips"]:.0f} time(s)') if window.get('trips') else (OK, ''),
+                     (WARN, f'dropped {window["dropped"]:.0f} command(s)') if window.get('dropped') else (OK, ''),
+                     (WARN, f'{100 * missed:.1f} % of periods missed') if self._measure and missed > limit
+                     else (OK, ''),
+                     (WARN, f'saturated in {100 * saturated:.0f} % of periods')
+                     if saturated > self.get_parameter('diagnostics.saturation_warn').value else (OK, ''),
+                     (WARN, f'loop-closure error {self.loop_error:.2e} m') if self.loop_error > loop_limit
+                     else (OK, '')) + (values,)
+
     # -- commands --------------------------------------------------------------
     def _valid(self, msg: Float64MultiArray):
         data = msg.data
         # math.isfinite per entry: an order of magnitude cheaper than numpy for three values
         if len(data) != 3 or not all(map(math.isfinite, data)):
             self.dropped += 1
+            self._window.add('dropped')
             self._say.warn('dropped command', f'dropped command #{self.dropped}: expected 3 finite torques, '
                                               f'got {len(data)} value(s) {list(data)[:6]}')
             return None
-        return np.array(data, dtype=float)
+        return data
 
     def _on_command(self, msg: Float64MultiArray) -> None:
+        if not self.active:
+            return                          # inactive: the brakes hold, nothing is stepped
         if self._trace:
             self._trace.mark(COMMAND_TAKEN, self.plant.steps)
         if self._measure:
@@ -183,12 +315,22 @@ class PlantNode(Node):
         if self.mode == 'lockstep' and self.waiting_since is not None:
             # the answer to the outstanding state (a bad one still advances, with the last valid torque)
             self.waiting_since = None
-            self._advance(self.command)
+            self._advance('brakes' if self.stop_latched else 'command')
 
     # -- stepping --------------------------------------------------------------
-    def _advance(self, tau) -> None:
+    def _advance(self, output: str) -> None:
+        """One period of ``output``: 'command' (the last valid one), 'zero' or 'brakes'."""
+        self.output = output
+        self._window.add('periods')
         try:
-            self.plant.step(tau)
+            if output == 'brakes':
+                self.plant.hold()
+            else:
+                t0, t1, t2 = self.command if output == 'command' else (0.0, 0.0, 0.0)
+                lim = self.robot.effort_limit
+                if abs(t0) > lim or abs(t1) > lim or abs(t2) > lim:
+                    self._window.add('saturated')
+                self.plant.advance(float(t0), float(t1), float(t2))
         except PlantDiverged as exc:
             self._fail(str(exc))
             return
@@ -257,20 +399,33 @@ class PlantNode(Node):
             self._trace.mark(TICK, self.plant.steps)
         if self.failed:
             return
-        if self.command_stamp is None:
-            # brakes on until the first valid command: keep showing the start state
+        if self.command_stamp is None and not self.stop_latched:
+            # brakes on until the first valid command: keep showing the current state
             self.pub_state.publish(self._last_state)
             return
         if self._measure:
-            self.stats.tick(previous_unanswered=self._answers.last_state_unanswered())
+            missed = self._answers.last_state_unanswered()
+            self.stats.tick(previous_unanswered=missed)
+            self._window.add('ticks')
+            if missed:
+                self._window.add('misses')
         # counted in plant periods, not wall time: if this process itself was descheduled, the
         # controller is not to blame for the periods that did not happen
-        limit = self.get_parameter('watchdog_periods').value
-        fresh = self.ticks_since_command < limit
+        since = self.ticks_since_command
         self.ticks_since_command += 1
-        if not fresh:
-            self._say.warn('watchdog', f'no valid command for {limit} periods: zero torque')
-        self._advance(self.command if fresh else np.zeros(3))
+        if self.stop_latched:
+            output = 'brakes'
+        elif since < self.get_parameter('watchdog_periods').value:
+            output = 'command'
+        else:
+            brake = since >= self.get_parameter('brake_periods').value
+            output = 'brakes' if brake else 'zero'
+            if self.output == 'command':
+                self.watchdog_trips += 1
+                self._window.add('trips')
+            self._say.warn('watchdog', f'no valid command for {since} periods: '
+                                       f'{"brakes on" if brake else "zero torque"}')
+        self._advance(output)
 
     def _on_answer_seen(self, data: bytes) -> None:
         latency = self._answers.answer_seen(header_stamp_ns(data), time.monotonic())
@@ -281,14 +436,14 @@ class PlantNode(Node):
         return {**self.stats.summary(), 'commands': self.received, 'dropped_commands': self.dropped}
 
     def close(self) -> None:
-        if self._truth.n and self.context.ok():     # after Ctrl-C the context is gone: nothing can be sent
-            self._publish_truth()
+        """At exit (after the lifecycle's shutdown): the realtime statistics file."""
         path = self.get_parameter('stats_file').value
-        if self.mode == 'realtime' and path:
+        if self.mode == 'realtime' and path and hasattr(self, 'stats'):
             import json
             with open(path, 'w') as fh:
                 json.dump(self.realtime_stats(), fh, indent=2)
-        self.plant.close()
+        if self.plant is not None:
+            self.plant.close()
 
     def _fail(self, reason: str) -> None:
         self.failed = reason

@@ -1,7 +1,6 @@
 """ROS 2 node ``delta_markers``: the robot for RViz and Foxglove, live and in recorded bags.
 
-Publishes ``/robot_description`` (std_msgs/String: the URDF generated from the
-robot file; transient-local, once) and ``/delta/markers``
+Publishes ``/delta/markers``
 (visualization_msgs/MarkerArray, frame ``delta_base``, REP-103) at ``rate`` Hz
 of sim time: the base triangle, the upper arms, the parallelogram rods and the
 platform (``delta_description.markers``: the same kinematics as the plant and
@@ -17,17 +16,15 @@ import delta_node_common  # noqa: F401 - first: an incomplete install then ends 
 import rclpy  # noqa: F401 - ROS node module
 from geometry_msgs.msg import Point
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-from std_msgs.msg import String
 from visualization_msgs.msg import Marker, MarkerArray
 
 from delta_description import load_robot
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, decode
 from delta_description.markers import PARTS, STYLE, robot_segments
-from delta_description.names import GROUND_TRUTH, MARKERS, MARKERS_NODE, REFERENCE, ROBOT_DESCRIPTION
-from delta_description.urdf import urdf
+from delta_description.names import GROUND_TRUTH, MARKERS, MARKERS_NODE, REFERENCE
 from delta_msgs.msg import PlantGroundTruthChunk, TrackingReferenceChunk
 from delta_node_common.main import run_node
+from delta_node_common.managed import OK, Diagnostics, StackPublisher, serve_endpoints
 from delta_node_common.parameters import Param, declare
 from delta_node_common.qos import stack_qos
 from delta_node_common.throttle import ThrottledLogger
@@ -53,10 +50,12 @@ class MarkersNode(Node):
         self.robot = load_robot(values['robot_file'] or None)
         self.every_ns = int(round(1e9 / values['rate']))
         self.path_points, self.path_every = values['path_points'], values['path_every']
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.create_publisher(String, ROBOT_DESCRIPTION, latched).publish(String(data=urdf(self.robot)))
-        self.pub = self.create_publisher(MarkerArray, MARKERS, stack_qos(topic=MARKERS))
+        # counted (bringup checks a recording against it); always on: this node is not managed
+        self.pub = self.create_publisher(MarkerArray, MARKERS, stack_qos(topic=MARKERS), publisher_class=StackPublisher)
+        self.pub.on_activate(None)
+        serve_endpoints(self)
+        Diagnostics(self, 'markers', lambda: (OK, f'{self.pub.published} frames', {
+            'frames': self.pub.published, 'samples': self.samples, 'dropped chunks': self.dropped}))
         self.next_ns = 0
         self.samples = 0
         self.travelled: list[Point] = []

@@ -1,8 +1,9 @@
 """ROS 2 node ``delta_view``: the live 3D view in the browser (:mod:`delta_viz.live_view`).
 
 Follows ``/delta/ground_truth`` (pose, path travelled, applied torques),
-``/delta/reference`` (reference path) and ``/delta/controller_state`` (joint
-errors, the active ``controller_type``) and serves a page at
+``/delta/reference`` (reference path), ``/delta/controller_state`` (joint
+errors, the active ``controller_type``) and ``/diagnostics`` (the stack's worst
+health level and the plant's safe stop, :mod:`delta_viz.health`) and serves a page at
 ``http://host:port/`` (default ``127.0.0.1:8080``: this host only). The scene
 and plots are pushed ``refresh_rate`` times per second of wall clock, whatever
 the pace of the run (lockstep runs faster than real time), from the newest
@@ -21,18 +22,22 @@ import pathlib
 
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from delta_description import load_robot
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, decode, stamp_ns
-from delta_description.names import CONTROLLER_STATE, GROUND_TRUTH, REFERENCE, VIEW_NODE
+from delta_description.names import CONTROLLER_STATE, DIAGNOSTICS, GROUND_TRUTH, REFERENCE, VIEW_NODE
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingReferenceChunk
 from delta_node_common.main import run_node
+from delta_node_common.managed import OK, Diagnostics, serve_endpoints
 from delta_node_common.parameters import Param, ParameterError, declare
 from delta_node_common.qos import stack_qos
 from delta_node_common.throttle import ThrottledLogger
 
+from .health import Health
 from .live_view import DEFAULT_PORT, LOOPBACK, LiveView, PortInUse
 
 # the view node's parameters, written once (delta_node_common.parameters)
@@ -64,9 +69,17 @@ class ViewNode(Node):
         self.reference_changed = False
         self.samples = self.states = 0
         self.had_plant = False
+        self.health = Health()      # wall clock (monotonic): staleness is for a person, like the page
         self.create_subscription(PlantGroundTruthChunk, GROUND_TRUTH, self._on_truth, stack_qos(topic=GROUND_TRUTH))
         self.create_subscription(TrackingReferenceChunk, REFERENCE, self._on_reference, stack_qos(topic=REFERENCE))
         self.create_subscription(ControllerState, CONTROLLER_STATE, self._on_state, stack_qos(topic=CONTROLLER_STATE))
+        # /diagnostics is the usual ROS topic, not one of the stack's latched ones: a late view wants the present
+        self.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics,
+                                 QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE,
+                                            durability=DurabilityPolicy.VOLATILE))
+        serve_endpoints(self)
+        Diagnostics(self, 'view', lambda: (OK, f'serving {self.view.url}', {'url': self.view.url,
+                                                                            'samples drawn': self.samples}))
         # wall clock: the page is for a person, whatever the pace of the run
         self.create_timer(1.0 / values['refresh_rate'], self._refresh, clock=Clock(clock_type=ClockType.STEADY_TIME))
         if values['url_file']:
@@ -112,6 +125,9 @@ class ViewNode(Node):
         if error.shape == (3,) and effort.shape == (3,) and np.isfinite(error).all() and np.isfinite(effort).all():
             self.view.add_sample(stamp_ns(msg.header.stamp) * 1e-9, error, effort)
 
+    def _on_diagnostics(self, msg) -> None:
+        self.health.update(msg.status)
+
     def _refresh(self) -> None:
         plant = self.count_publishers(GROUND_TRUTH) > 0
         self.had_plant |= plant
@@ -125,6 +141,7 @@ class ViewNode(Node):
         if self.reference_changed:
             self.view.set_reference_path(np.array(self.reference))
             self.reference_changed = False
+        self.view.set_health(self.health.text())       # every refresh: a silent node turns STALE on its own
         self.view.refresh()
 
 
