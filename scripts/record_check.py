@@ -3,6 +3,7 @@
 
     scripts/record_check.py [--runs 10] [--duration 2] [--load] [--out results/recording.md]
 
+
 Runs ``bringup.py --record`` ``--runs`` times (alternately without and with ``--markers``),
 each for ``--duration`` s of sim time. A run passes when bringup exits 0 (its own check:
 the bag holds as many messages per topic as the publishers say they sent) and the bag, read
@@ -46,7 +47,13 @@ def main(argv=None) -> int:
     ap.add_argument('--runs', type=int, default=10)
     ap.add_argument('--duration', type=float, default=2.0, help='s of sim time per run')
     ap.add_argument('--load', action='store_true', help='keep one CPU busy with another process meanwhile')
+    ap.add_argument('--out', type=pathlib.Path, help='also write the lines as a Markdown report here')
     args = ap.parse_args(argv)
+    lines: list[str] = []
+
+    def say(line: str) -> None:
+        print(line, flush=True)
+        lines.append(line)
     load = subprocess.Popen([sys.executable, '-c', BUSY_LOOP]) if args.load else None
     failed = 0
     try:
@@ -57,15 +64,26 @@ def main(argv=None) -> int:
                 status, problems, counts = check_run(pathlib.Path(tmp), markers, args.duration)
             failed += bool(problems)
             shown = ', '.join(f'{t} {n}' for t, n in sorted(counts.items()))
-            print(f'record_check: run {run + 1} ({"with" if markers else "without"} markers, '
-                  f'{"one CPU busy" if load else "quiet"}): {"FAILED" if problems else "complete"} in '
-                  f'{time.monotonic() - t0:.0f} s; exit {status}; {shown}', flush=True)
+            say(f'record_check: run {run + 1} ({"with" if markers else "without"} markers, '
+                f'{"one CPU busy" if load else "quiet"}): {"FAILED" if problems else "complete"} in '
+                f'{time.monotonic() - t0:.0f} s; exit {status}; {shown}')
             for line in problems:
-                print(f'record_check:   {line}', flush=True)
+                say(f'record_check:   {line}')
     finally:
         if load is not None:
             load.kill()
-    print(f'record_check: {args.runs - failed} of {args.runs} recordings complete')
+    say(f'record_check: {args.runs - failed} of {args.runs} recordings complete')
+    if args.out:
+        commit = subprocess.run(['git', '-C', str(REPO), 'rev-parse', '--short', 'HEAD'], capture_output=True,
+                                text=True).stdout.strip()
+        command = 'scripts/record_check.py ' + ' '.join(argv if argv is not None else sys.argv[1:])
+        args.out.write_text(f'# Recorded runs checked message by message\n\n`{command}` on commit {commit}, '
+                            f'{time.strftime("%Y-%m-%d")}: each run is `bringup.py --duration {args.duration} '
+                            '--record DIR` (every second run with `--markers`); a run is complete when bringup '
+                            'exits 0 (the bag holds as many messages per topic as the publishers sent) and the '
+                            'bag, read back, holds every joint state, command, controller state and clock '
+                            'message of the run and the robot description (delta_ident/completeness.py).\n\n'
+                            '```\n' + '\n'.join(lines) + '\n```\n')
     return 1 if failed else 0
 
 
