@@ -273,3 +273,27 @@ def test_a_node_failing_to_configure_is_named_in_one_line(tmp_path):
     assert proc.returncode == 7, proc.stderr                      # exit_codes.NODE_FAILED
     line = next(ln for ln in proc.stderr.splitlines() if 'failed to configure' in ln)
     assert 'delta_plant' in line and '/nonexistent/robot.yaml' in line
+
+
+@pytest.mark.ros
+def test_the_plant_deactivated_and_reactivated_resumes_the_lockstep_run(ros_graph):
+    """Lockstep: a deactivated plant stops (nothing is integrated); re-activated, it goes on with a
+    new state (one braked period), so the loop resumes and no stamp appears twice."""
+    from lifecycle_msgs.msg import Transition
+    from rosutil import spin_until, truth_inbox
+    truth = truth_inbox(ros_graph)
+    ros_graph.start_module('plant', 'delta_sim.plant_node')
+    ros_graph.start_module('controller', 'delta_control.controller_node')
+    ros_graph.start_module('trajectory', 'delta_control.trajectory_node', '--ros-args', '-p', 'duration:=5.0')
+    ros_graph.wait_for_nodes('delta_plant', 'delta_controller', 'delta_trajectory')
+    newest = lambda: max((p.t[-1] for p in truth.parts if len(p)), default=-1.0)
+    spin_until(ros_graph, lambda: newest() >= 0.2, what='0.2 s of the run')
+    assert _change_state(ros_graph, 'delta_plant', Transition.TRANSITION_DEACTIVATE)
+    assert _get_state(ros_graph, 'delta_plant') == 'inactive'
+    stopped = newest()          # the deactivation sent the ground truth so far
+    assert _change_state(ros_graph, 'delta_plant', Transition.TRANSITION_ACTIVATE)
+    spin_until(ros_graph, lambda: newest() >= stopped + 0.3, what='0.3 s more after re-activation')
+    t = truth.series().t
+    assert np.all(np.diff(t) > 0)                   # no stamp twice, none out of order
+    k = np.round(t * 1000).astype(int)
+    assert np.array_equal(k, np.arange(k[0], k[0] + k.size))

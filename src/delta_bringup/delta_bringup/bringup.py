@@ -26,7 +26,7 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, MARKERS, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
 from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
@@ -406,35 +406,50 @@ def configure_all(supervisor, group: ProcessGroup) -> None:
             raise StartFailed(f'node {name} failed to configure: {why}') from None
 
 
-def wind_down(supervisor, group: ProcessGroup, recording: bool) -> dict | None:
+def activate_all(supervisor) -> None:
+    """activate every managed node in order; StartFailed naming the first that refuses."""
+    from .supervisor import TransitionRefused
+    for name in supervisor.managed:
+        try:
+            supervisor.transition(name, 'activate')
+        except TransitionRefused:
+            raise StartFailed(f'node {name} failed to activate (its log says why)') from None
+
+
+def wind_down(supervisor, group: ProcessGroup, count: bool, stop: dict) -> dict | None:
     """Deactivate the managed nodes that still run (their safe output; the plant first, which ends
-    the loop). Recording: the messages each topic's publishers sent, once the recorder took them
-    all (or did not within the hang bound: :func:`check_recording` then names the shortfall)."""
+    the loop). ``count`` (a recorded run that succeeded): the messages each recorded topic's
+    publishers sent, once the recorder took them all (or did not within the hang bound:
+    :func:`check_recording` then names the shortfall). A second signal cuts it short."""
     from .graph import GraphTimeout, spin_until
     from .supervisor import published_counts
     alive = {c.name for c in group.children if c.alive()}
-    supervisor.abort = lambda: None if RECORDER_NODE in alive and all(
-        c.alive() for c in group.children if c.name in alive) else 'a node exited'
+    signals = stop['count']
+    supervisor.abort = lambda: ('a node exited' if not all(c.alive() for c in group.children if c.name in alive)
+                                else 'interrupted again' if stop['count'] > signals else None)
     try:
         for name in (PLANT_NODE, CONTROLLER_NODE, TRAJECTORY_NODE):
             if name in alive and supervisor.state(name) == 'active':
                 supervisor.transition(name, 'deactivate')
-        if not recording or RECORDER_NODE not in alive:
+        if not count or RECORDER_NODE not in alive:
             return None
-        rows = supervisor.all_endpoints()
+        rows = {name: supervisor.endpoints(name) for name in supervisor.reporting if name in alive}
         recorder = {t: n for t, is_pub, _m, n in rows.pop(RECORDER_NODE) if not is_pub}
-        sent = {t: n for t, n in published_counts(rows).items() if t in recorder}
+        # the markers are a viewer's topic, kept shallow by design (a late viewer wants the last
+        # frames only): not held to every message
+        sent = {t: n for t, n in published_counts(rows).items() if t in recorder and t != MARKERS}
 
         def taken_all() -> bool:
             taken = {t: n for t, is_pub, _m, n in supervisor.endpoints(RECORDER_NODE) if not is_pub}
             return all(taken.get(t, 0) >= n for t, n in sent.items())
         try:
-            spin_until(supervisor.node, taken_all, RECORDER_DRAIN_TIMEOUT_S, lambda: 'recorder behind')
+            spin_until(supervisor.node, taken_all, RECORDER_DRAIN_TIMEOUT_S, lambda: 'recorder behind',
+                       supervisor.abort)
         except GraphTimeout:
             pass                    # check_recording names what is missing
         return sent
-    except GraphTimeout as exc:
-        print(f'bringup: winding down: {exc}', file=sys.stderr)
+    except Exception as exc:  # noqa: BLE001 - the teardown must go on: said in one line
+        print(f'bringup: winding down: {type(exc).__name__}: {exc}', file=sys.stderr)
         return None
 
 
@@ -472,10 +487,11 @@ def run(args) -> int:
     from .graph import GraphTimeout, wait_for_nodes
     from .supervisor import Supervisor
 
-    stop = {'signal': None}
+    stop = {'signal': None, 'count': 0}
 
     def on_signal(signum, _frame):
         stop['signal'] = signum
+        stop['count'] += 1
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
 
     plan = cpu_plan(default_cpus(args))
@@ -520,8 +536,7 @@ def run(args) -> int:
             # nothing moves until every publisher has matched every subscription of the run
             # (the recorder's, the markers', the view's and bringup's own): a late subscriber misses nothing
             supervisor.wait_until_matched(own=lambda: endpoints(node))
-            for name in MANAGED_NODES:
-                supervisor.transition(name, 'activate')
+            activate_all(supervisor)
             status = observe(node, group, collector, args, stop)
             if status == exit_codes.OK:
                 result = collector.metrics()[0], collector.steps_per_second()
@@ -539,7 +554,8 @@ def run(args) -> int:
             for child in dead:
                 print(_node_failed(child), file=sys.stderr)
         finally:
-            sent = wind_down(supervisor, group, recording=bool(args.record)) if supervisor else None
+            sent = wind_down(supervisor, group, bool(args.record) and status == exit_codes.OK, stop) \
+                if supervisor else None
             node.destroy_node()
             rclpy.shutdown(context=context)
             lingering = view_url is not None and status == exit_codes.OK
@@ -549,6 +565,9 @@ def run(args) -> int:
                 sys.stdout.flush()
             if status == exit_codes.OK and args.record:
                 status = check_recording(args.record, sent)
+                if status != exit_codes.OK and lingering:
+                    lingering = False
+                    exits.update(group.stop_all(timeout=5.0))
             if lingering:
                 exits.update(linger_with_view(group, view_url, stop))
             for s, h in old_handlers.items():

@@ -34,6 +34,7 @@ class Supervisor:
         from lifecycle_msgs.srv import ChangeState, GetState
         self.node, self.abort = node, abort
         self.managed = list(managed)
+        self.reporting = list(reporting)
         self._change = {n: node.create_client(ChangeState, f'/{n}/change_state') for n in self.managed}
         self._get_state = {n: node.create_client(GetState, f'/{n}/get_state') for n in self.managed}
         self._endpoints = {n: node.create_client(GetEndpoints, f'/{n}/{ENDPOINTS_SERVICE[2:]}') for n in reporting}

@@ -22,12 +22,12 @@ not arrived; realtime: the newest one not after the state), compute,
 saturate, publish. It never raises and never publishes NaN: NaN/inf or
 wrong-length states, malformed reference chunks and non-finite reference
 samples are dropped and counted;
-a stale reference (older than ``stale_periods`` periods) gives zero effort and
-a warning; in realtime, no command goes out before the first reference (not
-even a zero), and once commands go out, joint states that stop for
+a stale reference (older than ``stale_periods`` periods) gives zero effort
+(lockstep) or no command at all (realtime: the plant's watchdog then gives zero
+torque and puts the brakes on) and a warning; in realtime, no command goes out
+before the first reference (not even a zero), and joint states that stop for
 ``state_timeout_periods`` periods (checked every WATCH_EVERY_PERIODS periods)
-give one zero command and a warning (short gaps are the plant watchdog's
-business). In lockstep it answers exactly one
+give a warning (the plant's watchdog holds the robot meanwhile). In lockstep it answers exactly one
 command per state stamp (duplicates and out-of-order states are dropped).
 
 A lifecycle node (delta_node_common.managed; docs/lifecycle.md): inactive, it sends
@@ -188,11 +188,11 @@ class ControllerNode(ManagedNode):
                                f'model {self.model.name}')
 
     def activate(self) -> None:
-        # a re-activation mid-run is bumpless: the memory restarts at zero error and the reference
-        # is re-synced to the robot at the first state (delta_control.resync); the first activation
-        # starts the run as the paper does (at rest at the plan's first pose)
+        # joining a run under way (a re-activation, a late start) is bumpless: the memory restarts
+        # at zero error and the reference is re-synced to the robot at the first state
+        # (delta_control.resync); a run's start (t = 0) is the paper's (at rest at the first pose)
         self.activations += 1
-        self.resync_pending = self.activations > 1
+        self.resync_pending = True          # decided at the first state: re-sync unless it is t = 0
         self.commanded = False
         self.zeroed_for_stale_state = False
         self.last_state_wall = None
@@ -305,15 +305,22 @@ class ControllerNode(ManagedNode):
                 self._say.info('first reference', 'waiting for the first reference: no command yet', math.inf)
             return
         if answer.stale:
+            if self.mode == 'realtime':
+                # no command: the plant's watchdog gives zero torque, then the brakes (a zero command
+                # would count as a fresh one and keep the brakes off while the arm falls)
+                self._say.warn('stale reference', f'no current reference for t = {answer.t_ns * 1e-9:.3f} s: '
+                                                  'no command (the plant brakes)')
+                return
             self._say.warn('stale reference', f'no current reference for t = {answer.t_ns * 1e-9:.3f} s: zero effort')
             self._publish(answer.t_ns, zero_output(), None)
             return
         ref = answer.reference
         q_d, qd_d, qdd_d = ref[1], ref[2], ref[3]
-        if self.resync_pending:             # the first tick after a re-activation (activate())
+        if self.resync_pending:             # the first tick after an activation (activate())
             self.resync_pending = False
-            self.core.reset()
-            self.resync.start(answer.t_ns, answer.q, answer.qd, q_d, qd_d)
+            if answer.t_ns > 0:             # joining a run under way: bumpless, from the robot's state
+                self.core.reset()
+                self.resync.start(answer.t_ns, answer.q, answer.qd, q_d, qd_d)
         if self.resync.active:
             q_d, qd_d, qdd_d = self.resync.apply(answer.t_ns, q_d, qd_d, qdd_d)
         started = time.perf_counter()
@@ -360,12 +367,9 @@ class ControllerNode(ManagedNode):
             # brakes before the first reference (it starts with the first command)
             return
         if time.monotonic() - self.last_state_wall > self.state_timeout_periods * self.period:
-            if not self.zeroed_for_stale_state:       # once per outage: the plant's watchdog does the rest
+            if not self.zeroed_for_stale_state:       # once per outage; the plant's watchdog brakes meanwhile
                 self.zeroed_for_stale_state = True
-                self._say.warn('states stopped', 'joint states stopped: zero effort')
-                cmd = Float64MultiArray()
-                cmd.data = [0.0, 0.0, 0.0]
-                self.pub_cmd.publish(cmd)
+                self._say.warn('states stopped', 'joint states stopped: no command until they resume')
         else:
             self.zeroed_for_stale_state = False
 

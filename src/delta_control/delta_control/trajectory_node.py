@@ -73,6 +73,7 @@ class TrajectoryNode(ManagedNode):
     def configure(self) -> None:
         self.robot = load_robot(self.values['robot_file'] or None)
         self.next_index = 0
+        self.clock_ns = None
         self.pub = self.publisher(TrackingReferenceChunk, REFERENCE, stack_qos(topic=REFERENCE))
         # only the newest clock matters (depth 1): a backlog of 1 kHz clock messages on a busy
         # machine would make this node fall behind the time it must stay ahead of
@@ -83,8 +84,10 @@ class TrajectoryNode(ManagedNode):
         self.get_logger().info(f'streaming {self.name_} for {self.duration} s, {self.lookahead} s ahead of /clock')
 
     def activate(self) -> None:
-        # the plan is one of time: streaming resumes at the clock's time (what was sent stays valid)
+        # the plan is one of time: streaming resumes at the clock's time (what was sent stays valid,
+        # what fell due while inactive is skipped)
         if self.clock_ns is not None:
+            self.next_index = max(self.next_index, self.clock_ns // self.period_ns)
             self._publish_until(self.clock_ns)
 
     def _diagnostics(self):

@@ -238,8 +238,8 @@ def fault_plant_commands_stop() -> FaultResult:
 
 
 def fault_controller_inputs_stop() -> FaultResult:
-    """Realtime controller: the reference stream stops (zero effort after stale_periods), then the
-    states stop (one zero command after state_timeout_periods)."""
+    """Realtime controller: the reference stream stops (no command once it is stale_periods old: the
+    plant's watchdog brakes), then the states stop (a warning after state_timeout_periods, no command)."""
     from sensor_msgs.msg import JointState
     from std_msgs.msg import Float64MultiArray
 
@@ -253,6 +253,7 @@ def fault_controller_inputs_stop() -> FaultResult:
     from delta_bringup.graph import wait_for_nodes, wait_for_topic
     robot = load_robot()
     ref = sample_grid(robot, 'spiral1', 0.5)
+    stale_periods = 3
     with graph('stale') as (group, node, spin_until):
         cmds, answered = [], {}             # commands (data, wall time); ControllerState effort by stamp
         node.create_subscription(Float64MultiArray, EFFORT_COMMANDS,
@@ -268,41 +269,53 @@ def fault_controller_inputs_stop() -> FaultResult:
             wait_for_topic(node, topic, publishers=1, subscribers=1)
         refs_until = 200                          # references exist for stamps 0..199 only
 
-        pub_ref.publish(encode(TrackingReferenceChunk(), 0, 1_000_000, ref.chunk_fields(0, refs_until),
-                               REFERENCE_LAYOUT))
-        zero_from = None
-        for k in range(refs_until + 20):          # states go on 20 periods past the last reference
+        def state(k):
             js = JointState(name=list(robot.joint_names), position=list(ref.q[min(k, len(ref) - 1)]),
                             velocity=[0.0, 0.0, 0.0])
             js.header.stamp.sec, js.header.stamp.nanosec = divmod(k * 1_000_000, 1_000_000_000)
-            # its answer, by stamp; the state is sent again while unanswered: the first ones can
-            # reach the controller before the reference does (then they get no answer)
+            return js
+
+        def answer(k):
+            # the state, sent again while unanswered: the first ones can reach the controller before
+            # the reference does (then they get no answer)
             deadline = time.monotonic() + 120
             while k * 1_000_000 not in answered and time.monotonic() < deadline:
-                pub_js.publish(js)
-                states_stopped = time.monotonic()     # (after the loop: when the last state went out)
+                pub_js.publish(state(k))
                 spin_until(lambda k=k: k * 1_000_000 in answered, timeout=0.2)
-            if k >= refs_until and zero_from is None and answered.get(k * 1_000_000) == [0.0, 0.0, 0.0]:
-                zero_from = k
-        spin_until(lambda: False, timeout=0.05)   # late commands of the last states
+
+        pub_ref.publish(encode(TrackingReferenceChunk(), 0, 1_000_000, ref.chunk_fields(0, refs_until),
+                               REFERENCE_LAYOUT))
+        for k in range(refs_until):
+            answer(k)
+        for k in range(refs_until, refs_until + stale_periods):    # still current: answered
+            answer(k)
+        n_fresh = len(cmds)
+        # a state the newest reference is 11 periods older than: refused, the controller says so
+        stale_k = refs_until + 10
+        pub_js.publish(state(stale_k))
+        said = spin_until(lambda: 'no current reference' in ctrl.log_tail(20), timeout=60)
+        # then a reference again and a state it answers: the controller is still serving
+        pub_ref.publish(encode(TrackingReferenceChunk(), (refs_until + 20) * 1_000_000, 1_000_000,
+                               ref.chunk_fields(refs_until + 20, refs_until + 40), REFERENCE_LAYOUT))
+        answer(refs_until + 20)
+        stale_commands = len(cmds) - n_fresh - 1          # all but the answer to the last state
+        refused = stale_k * 1_000_000 not in answered
         n = len(cmds)
-        spin_until(lambda: len(cmds) > n, timeout=60)  # the state timeout's one zero command
-        timeout_cmd = cmds[n] if len(cmds) > n else None
+        states_stopped = time.monotonic()
+        warned = spin_until(lambda: 'joint states stopped' in ctrl.log_tail(20), timeout=60)
+        wall = time.monotonic() - states_stopped
         spin_until(lambda: False, timeout=0.3)
         extra = len(cmds) - n
         alive = ctrl.alive()
-    stale_periods = 3
-    late = None if zero_from is None else zero_from - (refs_until - 1)
-    wall = math.nan if timeout_cmd is None else timeout_cmd[1] - states_stopped
     finite = all(all(math.isfinite(v) for v in c) for c, _ in cmds)
-    ok = (alive and finite and late is not None and late <= stale_periods + 1 and timeout_cmd is not None
-          and timeout_cmd[0] == [0.0, 0.0, 0.0] and extra == 1)
+    ok = alive and finite and said and refused and stale_commands == 0 and warned and extra == 0
     return FaultResult('the realtime controller\'s reference stops, then its states stop',
-                       f'zero effort once the newest reference is more than stale_periods ({stale_periods}) old; '
-                       'then one zero command after state_timeout_periods (100 ms)',
-                       f'zero effort {late} period(s) after the last reference; after the states stopped: '
-                       f'{extra} command(s), zero={timeout_cmd is not None and timeout_cmd[0] == [0.0] * 3}, '
-                       f'after {wall * 1e3:.0f} ms; all finite={finite}', 'n/a', wall, ok)
+                       f'no command once the newest reference is more than stale_periods ({stale_periods}) old '
+                       '(the plant brakes); then a warning after state_timeout_periods (100 ms) and no command',
+                       f'a state 11 periods past the last reference: refused={refused}, said so={said}, '
+                       f'{stale_commands} command(s); after the states stopped: '
+                       f'warned={warned} after {wall * 1e3:.0f} ms, {extra} command(s); all finite={finite}',
+                       'n/a', wall, ok)
 
 
 def fault_parameter_abuse() -> FaultResult:

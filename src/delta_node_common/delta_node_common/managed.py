@@ -1,10 +1,11 @@
 """What makes a node of the stack a managed component of a larger ROS system.
 
 * :class:`ManagedNode`: a ROS 2 lifecycle node (unconfigured -> inactive -> active,
-  ``ros2 lifecycle get/set``). Parameters are declared in the constructor (so that a
-  supervisor can set them before configure); ``configure`` reads them and the robot and
+  ``ros2 lifecycle get/set``). Parameters are declared (and checked) in the constructor;
+  ``configure`` reads them and the robot and
   creates the publishers, subscriptions and timers (destroyed again at cleanup);
-  ``activate`` starts the loop; ``deactivate`` makes the output safe. With the parameter
+  ``activate`` starts the loop; ``deactivate`` makes the output safe (it always
+  succeeds: the publishers are disabled whatever its hook does). With the parameter
   ``autostart`` (default true) a node started alone goes to active by itself, as before
   lifecycle existed; bringup starts the nodes with ``autostart:=false`` and drives them.
 * :func:`serve_endpoints`: every node's ``~/get_endpoints`` service
@@ -18,6 +19,7 @@
 """
 from __future__ import annotations
 
+import gc
 import time
 from typing import Callable
 
@@ -142,6 +144,7 @@ class ManagedNode(LifecycleNode):
     def on_configure(self, state: LifecycleState) -> TransitionCallbackReturn:
         result = self._run('configure', self.configure)
         if result != TransitionCallbackReturn.SUCCESS:
+            self._run_quietly('cleanup', self.cleanup)      # what configure made before it failed
             self._release()
         return result
 
@@ -151,21 +154,28 @@ class ManagedNode(LifecycleNode):
         if result == TransitionCallbackReturn.SUCCESS:
             self.active = True
             self.get_logger().info('active')
+            # what configure and activate built lives until deactivate: out of the cyclic GC's
+            # scans, so that a full collection in the 1 kHz loop stays short (main() does the same)
+            gc.collect()
+            gc.freeze()
         else:
+            self._run_quietly('deactivate', self.deactivate)     # back to the safe output
             super().on_deactivate(state)
         return result
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
+        """Always succeeds: the publishers are disabled whatever the hook does (the safe output)."""
         self.active = False
-        result = self._run('deactivate', self.deactivate)
+        self._run_quietly('deactivate', self.deactivate)
         super().on_deactivate(state)
         self.get_logger().info('inactive')
-        return result
+        return TransitionCallbackReturn.SUCCESS
 
     def on_cleanup(self, state: LifecycleState) -> TransitionCallbackReturn:
-        result = self._run('cleanup', self.cleanup)
+        """Always succeeds: the endpoints are destroyed whatever the hook does."""
+        self._run_quietly('cleanup', self.cleanup)
         self._release()
-        return result
+        return TransitionCallbackReturn.SUCCESS
 
     def on_shutdown(self, state: LifecycleState) -> TransitionCallbackReturn:
         if state.label == 'active':
@@ -176,9 +186,18 @@ class ManagedNode(LifecycleNode):
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
         self.active = False
+        self._run_quietly('deactivate', self.deactivate)
         super().on_deactivate(state)
+        self._run_quietly('cleanup', self.cleanup)
         self._release()
         return TransitionCallbackReturn.SUCCESS
+
+    def _run_quietly(self, what: str, hook: Callable[[], None]) -> None:
+        """A hook on a path that must go on (rollback, deactivate, cleanup): an error is one line."""
+        try:
+            hook()
+        except Exception as exc:  # noqa: BLE001 - said in one line; the transition goes on
+            self.get_logger().error(f'{what} failed: {type(exc).__name__}: {exc}')
 
     def bring_up(self) -> None:
         """configure, then activate (``autostart``); raises the hook's error if either fails

@@ -111,8 +111,8 @@ PARAMETERS = (
     Param('stats_file', '', 'realtime: write deadline and latency statistics (JSON) here at exit'),
     Param('watchdog_periods', 3, 'realtime: zero torque after this many periods without a valid command',
           'periods', settable=True, low=1, high=100_000),
-    Param('brake_periods', 20, 'realtime: brakes on after this many periods without a valid command (off again '
-          'with the next one)', 'periods', settable=True, low=1, high=100_000),
+    Param('brake_periods', 20, 'realtime: brakes on after this many periods without a valid command, never '
+          'before watchdog_periods (off again with the next one)', 'periods', settable=True, low=1, high=100_000),
     Param('diagnostics.miss_warn', 0.25, 'realtime: WARN when more than this fraction of the last second\'s '
           'periods went unanswered', settable=True, low=0.0, high=1.0),
     Param('diagnostics.saturation_warn', 0.5, 'WARN when the command saturated in more than this fraction of '
@@ -171,6 +171,7 @@ class PlantNode(ManagedNode):
         self.stats = LatencyStats()         # realtime statistics (stats_file, diagnostics), delta_sim.latency
         self._answers = AnswerMatcher()     # which command answers which state (module docstring)
         self._measure = self.mode == 'realtime'
+        self._recent_latencies: list[float] = []
 
         self._js = JointState()
         self._js.name = list(self.robot.joint_names)
@@ -200,12 +201,19 @@ class PlantNode(ManagedNode):
         for timer in self._owned:
             if hasattr(timer, 'timer_period_ns'):
                 timer.reset()
-        if self.mode == 'lockstep':
+        if self.mode == 'realtime':
+            # brakes on until the first valid command of this activation
+            self.command_stamp = None
+        if self.plant.steps or self._last_state is not None:
+            # a re-activation: one braked period, so that a state with a new stamp goes out (the
+            # controller answers each stamp once; the last one may have been answered while inactive)
+            self.waiting_since = None
+            self._advance('brakes')
+            self.started = True
+        elif self.mode == 'lockstep':
             self.started = False
             self._lockstep_housekeeping()       # the first state now if someone listens and commands
         else:
-            # brakes on until the first valid command of this activation: show the current state
-            self.command_stamp = None
             self._publish_state()
 
     def deactivate(self) -> None:
@@ -251,7 +259,8 @@ class PlantNode(ManagedNode):
         else:
             response.message = 'no safe stop was latched'
         # a fresh command is needed to release the brakes (realtime): the last one predates the stop
-        self.ticks_since_command = max(self.ticks_since_command, self.values['brake_periods'])
+        self.ticks_since_command = max(self.ticks_since_command, self.get_parameter('brake_periods').value,
+                                       self.get_parameter('watchdog_periods').value)
         response.success = True
         return response
 
@@ -274,8 +283,11 @@ class PlantNode(ManagedNode):
                        'watchdog trips': self.watchdog_trips, 'saturated fraction': saturated,
                        'loop-closure error (m)': self.loop_error})
         if self._measure:
+            # the last second's answers (a percentile of the whole histogram would cost a period)
+            recent, self._recent_latencies = self._recent_latencies, []
+            p50, p99 = np.percentile(recent, [50, 99]) if recent else (math.nan, math.nan)
             values.update({'deadline misses': self.stats.deadline_misses, 'missed fraction': missed,
-                           'latency p50 (s)': self.stats.percentile(50), 'latency p99 (s)': self.stats.percentile(99)})
+                           'latency p50 (s)': float(p50), 'latency p99 (s)': float(p99)})
         loop_limit = self.get_parameter('diagnostics.loop_error_warn').value * self.plant.config.max_loop_error
         return worst((ERROR, f'safe stop latched ({self.stop_reason})') if self.stop_latched else (OK, ''),
                      (WARN, f'watchdog tripped {window["trips"]:.0f} time(s)') if window.get('trips') else (OK, ''),
@@ -431,6 +443,7 @@ class PlantNode(ManagedNode):
         latency = self._answers.answer_seen(header_stamp_ns(data), time.monotonic())
         if latency is not None:
             self.stats.record(latency, self.plant.t)
+            self._recent_latencies.append(latency)
 
     def realtime_stats(self) -> dict:
         return {**self.stats.summary(), 'commands': self.received, 'dropped_commands': self.dropped}
