@@ -17,6 +17,8 @@ import sys
 import tempfile
 import time
 
+from delta_control.law_api import law_names
+
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
@@ -71,7 +73,7 @@ def main(argv=None) -> int:
         timeline = []            # (wall s, {process: MB}) once a minute
         switches, failed, k = 0, 0, 0
         while proc.poll() is None:
-            kind = ('pd', 'smc', 'fosmc')[k % 3]
+            kind = law_names()[k % len(law_names())]
             k += 1
             req = SetParameters.Request(parameters=[Parameter(name='controller_type', value=ParameterValue(
                 type=ParameterType.PARAMETER_STRING, string_value=kind))])

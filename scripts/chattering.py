@@ -2,8 +2,9 @@
 """Chattering of the sliding-mode laws: sign vs boundary layer (sat) vs tanh (docs/control.md).
 
 Total variation of the commanded torque, TV = sum_k |tau_{k+1} - tau_k| (N m, summed over the
-joints, per second of run), and the joint RMSE, for SMC and FOSMC on trajectory 1 (10 s, offline,
-nominal and noise scenarios), with eta = 0.2 N m and phi = 0.02 rad/s.
+joints, per second of run), and the joint RMSE, on trajectory 1 (10 s, offline, nominal and
+noise scenarios): every installed law with a switching function (SMC and FOSMC, eta = 0.2 N m
+and phi = 0.02 rad/s) for each function, and every other law (PD, super-twisting) as it is.
 
     scripts/chattering.py [--duration 10]
 """
@@ -13,7 +14,8 @@ import sys
 import numpy as np
 
 from delta_sim.offline import run_offline
-from delta_control.core import DEFAULT_GAINS
+from delta_control.gains import DEFAULT_GAINS, SWITCHING
+from delta_control.law_api import law_names
 
 
 def main(argv=None) -> int:
@@ -22,10 +24,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     print('| law | switching | scenario | torque total variation (N m/s) | joint RMSE norm (rad) |')
     print('|---|---|---|---|---|')
-    for law in ('smc', 'fosmc'):
-        for sw in ('sign', 'sat', 'tanh'):
+    for law in law_names():
+        switched = 'switching' in DEFAULT_GAINS[law]
+        for sw in (SWITCHING if switched else ('–',)):
             for scenario in ('nominal', 'noise'):
-                gains = {law: dict(DEFAULT_GAINS[law], switching=sw)}
+                gains = {law: dict(DEFAULT_GAINS[law], switching=sw)} if switched else None
                 r = run_offline(law, '1', scenario, args.duration, gains=gains)
                 tv = np.sum(np.abs(np.diff(r.tau, axis=0))) / args.duration
                 e = r.q - r.reference.q[:len(r.t)]

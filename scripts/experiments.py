@@ -16,6 +16,7 @@ import time
 
 import yaml
 
+from delta_control.law_api import law_names
 from delta_description.names import ENGINES, INTEGRATORS
 from delta_experiments import experiments as E
 from delta_ident.executors import make_executor
@@ -24,6 +25,8 @@ from delta_ident.executors import make_executor
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--out', default='results')
+    ap.add_argument('--laws', nargs='+', default=list(law_names()), choices=law_names(),
+                    help='the control laws to compare (default: every installed law)')
     ap.add_argument('--seeds', type=int, default=10, help='noise-scenario repetitions')
     ap.add_argument('--duration', type=float, default=10.0)
     ap.add_argument('--scenarios', nargs='+', default=list(E.SCENARIO_ORDER), choices=E.SCENARIO_ORDER)
@@ -69,7 +72,7 @@ def main(argv=None) -> int:
 
 def run_study(args, gains, engine, out):
     """The matrix on one engine: tables, verdicts, figures and summary in ``out``."""
-    case_list = E.cases(scenarios=args.scenarios, seeds=args.seeds, duration=args.duration, gains=gains,
+    case_list = E.cases(controllers=args.laws, scenarios=args.scenarios, seeds=args.seeds, duration=args.duration, gains=gains,
                         via_ros=args.via_ros, engine=engine, substeps=args.substeps,
                         integrator=args.integrator if engine == 'mujoco' else 'Euler')
     t0 = time.monotonic()

@@ -11,6 +11,7 @@ import pathlib
 import subprocess
 import sys
 
+from delta_control.law_api import DEFAULT_LAW, law_names
 from delta_description.names import ENGINES
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -19,7 +20,7 @@ HERE = pathlib.Path(__file__).resolve().parent
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('out_dir')
-    ap.add_argument('--controller', default='fosmc', choices=['pd', 'smc', 'fosmc'])
+    ap.add_argument('--controller', default=DEFAULT_LAW, choices=law_names())
     ap.add_argument('--trajectories', nargs='+', default=['1', '2', '3'], choices=['1', '2', '3'])
     ap.add_argument('--duration', type=float, default=10.0)
     ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")

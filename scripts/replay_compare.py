@@ -16,7 +16,8 @@ import numpy as np
 
 from delta_description import exit_codes, load_robot
 from delta_description.chunks import REFERENCE_LAYOUT
-from delta_description.names import CONTROLLER_STATE, CONTROLLER_TYPES, JOINT_STATES, REFERENCE, ROBOT_DESCRIPTION
+from delta_control.law_api import law_names
+from delta_description.names import CONTROLLER_STATE, JOINT_STATES, REFERENCE, ROBOT_DESCRIPTION
 
 NS = 1_000_000_000
 
@@ -50,7 +51,7 @@ def replay_node(robot, args, states, reference, recorded, controller):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('bag')
-    ap.add_argument('--controller', choices=CONTROLLER_TYPES, help='default: the recorded one')
+    ap.add_argument('--controller', choices=law_names(), help='default: the recorded one')
     ap.add_argument('--gains-file', help='YAML gains (default: the gains table, gains.py)')
     ap.add_argument('--period', type=float, default=1e-3, help='control period, s')
     ap.add_argument('--figure', help='write the per-joint difference over time as a PNG here')

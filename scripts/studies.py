@@ -19,7 +19,7 @@ import numpy as np
 
 from delta_experiments import experiments as E
 from delta_sim.offline import run_offline
-from delta_control.core import DEFAULT_GAINS
+from delta_control.gains import DEFAULT_GAINS
 from delta_description import load_robot
 from delta_ident import identify as I
 from delta_ident.executors import make_executor

@@ -13,12 +13,13 @@ import time
 
 from delta_description.names import ENGINES
 
-from delta_ident.tuning import SEARCH_SPACE, tune, write_gains_file
+from delta_ident.tuning import search_space, tunable_laws, tune, write_gains_file
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
-    ap.add_argument('--controllers', nargs='+', default=list(SEARCH_SPACE), choices=list(SEARCH_SPACE))
+    ap.add_argument('--controllers', nargs='+', default=tunable_laws(), choices=tunable_laws(),
+                    help='default: every installed law with search bounds')
     ap.add_argument('--particles', type=int, default=12)
     ap.add_argument('--iterations', type=int, default=10)
     ap.add_argument('--duration', type=float, default=10.0, help='s of trajectory 1 per evaluation')
@@ -36,7 +37,7 @@ def main(argv=None) -> int:
         r = tune(c, args.particles, args.iterations, args.seed, args.duration, workers=args.workers,
                  scheduler=args.scheduler, progress=sys.stderr.isatty(), engine=args.engine)
         results.append(r)
-        shown = ', '.join(f'{k} = {r.gains[k]:.4g}' for k in SEARCH_SPACE[c])
+        shown = ', '.join(f'{k} = {r.gains[k]:.4g}' for k in search_space(c))
         print(f'| {c} | {shown} | {r.cost:.4e} | {r.default_cost:.4e} | {r.pso.evaluations} | '
               f'{time.monotonic() - t0:.0f} |', flush=True)
     write_gains_file(args.out, results)

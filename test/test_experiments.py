@@ -3,6 +3,7 @@ import csv
 
 import pytest
 
+from delta_control.law_api import law_names
 from delta_experiments import experiments as E
 from delta_experiments.paper_tables import ROWS, paper_value
 from delta_ident.executors import make_executor
@@ -11,7 +12,8 @@ from delta_ident.executors import make_executor
 @pytest.fixture(scope='module')
 def results():
     cases = E.cases(trajectories=(1, 3), scenarios=('nominal', 'noise'), seeds=2, duration=0.6)
-    assert len(cases) == 2 * 3 + 2 * 3 * 2
+    n = len(law_names())                                    # every installed law by default
+    assert len(cases) == 2 * n + 2 * n * 2
     with make_executor('process', workers=2) as (ex, _):
         return E.run_matrix(cases, ex)
 
@@ -31,11 +33,14 @@ def test_tables_put_ours_beside_the_paper(results, tmp_path):
     rows = list(csv.reader(open(tmp_path / 'table6_noise.csv')))
     assert [r[0] for r in rows[1:]] == list(ROWS)
     assert len(files) == 4
+    assert 'traj 1 STA' in md                               # a law the paper does not have: ours only
+    assert md.count(' / –') >= len(ROWS) * 3
 
 
 def test_verdicts_and_figures(results, tmp_path):
     text = E.verdicts(E.aggregate(results))
     assert 'lowest global norm' in text and '| nominal |' in text
+    assert 'among every law run (PD, SMC, FOSMC, STA)' in text
     figs = E.write_figures(results, tmp_path)
     assert len(figs) == 8 and all(p.stat().st_size > 10_000 for p in figs)
 

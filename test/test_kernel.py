@@ -31,14 +31,15 @@ def _trajectory(seed):
 
 def _compare(law, seed, effort_limit_hit=None):
     compiled, reference = TrackingMemory(H, 0.2327), TrackingMemory(H, 0.2327)
-    if law.name == 'fosmc':
-        compiled.set_alpha(law.alpha), reference.set_alpha(law.alpha)
+    if law.memory_order is not None:
+        compiled.set_alpha(law.memory_order), reference.set_alpha(law.memory_order)
+    state_a, state_b = law.new_state(), law.new_state()       # the law's own state (STA's integral)
     q, qd = _trajectory(seed)
     worst = 0.0
     saturated = False
     for k in range(len(REF) - 1):
-        a = law.step(compiled, q[k], qd[k], REF.q[k], REF.qd[k], REF.qdd[k])
-        b = law.step_reference(reference, q[k], qd[k], REF.q[k], REF.qd[k], REF.qdd[k])
+        a = law.step(compiled, q[k], qd[k], REF.q[k], REF.qd[k], REF.qdd[k], state_a)
+        b = law.step_reference(reference, q[k], qd[k], REF.q[k], REF.qd[k], REF.qdd[k], state_b)
         for f in FIELDS:
             x, y = np.asarray(getattr(a, f), float), np.asarray(getattr(b, f), float)
             assert x.shape == y.shape == (3,), f
@@ -50,6 +51,7 @@ def _compare(law, seed, effort_limit_hit=None):
         assert np.allclose(compiled.frac, reference.frac, rtol=1e-10, atol=1e-13)
         assert np.allclose(compiled.dfrac, reference.dfrac, rtol=1e-8, atol=1e-10)
     assert compiled.ticks == reference.ticks == len(REF) - 1
+    np.testing.assert_allclose(state_a, state_b, rtol=1e-9, atol=1e-12)
     assert effort_limit_hit is None or saturated == effort_limit_hit
     return worst
 
@@ -58,6 +60,7 @@ def _compare(law, seed, effort_limit_hit=None):
     ('pd', {}), ('pd', {'kp': [50.0, 80.0, 120.0], 'kd': [10.0, 20.0, 30.0]}),
     ('smc', {'switching': 'sign'}), ('smc', {'switching': 'sat'}), ('smc', {'switching': 'tanh', 'lam': 25.0}),
     ('fosmc', {}), ('fosmc', {'switching': 'sign', 'alpha': 0.7}), ('fosmc', {'switching': 'tanh', 'ks': 3.0}),
+    ('sta', {}), ('sta', {'lam': 20.0, 'k1': 40.0, 'k2': 600.0}),
 ])
 def test_compiled_tick_equals_the_reference(kind, gains):
     law = make_law(kind, MODEL, ROBOT.effort_limit, **gains)

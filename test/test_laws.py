@@ -49,6 +49,37 @@ def test_smc_matches_hand_calculation_and_signs():
     assert np.all(np.sign(out.tau - ff)[np.abs(s) > 0.06] == -np.sign(s)[np.abs(s) > 0.06])
 
 
+def test_sta_matches_hand_calculation_and_integrates_its_state():
+    """tau = M(qdd_d - lam edot - k1 |s|^(1/2) sign(s) + z) + C qd + G, then z <- z - h k2 sign(s)."""
+    from delta_control.laws import STALaw
+    law = STALaw(FixedModel(), 15.0, lam=10.0, k1=3.0, k2=50.0)
+    state = law.new_state()
+    state[0] = [0.2, -0.1, 0.05]
+    z = state[0].copy()
+    out = law.step(TrackingMemory(H), Q, QD, QR, QDR, QDDR, state)
+    e, ed = Q - QR, QD - QDR
+    s = ed + 10 * e                           # [0.08, -0.2, 0.05]
+    u = -3.0 * np.sqrt(np.abs(s)) * np.sign(s) + z
+    expected = FixedModel.M @ (QDDR - 10 * ed + u) + FixedModel.C @ QD + FixedModel.G
+    assert np.allclose(out.tau, expected, atol=1e-12, rtol=0)
+    assert np.allclose(out.s, s, atol=1e-15)
+    assert np.allclose(state[0], z - H * 50.0 * np.sign(s), atol=1e-15)
+
+
+def test_sta_reaches_the_surface_in_finite_time_under_a_ramping_disturbance():
+    """The super-twisting property on the model plant: with a matched disturbance whose rate is
+    bounded (a ramp), s is driven to a band far below SMC's boundary-layer error and z learns
+    M^-1 tau_d (the disturbance is cancelled by the continuous integral, not by switching)."""
+    ref = sample_grid(ROBOT, 'spiral1', duration=3.0)
+    ramp = lambda t: np.array([0.05, -0.04, 0.03]) * min(t, 1.5)          # N m, rate 0.05 N m/s
+    plant = ModelPlant(DeltaDynamics(ROBOT), disturbance=ramp)
+    law = make_law('sta', make_model(ROBOT), ROBOT.effort_limit)
+    res = closed_loop(plant, law, TrackingMemory(H), ref)
+    assert np.all(np.isfinite(res.tau))
+    assert np.abs(res.s[-1000:]).max() < 2e-3
+    assert np.abs(res.q - res.q_d)[-1000:].max() < 2e-4
+
+
 def test_fosmc_uses_fractional_terms_of_memory():
     law = FOSMCLaw(FixedModel(), 15.0, kp=50.0, alpha=0.3, ks=1.5, eta=0.0)
     mem = TrackingMemory(H, alpha=0.3, operator='gl')
@@ -75,12 +106,12 @@ def disturbance(t):
     return 0.15 * np.array([np.sin(7 * t), np.cos(5 * t), np.sin(3 * t + 1)])
 
 
-@pytest.mark.parametrize('kind', ['pd', 'smc', 'fosmc'])
+@pytest.mark.parametrize('kind', ['pd', 'smc', 'fosmc', 'sta'])
 @pytest.mark.parametrize('disturbed', [False, True])
 def test_closed_loop_convergence_on_model_plant(kind, disturbed):
     ref = sample_grid(ROBOT, 'spiral3', duration=3.0)
     plant = ModelPlant(DeltaDynamics(ROBOT), disturbance=disturbance if disturbed else None)
-    gains = {} if kind == 'pd' else {'eta': 0.3, 'switching': 'sat', 'boundary': 0.005}
+    gains = {} if kind in ('pd', 'sta') else {'eta': 0.3, 'switching': 'sat', 'boundary': 0.005}
     law = make_law(kind, make_model(ROBOT), ROBOT.effort_limit, **gains)
     res = closed_loop(plant, law, TrackingMemory(H, alpha=0.2327), ref)
     err = np.abs(res.q - res.q_d)
@@ -88,7 +119,8 @@ def test_closed_loop_convergence_on_model_plant(kind, disturbed):
     # start: the reference moves while the robot is at rest; end: errors settle. PD does not
     # reject a matched disturbance: e ~ |M^-1 d| / kp ~ (0.15 / 0.04) / 82 = 0.05 rad; the
     # sliding laws with eta > |d| must hold the error near the boundary layer.
-    bound = {'pd': 0.06, 'smc': 2e-3, 'fosmc': 1e-3}[kind] if disturbed else 1e-4
+    # super-twisting's integral learns the (constant) disturbance: no boundary layer, no offset
+    bound = {'pd': 0.06, 'smc': 2e-3, 'fosmc': 1e-3, 'sta': 1e-3}[kind] if disturbed else 1e-4
     assert err[-1000:].max() < bound, err[-1000:].max()
 
 

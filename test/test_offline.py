@@ -5,7 +5,8 @@ import pytest
 
 import delta_sim.offline as offline
 from delta_control.core import BadSample
-from delta_description.names import CONTROLLER_TYPES, SCENARIOS
+from delta_control.law_api import law_names
+from delta_description.names import SCENARIOS
 from delta_sim.plant import ENGINES
 from delta_sim.scenarios import Sensor
 
@@ -20,7 +21,7 @@ def assert_same_run(a, b):
 
 
 @pytest.mark.parametrize('engine', ENGINES)
-@pytest.mark.parametrize('law', CONTROLLER_TYPES)
+@pytest.mark.parametrize('law', law_names())
 def test_fused_loop_equals_the_object_loop_in_every_scenario(engine, law):
     runs = {}
     for scenario in SCENARIOS:

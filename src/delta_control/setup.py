@@ -1,4 +1,4 @@
-"""delta_control: Computed-torque PD, SMC and fractional-order SMC laws, Caputo operators, and the ROS 2 nodes delta_controller and delta_trajectory.
+"""delta_control: Computed-torque PD, SMC, fractional-order SMC and super-twisting laws (and the law plug-in interface), Caputo operators, and the ROS 2 nodes delta_controller and delta_trajectory.
 
 Built by colcon (ament_python) or installed by ``make env`` into the project's venv.
 Executables go to ``lib/delta_control/`` (setup.cfg), where ``ros2 run`` looks for them; data
@@ -21,12 +21,19 @@ setup(
     ],
     install_requires=['setuptools'],
     zip_safe=False,
-    description='Computed-torque PD, SMC and fractional-order SMC laws, Caputo operators, and the ROS 2 nodes delta_controller and delta_trajectory.',
+    description='Computed-torque PD, SMC, fractional-order SMC and super-twisting laws (and the law plug-in interface), Caputo operators, and the ROS 2 nodes delta_controller and delta_trajectory.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
             'delta_controller = delta_control.controller_node:main',
             'delta_trajectory = delta_control.trajectory_node:main',
+        ],
+        # the built-in control laws, found as every installed law is (delta_control.law_api)
+        'delta_control.laws': [
+            'pd = delta_control.laws:PDLaw',
+            'smc = delta_control.laws:SMCLaw',
+            'fosmc = delta_control.laws:FOSMCLaw',
+            'sta = delta_control.laws:STALaw',
         ],
     },
 )

@@ -26,7 +26,8 @@ import numpy as np
 
 from delta_control.metrics import format_table, tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import CONTROLLER_NODE, CONTROLLER_TYPES, GROUND_TRUTH, MARKERS, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
+from delta_control.law_api import DEFAULT_LAW, law_names
+from delta_description.names import CONTROLLER_NODE, GROUND_TRUTH, MARKERS, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
 from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description import exit_codes
 from delta_description.trajectories import resolve_name
@@ -45,7 +46,7 @@ RECORDER_DRAIN_TIMEOUT_S = 120.0   # bounds the wait for the recorder to take wh
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog='bringup.py', description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    ap.add_argument('--controller', default='fosmc', choices=CONTROLLER_TYPES)
+    ap.add_argument('--controller', default=DEFAULT_LAW, choices=law_names())
     ap.add_argument('--trajectory', default='1', choices=TRAJECTORY_CHOICES, help="the paper's spiral 1, 2 or 3")
     ap.add_argument('--scenario', default='nominal', choices=SCENARIOS)
     ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")

@@ -55,16 +55,17 @@ from delta_node_common.main import run_node
 from delta_node_common.managed import ERROR, OK, WARN, Diagnostics, ManagedNode, Window, worst
 from delta_node_common.parameters import Param, declare
 from delta_description import load_robot
-from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, CONTROLLER_TYPES, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
+from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
 from delta_node_common.qos import stack_qos
 from delta_node_common.period_trace import COMMAND_SENT, STATE_TAKEN, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
 from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
 from delta_msgs.msg import ControllerState, TrackingReferenceChunk
 
-from .core import BadSample, ControllerCore, check_vector, zero_output
+from .core import BadSample, ControllerCore, LawFailed, check_vector, zero_output
 from .fractional import OPERATORS
-from .gains import DEFAULT_GAINS, GAINS, GainError
+from . import law_api
+from .gains import GainError
 from .models import MODEL_KINDS, make_model
 from .references import AnswerPolicy
 from .resync import ReferenceResync
@@ -90,12 +91,12 @@ CONFIG_PARAMETERS = (
 def run_parameters(gains: dict | None = None) -> tuple:
     """The parameters that can be set while running; gains start at ``gains`` ({law: {gain: value}},
     default: the table's)."""
-    gains = gains or DEFAULT_GAINS
-    table = [Param('controller_type', 'fosmc', 'active law (switchable while running; bumpless)', settable=True,
-                   choices=CONTROLLER_TYPES)]
-    for law, specs in GAINS.items():
-        for g in specs:
-            value = gains[law][g.name]
+    laws = law_api.laws()
+    table = [Param('controller_type', law_api.DEFAULT_LAW, 'active law (switchable while running; bumpless): any installed '
+                   'law (delta_control.law_api)', settable=True, choices=tuple(laws))]
+    for law, cls in laws.items():
+        for g in cls.gains:
+            value = (gains or {}).get(law, {}).get(g.name, g.default)
             table.append(Param(f'{law}.{g.name}', value if g.choices else float(value), g.description, g.unit,
                                settable=True, choices=g.choices, low=g.low, high=g.high, open_low=g.open_low,
                                open_high=g.open_high))
@@ -115,7 +116,9 @@ def run_parameters(gains: dict | None = None) -> tuple:
     return tuple(table)
 
 
-GAIN_PARAMETERS = {f'{law}.{g.name}': (law, g.name) for law, specs in GAINS.items() for g in specs}
+def gain_parameters() -> dict[str, tuple[str, str]]:
+    """{'<law>.<gain>': (law, gain)} of every installed law."""
+    return {f'{law}.{g.name}': (law, g.name) for law, cls in law_api.laws().items() for g in cls.gains}
 
 
 def load_gains_file(path: str) -> dict:
@@ -133,6 +136,9 @@ class ControllerNode(ManagedNode):
         super().__init__(CONTROLLER_NODE)
         self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
         self._trace = PeriodTrace.from_env(CONTROLLER_NODE)   # DELTA_TRACE_DIR: scripts/period_trace.py
+        for line in law_api.load_errors():      # a law that did not load is named; the others run
+            self.get_logger().error(line)
+        self._gain_parameters = gain_parameters()
         config = declare(self, CONFIG_PARAMETERS)
         self.mode = config['mode']
         self.period = float(config['period'])
@@ -141,7 +147,7 @@ class ControllerNode(ManagedNode):
         self.robot = load_robot(config['robot_file'] or None)
         self.model = make_model(self.robot, config['model'], config['model_file'] or None)
         file_gains = load_gains_file(config['gains_file']) if config['gains_file'] else None
-        self.core = ControllerCore(self.robot, self.period, 'fosmc', gains=file_gains, model=self.model,
+        self.core = ControllerCore(self.robot, self.period, law_api.DEFAULT_LAW, gains=file_gains, model=self.model,
                                    operator=config['fractional_operator'])
         self.switches = 0
         self.period_ns = int(round(self.period * 1e9))
@@ -155,6 +161,7 @@ class ControllerNode(ManagedNode):
         self._apply_parameters([Parameter(n, value=v) for n, v in running.items()])
         self.activations = 0
         self.resync_pending = False
+        self.law_failures = 0
         self._window = Window()
         self.last_error = np.zeros(3)
         Diagnostics(self, 'controller', self._diagnostics)
@@ -204,9 +211,10 @@ class ControllerNode(ManagedNode):
     # -- parameters --------------------------------------------------------------
     def _staged_gains(self, params) -> dict:
         staged: dict = {}
+        names = self._gain_parameters
         for p in params:
-            if p.name in GAIN_PARAMETERS:
-                law, key = GAIN_PARAMETERS[p.name]
+            if p.name in names:
+                law, key = names[p.name]
                 staged.setdefault(law, {})[key] = p.value
         return staged
 
@@ -288,6 +296,20 @@ class ControllerNode(ManagedNode):
                                             f'({self.dropped_reference} dropped so far)')
         self._serve()
 
+    def _law_failed(self, why: str, answer):
+        """The safe output (the model's gravity torque at the measured pose) in place of the law's;
+        one line naming the law and why (throttled); controller_type can be switched meanwhile."""
+        self.law_failures += 1
+        self._window.add('law failures')
+        self._say.error(f'law {self.core.controller_type} failed', f'{why}: sending the safe output (gravity torque) instead; switch '
+                                      'controller_type to another law to go on', every_s=5.0)
+        out = self.core.safe_output(answer.q, answer.qd)
+        self._safe = out
+        return out
+
+    def _is_safe(self, out) -> bool:
+        return out is getattr(self, '_safe', None)
+
     def _drop_state(self, why: str) -> None:
         self.dropped_state += 1
         self._window.add('dropped states')
@@ -326,11 +348,17 @@ class ControllerNode(ManagedNode):
         started = time.perf_counter()
         try:
             out = self.core.compute(answer.q, answer.qd, q_d, qd_d, qdd_d)
+        except LawFailed as exc:
+            out = self._law_failed(str(exc), answer)
         except BadSample as exc:
             self._drop_state(str(exc))
             out = zero_output()
         window = self._window.counts
         tick_s = time.perf_counter() - started
+        if tick_s > self.period and not self._is_safe(out):
+            # a law slower than the period: its torque is late and the next one may be too
+            out = self._law_failed(f'law {self.core.controller_type} took {tick_s * 1e3:.2f} ms, longer than the '
+                                   f'period {self.period * 1e3:.2f} ms', answer)
         window['ticks'] = window.get('ticks', 0) + 1
         window['tick time (s)'] = window.get('tick time (s)', 0.0) + tick_s
         if tick_s > window.get('max tick time (s)', 0.0):
@@ -383,12 +411,15 @@ class ControllerNode(ManagedNode):
                   'max tick time (s)': window.get('max tick time (s)', 0.0),
                   'max tracking error (rad)': window.get('max error (rad)', 0.0),
                   'dropped states': getattr(self, 'dropped_state', 0),
-                  'dropped references': getattr(self, 'dropped_reference', 0), 'switches': self.switches}
+                  'dropped references': getattr(self, 'dropped_reference', 0), 'switches': self.switches,
+                  'law failures': self.law_failures}
         if not self.active:
             return OK, self.state, values
         tick_limit = self.get_parameter('diagnostics.tick_warn').value * self.period
         error_limit = self.get_parameter('diagnostics.error_warn').value
-        return worst((WARN, f'a tick took {values["max tick time (s)"] * 1e3:.2f} ms')
+        return worst((ERROR, f'law {self.core.controller_type} failed {window["law failures"]:.0f} time(s): '
+                      'safe output') if window.get('law failures') else (OK, ''),
+                     (WARN, f'a tick took {values["max tick time (s)"] * 1e3:.2f} ms')
                      if values['max tick time (s)'] > tick_limit else (OK, ''),
                      (WARN, f'tracking error {values["max tracking error (rad)"]:.3f} rad')
                      if values['max tracking error (rad)'] > error_limit else (OK, ''),

@@ -1,11 +1,12 @@
-"""The gains of each control law, written once: name, default, unit, allowed values.
+"""What a gain is (:class:`Gain`), and every installed law's gains table.
 
-Every other place reads this table: the laws' constructor defaults and checks
-(:mod:`.laws`), the controller core's defaults, the controller node's ROS
-parameters (``<law>.<gain>``, e.g. ``fosmc.alpha``, with their ranges), gains
-files (``gains: {<law>: {<gain>: value}}``) and the README's parameter table.
-Defaults are the paper's Table 2 where it gives one (PD K_p, K_d; SMC lambda;
-FOSMC K_p, alpha); K_s, eta and the boundary layer are this project's choice.
+Each law declares its table (``gains``, a tuple of :class:`Gain`) in its own class; the
+built-in laws' are in :mod:`.laws`. Every other place reads them from here (``GAINS``,
+``DEFAULT_GAINS``: {law: table}, {law: {gain: default}} of every installed law, from
+:mod:`.law_api`): the laws' constructors and checks, the controller core's defaults, the
+controller node's ROS parameters (``<law>.<gain>``, e.g. ``fosmc.alpha``, with their
+ranges), gains files (``gains: {<law>: {<gain>: value}}``), PSO tuning's search bounds
+(``search``) and the README's parameter table.
 
 One name per gain everywhere. ``kp`` is the paper's name in both PD and FOSMC,
 but not the same quantity: PD's K_p multiplies e in the acceleration (1/s^2),
@@ -38,6 +39,7 @@ class Gain:
     high: float | None = None
     open_high: bool = False
     choices: tuple[str, ...] = ()
+    search: tuple[float, float] | None = None     # PSO tuning's bounds (delta_ident.tuning); None: not tuned
 
     def allowed(self) -> str:
         if self.choices:
@@ -66,37 +68,35 @@ class Gain:
         return arr
 
 
-_KS = Gain('ks', 1.0, 'N m s/rad', 'surface feedback K_s')
-_ETA = Gain('eta', 0.2, 'N m', 'switching gain eta')
-_SWITCHING = Gain('switching', 'sat', '', 'switching function sw(s)', low=None, choices=SWITCHING)
-_BOUNDARY = Gain('boundary', 0.02, 'rad/s', 'boundary layer phi of sat and tanh', open_low=True)
+# gains several laws share (one entry, one meaning)
+KS = Gain('ks', 1.0, 'N m s/rad', 'surface feedback K_s', search=(0.0, 10.0))
+ETA = Gain('eta', 0.2, 'N m', 'switching gain eta', search=(0.0, 2.0))
+SWITCHING_GAIN = Gain('switching', 'sat', '', 'switching function sw(s)', low=None, choices=SWITCHING)
+BOUNDARY = Gain('boundary', 0.02, 'rad/s', 'boundary layer phi of sat and tanh', open_low=True)
 
-GAINS: dict[str, tuple[Gain, ...]] = {
-    'pd': (Gain('kp', 81.6718, '1/s^2', 'position gain K_p (Table 2)'),
-           Gain('kd', 27.2603, '1/s', 'velocity gain K_d (Table 2)', open_low=True)),
-    'smc': (Gain('lam', 10.3064, '1/s', 'surface gain lambda: s = edot + lambda e (Table 2)', open_low=True),
-            _KS, _ETA, _SWITCHING, _BOUNDARY),
-    'fosmc': (Gain('kp', 68.2263, '1/s', 'surface gain K_p: s = edot + D^alpha e + K_p e (Table 2)', open_low=True),
-              Gain('alpha', 0.2327, '', 'fractional order alpha of D^alpha e (Table 2)', open_low=True, high=1.0,
-                   open_high=True),
-              _KS, _ETA, _SWITCHING, _BOUNDARY),
-}
-DEFAULT_GAINS: dict[str, dict] = {law: {g.name: g.default for g in gains} for law, gains in GAINS.items()}
+
+def __getattr__(name: str):
+    # GAINS and DEFAULT_GAINS are read from the installed laws when first asked for (the laws
+    # import this module for Gain: a table built at import would be a cycle)
+    from . import law_api
+    if name == 'GAINS':
+        return {law: cls.gains for law, cls in law_api.laws().items()}
+    if name == 'DEFAULT_GAINS':
+        return {law: {g.name: g.default for g in cls.gains} for law, cls in law_api.laws().items()}
+    raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
 
 
 def gain(law: str, name: str) -> Gain:
     """The table entry of one gain; GainError for an unknown law or gain."""
-    if law not in GAINS:
-        raise GainError(f'unknown controller type {law!r}; valid: {", ".join(GAINS)}')
-    for g in GAINS[law]:
+    from .law_api import law_class
+    table = law_class(law).gains
+    for g in table:
         if g.name == name:
             return g
-    raise GainError(f'{law}: unknown gain {name!r}; valid: {", ".join(g.name for g in GAINS[law])}')
+    raise GainError(f'{law}: unknown gain {name!r}; valid: {", ".join(g.name for g in table)}')
 
 
 def check_gains(law: str, gains: dict) -> dict:
     """{name: value as the law uses it} for ``gains`` (a subset of the law's); GainError on any
     unknown name or value not allowed."""
-    if law not in GAINS:
-        raise GainError(f'unknown controller type {law!r}; valid: {", ".join(GAINS)}')
     return {name: gain(law, name).check(value, law) for name, value in gains.items()}

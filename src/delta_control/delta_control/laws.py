@@ -1,4 +1,5 @@
-r"""Computed-torque control laws: PD, SMC and fractional-order SMC (FOSMC).
+r"""The built-in computed-torque control laws: PD, SMC, fractional-order SMC (FOSMC) and
+super-twisting SMC (STA, :class:`STALaw`), and the law interface they share (:class:`ComputedTorqueLaw`).
 
 Notation (all joint vectors shape (3,), SI): :math:`e = \theta - \theta_d` (rad),
 :math:`\dot e = \dot\theta - \dot\theta_d` (rad/s); M, C, G from the law's model
@@ -45,7 +46,7 @@ from delta_description.dynamics import raise_terms_error
 
 from . import kernel, tick_core
 from .fractional import Oustaloup, make_operator
-from .gains import DEFAULT_GAINS, GainError, check_gains, gain
+from .gains import BOUNDARY, ETA, KS, SWITCHING_GAIN, Gain, GainError
 from .models import JointSpaceModel, LumpedModel
 
 @dataclasses.dataclass(frozen=True)
@@ -97,14 +98,15 @@ class TrackingMemory:
         self.frac, self.dfrac = self.op.update(e)
         self.ticks += 1
 
-    def compiled_tick(self, kernel_args, q, qd, q_d, qd_d, qdd_d) -> np.ndarray:
-        """One fused compiled tick (kernel.tick: model, this memory's Oustaloup update, the law of
-        ``kernel_args``); the (9, 3) output rows (tick_core). A pose the model rejects raises
-        before the memory changes (WorkspaceError / SingularityError)."""
+    def compiled_tick(self, compiled_tick, kernel_args, state, q, qd, q_d, qd_d, qdd_d) -> np.ndarray:
+        """One fused compiled tick (a law's ``compiled_tick``: model, this memory's Oustaloup
+        update, the law with the constants ``kernel_args`` and its ``state``); the (9, 3) output
+        rows (tick_core). A pose the model rejects raises before the memory changes
+        (WorkspaceError / SingularityError)."""
         q = np.asarray(q, float)
         out = np.empty((tick_core.OUT_ROWS, 3))
-        status = kernel.tick(*kernel_args, q, np.asarray(qd, float), np.asarray(q_d, float),
-                             np.asarray(qd_d, float), np.asarray(qdd_d, float), *self.op.modal_state(), out)
+        status = compiled_tick(*kernel_args, q, np.asarray(qd, float), np.asarray(q_d, float),
+                               np.asarray(qd_d, float), np.asarray(qdd_d, float), *self.op.modal_state(), state, out)
         if status:
             raise_terms_error(status, out[0, 0], q)
         self.frac, self.dfrac = out[tick_core.MEM_FRAC], out[tick_core.MEM_DFRAC]
@@ -113,43 +115,97 @@ class TrackingMemory:
 
 
 class ComputedTorqueLaw:
-    """Shared shape of the three laws: errors, memory update, torque, saturation."""
+    """A control law of the stack: the interface every law implements (delta_control.law_api).
+
+    Subclasses declare ``name``, ``gains`` (their gains table), ``law_output`` (their torque as a
+    law function, run as Python) and optionally ``compiled_tick`` / ``compiled_period``,
+    ``state_rows``, ``memory_order_gain``, ``colour``; and :meth:`gain_rows`, the (k, 3) rows of
+    gains the law function reads. Laws hold only constants: new gains, new law. Built with
+    keyword gains (the table's defaults for the missing ones; unknown names and values outside
+    the table's ranges are refused, GainError).
+    """
 
     name = 'base'
+    gains: tuple = ()
+    state_rows = 0                  # rows of (rows, 3) floats the law carries between ticks
+    memory_order_gain = None        # its gain that sets the shared fractional memory's order
+    colour = ''                     # figure colour ('' : law_api.PALETTE by position)
+    law_output = None               # the law function (tick_core), run as Python
+    compiled_tick = None            # the same fused with model and memory, compiled (kernel.fused_tick)
+    compiled_period = None          # ... and the offline runner's period (kernel.fused_period)
 
-    def __init__(self, model: JointSpaceModel, effort_limit: float):
+    def __init__(self, model: JointSpaceModel, effort_limit: float, **gains):
         if not (math.isfinite(effort_limit) and effort_limit > 0):
             raise GainError(f'effort_limit must be > 0 N m, got {effort_limit}')
         self.model = model
         self.effort_limit = float(effort_limit)
+        unknown = sorted(set(gains) - {g.name for g in self.gains})
+        if unknown:
+            raise GainError(f'{self.name}: unknown gain(s) {", ".join(unknown)}; valid: '
+                            f'{", ".join(g.name for g in self.gains)}')
+        self.values = {g.name: g.check(gains.get(g.name, g.default), self.name) for g in self.gains}
+        self.switching = self.values.get('switching', 'sat')
+        boundary = self.values.get('boundary')
+        self.boundary = float(boundary[0]) if boundary is not None else 1.0
+        rows = np.array(self.gain_rows(), dtype=float).reshape(-1, 3)
+        self._law_args = (rows, tick_core.SWITCH_IDS[self.switching], self.boundary, self.effort_limit)
+        self._kernel_args = None
+        if self.compiled_tick is not None and isinstance(model, LumpedModel):
+            geometry, params = kernel.model_arrays(model.dynamics)
+            self._kernel_args = (geometry, params, *self._law_args)
+            kernel.warm_up(type(self).compiled_tick)
 
-    def step(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
-        """One control tick. Inputs are (3,) arrays; the memory is updated in place.
+    def gain_rows(self) -> list:
+        """The (k, 3) gain rows the law function reads (default: the numeric gains in table order)."""
+        return [self.values[g.name] for g in self.gains if not g.choices]
 
-        Runs the compiled tick (delta_control.kernel) for the lumped model with an Oustaloup
-        memory, else :meth:`step_reference`; the two agree to 1e-11 (test_kernel.py).
+    @property
+    def memory_order(self) -> float | None:
+        """The order this law needs the shared fractional memory to have, or None."""
+        if self.memory_order_gain is None:
+            return None
+        return float(self.values[self.memory_order_gain][0])
+
+    def new_state(self) -> np.ndarray:
+        """The law's own state at rest: zeros (max(state_rows, 1), 3)."""
+        return np.zeros((max(self.state_rows, 1), 3))
+
+    def step(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d, state=None) -> LawOutput:
+        """One control tick. Inputs are (3,) arrays; the memory (and the law's ``state``, from
+        :meth:`new_state`) are updated in place.
+
+        Runs the law's compiled tick for the lumped model with an Oustaloup memory, else
+        :meth:`step_reference`; the two agree to 1e-11 (test_kernel.py).
         """
+        if state is None:
+            state = self.new_state()
         if self.runs_compiled(memory):
-            return self._step_compiled(memory, q, qd, q_d, qd_d, qdd_d)
-        return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d)
+            return self._step_compiled(memory, state, q, qd, q_d, qd_d, qdd_d)
+        return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d, state)
 
     def runs_compiled(self, memory: TrackingMemory) -> bool:
-        """True when :meth:`step` runs the fused compiled tick: the lumped model, an Oustaloup memory."""
+        """True when :meth:`step` runs the fused compiled tick: a compiled law, the lumped model, an Oustaloup memory."""
         return self._kernel_args is not None and isinstance(memory.op, Oustaloup)
 
+    def runs_compiled_offline(self, memory: TrackingMemory) -> bool:
+        """True when the offline runner can fuse whole periods (the law has a ``compiled_period``)."""
+        return self.runs_compiled(memory) and type(self).compiled_period is not None
+
     def tick_arguments(self, memory: TrackingMemory) -> tuple:
-        """kernel.tick's arguments around the sample, for a caller that fuses the tick into its own
-        compiled loop (delta_sim.offline_kernel): (model and law constants, memory arrays). Only
+        """The compiled tick's arguments around the sample, for a caller that fuses the tick into its
+        own compiled loop (the offline runner): (model and law constants, memory arrays). Only
         when :meth:`runs_compiled`; GainError if the memory does not suit the law."""
         if not self.runs_compiled(memory):
             raise ValueError(f'law {self.name} does not run compiled with this model and memory')
         self._check_memory(memory)
         return self._kernel_args, memory.op.modal_state()
 
-    def step_reference(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
-        """The tick with any model and memory: the law's source (tick_core.law_output) run as Python
-        on the model's M, C, G; the definition the compiled tick is tested against."""
+    def step_reference(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d, state=None) -> LawOutput:
+        """The tick with any model and memory: the law function run as Python on the model's M, C, G;
+        the definition the compiled tick is tested against."""
         self._check_memory(memory)
+        if state is None:
+            state = self.new_state()
         q, qd = np.asarray(q, float), np.asarray(qd, float)
         e = q - np.asarray(q_d, float)
         M, C, G = self.model.mcg(q, qd)          # first: a pose the model rejects leaves the memory as it was
@@ -157,8 +213,9 @@ class ComputedTorqueLaw:
         out = np.empty((tick_core.OUT_ROWS, 3))
         M9 = tuple(float(M[i][j]) for i in range(3) for j in range(3))
         C9 = tuple(float(C[i][j]) for i in range(3) for j in range(3))
-        tick_core.law_output(*self._law_args, M9, C9, tuple(map(float, G)), q, qd, np.asarray(q_d, float),
-                             np.asarray(qd_d, float), np.asarray(qdd_d, float), memory.frac, memory.dfrac, out)
+        type(self).law_output(*self._law_args, memory.period, M9, C9, tuple(map(float, G)), q, qd,
+                              np.asarray(q_d, float), np.asarray(qd_d, float), np.asarray(qdd_d, float),
+                              memory.frac, memory.dfrac, state, out)
         return self._output(out)
 
     @staticmethod
@@ -167,24 +224,16 @@ class ComputedTorqueLaw:
         return LawOutput(out[R.TAU], out[R.TAU_RAW], out[R.SATURATED] > 0.5, out[R.E], out[R.EDOT], out[R.S],
                          out[R.FRAC])
 
-    # -- the compiled tick ------------------------------------------------------------
-    _law_args = None            # the law's constants as tick_core.law_output takes them
-    _kernel_args = None         # the same with the lumped model's, for kernel.tick
-
-    def _prepare_kernel(self, gain_rows, switching: str = 'sat', boundary: float = 1.0) -> None:
-        """Called once by each law's constructor (laws are immutable: new gains, new law)."""
-        self._law_args = (tick_core.LAW_IDS[self.name], np.array(gain_rows, dtype=float),
-                          tick_core.SWITCH_IDS[switching], float(boundary), self.effort_limit)
-        if isinstance(self.model, LumpedModel):
-            geometry, params = kernel.model_arrays(self.model.dynamics)
-            self._kernel_args = (geometry, params, *self._law_args)
-
-    def _step_compiled(self, memory, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
+    def _step_compiled(self, memory, state, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
         self._check_memory(memory)
-        return self._output(memory.compiled_tick(self._kernel_args, q, qd, q_d, qd_d, qdd_d))
+        return self._output(memory.compiled_tick(type(self).compiled_tick, self._kernel_args, state, q, qd, q_d,
+                                                 qd_d, qdd_d))
 
     def _check_memory(self, memory) -> None:
-        """Raise GainError if the memory does not suit this law (FOSMC: the same alpha)."""
+        """Raise GainError if the memory does not suit this law (its order is not the law's)."""
+        order = self.memory_order
+        if order is not None and memory.alpha != order:
+            raise GainError(f'memory has alpha = {memory.alpha}, law has {order}: call memory.set_alpha')
 
 
 class PDLaw(ComputedTorqueLaw):
@@ -194,12 +243,23 @@ class PDLaw(ComputedTorqueLaw):
     """
 
     name = 'pd'
+    gains = (Gain('kp', 81.6718, '1/s^2', 'position gain K_p (Table 2)', search=(1.0, 400.0)),
+             Gain('kd', 27.2603, '1/s', 'velocity gain K_d (Table 2)', open_low=True, search=(1.0, 60.0)))
+    colour = 'tab:green'
+    law_output = staticmethod(tick_core.pd_output)
+    compiled_tick = staticmethod(kernel.pd_tick)
+    compiled_period = staticmethod(kernel.pd_period)
 
-    def __init__(self, model, effort_limit, kp=DEFAULT_GAINS['pd']['kp'], kd=DEFAULT_GAINS['pd']['kd']):
-        super().__init__(model, effort_limit)
-        self.kp = gain('pd', 'kp').check(kp, 'pd')
-        self.kd = gain('pd', 'kd').check(kd, 'pd')
-        self._prepare_kernel([self.kp, self.kd, np.zeros(3)])
+    def gain_rows(self):
+        return [self.values['kp'], self.values['kd'], np.zeros(3)]
+
+    @property
+    def kp(self):
+        return self.values['kp']
+
+    @property
+    def kd(self):
+        return self.values['kd']
 
 
 class SMCLaw(ComputedTorqueLaw):
@@ -210,53 +270,102 @@ class SMCLaw(ComputedTorqueLaw):
     """
 
     name = 'smc'
-    surface_gain = 'lam'        # the name of the surface gain in this law's table (gains.py)
+    surface_gain = 'lam'        # the name of the surface gain in this law's table
+    gains = (Gain('lam', 10.3064, '1/s', 'surface gain lambda: s = edot + lambda e (Table 2)', open_low=True,
+                  search=(1.0, 100.0)), KS, ETA, SWITCHING_GAIN, BOUNDARY)
+    colour = 'tab:blue'
+    law_output = staticmethod(tick_core.smc_output)
+    compiled_tick = staticmethod(kernel.smc_tick)
+    compiled_period = staticmethod(kernel.smc_period)
 
-    def __init__(self, model, effort_limit, lam=DEFAULT_GAINS['smc']['lam'], ks=DEFAULT_GAINS['smc']['ks'],
-                 eta=DEFAULT_GAINS['smc']['eta'], switching=DEFAULT_GAINS['smc']['switching'],
-                 boundary=DEFAULT_GAINS['smc']['boundary']):
-        super().__init__(model, effort_limit)
-        law = self.name
-        self.lam = gain(law, self.surface_gain).check(lam, law)
-        self.ks = gain(law, 'ks').check(ks, law)
-        self.eta = gain(law, 'eta').check(eta, law)
-        self.switching = gain(law, 'switching').check(switching, law)
-        self.boundary = float(gain(law, 'boundary').check(boundary, law)[0])
-        self._prepare_kernel([self.lam, self.ks, self.eta], self.switching, self.boundary)
+    def gain_rows(self):
+        return [self.values[self.surface_gain], self.values['ks'], self.values['eta']]
+
+    @property
+    def lam(self):
+        return self.values[self.surface_gain]
+
+    @property
+    def ks(self):
+        return self.values['ks']
+
+    @property
+    def eta(self):
+        return self.values['eta']
 
 
 class FOSMCLaw(SMCLaw):
     r"""Fractional-order SMC: s = edot + D^alpha e + Kp e (Eq. 20), law in the module docstring.
 
     kp (1/s), alpha in (0, 1), ks (N m s/rad), eta (N m), boundary phi (rad/s).
-    The memory's order must equal alpha (the controller node keeps them equal).
+    The memory's order must equal alpha (the controller core keeps them equal).
     """
 
     name = 'fosmc'
     surface_gain = 'kp'
+    gains = (Gain('kp', 68.2263, '1/s', 'surface gain K_p: s = edot + D^alpha e + K_p e (Table 2)', open_low=True,
+                  search=(1.0, 100.0)),
+             Gain('alpha', 0.2327, '', 'fractional order alpha of D^alpha e (Table 2)', open_low=True, high=1.0,
+                  open_high=True, search=(0.01, 0.99)),
+             KS, ETA, SWITCHING_GAIN, BOUNDARY)
+    memory_order_gain = 'alpha'
+    colour = 'tab:red'
+    law_output = staticmethod(tick_core.fosmc_output)
+    compiled_tick = staticmethod(kernel.fosmc_tick)
+    compiled_period = staticmethod(kernel.fosmc_period)
 
-    def __init__(self, model, effort_limit, kp=DEFAULT_GAINS['fosmc']['kp'], alpha=DEFAULT_GAINS['fosmc']['alpha'],
-                 ks=DEFAULT_GAINS['fosmc']['ks'], eta=DEFAULT_GAINS['fosmc']['eta'],
-                 switching=DEFAULT_GAINS['fosmc']['switching'], boundary=DEFAULT_GAINS['fosmc']['boundary']):
-        if np.ndim(alpha) != 0:
-            raise GainError(f'fosmc gain alpha = {alpha!r}: one order for all joints')
-        alpha = float(gain('fosmc', 'alpha').check(alpha, 'fosmc')[0])
-        super().__init__(model, effort_limit, lam=kp, ks=ks, eta=eta, switching=switching, boundary=boundary)
-        self.alpha = alpha
+    def __init__(self, model, effort_limit, **gains):
+        if np.ndim(gains.get('alpha', 0.5)) != 0:
+            raise GainError(f'fosmc gain alpha = {gains["alpha"]!r}: one order for all joints')
+        super().__init__(model, effort_limit, **gains)
 
     @property
     def kp(self):
         return self.lam
 
-    def _check_memory(self, memory) -> None:
-        if memory.alpha != self.alpha:
-            raise GainError(f'memory has alpha = {memory.alpha}, law has {self.alpha}: call memory.set_alpha')
+    @property
+    def alpha(self):
+        return self.memory_order
 
 
-LAWS = {'pd': PDLaw, 'smc': SMCLaw, 'fosmc': FOSMCLaw}
+class STALaw(ComputedTorqueLaw):
+    r"""Super-twisting sliding-mode control (Levant's second-order sliding mode), computed torque.
+
+    Surface :math:`s = \dot e + \lambda e` (rad/s). With the plant
+    :math:`M\ddot	heta + C\dot	heta + G + 	au_d = 	au` and
+
+    .. math:: 	au = M(\ddot	heta_d - \lambda\dot e + u) + C\dot	heta + G, \qquad
+              u = -k_1 |s|^{1/2}\,\mathrm{sign}(s) + z, \qquad \dot z = -k_2\,\mathrm{sign}(s),
+
+    the surface obeys :math:`\dot s = u - M^{-1}	au_d` per joint (the model's M, C, G exact):
+    the super-twisting algorithm with the matched perturbation :math:`ho = -M^{-1}	au_d`.
+    If :math:`|\dotho| \le L`, gains such as :math:`k_1 = 1.5\sqrt L`, :math:`k_2 = 1.1 L`
+    (Levant 2003; Moreno and Osorio 2012 give a Lyapunov proof) reach :math:`s = \dot s = 0`
+    in finite time, and z converges to :math:`M^{-1}	au_d`: the integral term learns the
+    disturbance, so the control is continuous (no chattering from a discontinuous sign, unlike
+    SMC's ``sign`` switching) and needs no boundary layer. Then :math:`\dot e = -\lambda e`.
+    Discrete time: z is integrated with explicit Euler at the control period,
+    :math:`z_{k+1} = z_k - h k_2 \mathrm{sign}(s_k)`; its state (one row) is reset when the law
+    becomes active. Signs as every law here: :math:`e = 	heta - 	heta_d`.
+
+    lam (1/s), k1 (rad^(1/2) s^(-3/2)), k2 (rad/s^3).
+    """
+
+    name = 'sta'
+    gains = (Gain('lam', 10.3064, '1/s', 'surface gain lambda: s = edot + lambda e', open_low=True,
+                  search=(1.0, 100.0)),
+             Gain('k1', 15.0, 'rad^0.5/s^1.5', 'super-twisting gain k1 on |s|^(1/2) sign(s) (1.5 sqrt(L), L = 100)',
+                  search=(0.0, 100.0)),
+             Gain('k2', 110.0, 'rad/s^3', 'super-twisting integral gain k2 (1.1 L, L = 100 rad/s^3)',
+                  search=(0.0, 2000.0)))
+    state_rows = 1
+    colour = 'tab:purple'
+    law_output = staticmethod(tick_core.sta_output)
+    compiled_tick = staticmethod(kernel.sta_tick)
+    compiled_period = staticmethod(kernel.sta_period)
 
 
 def make_law(kind: str, model: JointSpaceModel, effort_limit: float, **gains) -> ComputedTorqueLaw:
-    """Build a law by name; unknown names and unknown gain names (gains.GAINS) are refused."""
-    check_gains(kind, gains)
-    return LAWS[kind](model, effort_limit, **gains)
+    """Build an installed law by name (delta_control.law_api); unknown names and gains are refused."""
+    from .law_api import law_class
+    return law_class(kind)(model, effort_limit, **gains)

@@ -95,9 +95,11 @@ def closed_loop(plant: Plant, law: ComputedTorqueLaw, memory: TrackingMemory, re
     plant.reset(ref.q[0], np.zeros(3))
     memory.reset()
     q, qd = ref.q[0].copy(), np.zeros(3)
+    states: dict[int, np.ndarray] = {}          # each law's own state (by law object), from rest
     for k in range(n):
         active = law if law_for_tick is None else law_for_tick(k)
-        o = active.step(memory, q, qd, ref.q[k], ref.qd[k], ref.qdd[k])
+        state = states.setdefault(id(active), active.new_state())
+        o = active.step(memory, q, qd, ref.q[k], ref.qd[k], ref.qdd[k], state)
         out['q'][k], out['qd'][k], out['tau'][k], out['s'][k] = q, qd, o.tau, o.s
         sat[k] = o.saturated
         q, qd = plant.step(o.tau)

@@ -6,13 +6,17 @@ tests) and compiled (:mod:`delta_control.kernel`, whose ``tick`` fuses model, fi
 as ``delta_description.dynamics.terms_core`` does for the model. test_kernel.py checks the
 compiled tick against this source run as Python.
 
-The law (module docstring of :mod:`delta_control.laws` for the derivation), per joint i:
+The built-in laws (module docstring of :mod:`delta_control.laws` for the derivations), per joint i:
 
     PD:          a = qdd_d - Kd edot - Kp e,          v = qd,             s = edot + (Kp/Kd) e
     SMC/FOSMC:   a = qdd_d - D^(a+1)e - K edot,       v = qd_d - D^a e - K e,   s = edot + D^a e + K e
+    STA:         a = qdd_d - lambda edot - k1 |s|^(1/2) sign(s) + z,   v = qd,   s = edot + lambda e
     tau_raw = M a + C v + G + F  (- Ks s - eta sw(s) for SMC/FOSMC),  tau = clip(tau_raw, +-limit)
 
-with K = lambda (SMC) or Kp (FOSMC) and D^a e = 0 for SMC.
+with K = lambda (SMC) or Kp (FOSMC) and D^a e = 0 for SMC. Each is a *law function* with one
+signature (``law_api.LAW_SIGNATURE``): (gains, switching, boundary, effort_limit, period, M, C, GF,
+q, qd, q_d, qd_d, qdd_d, frac, dfrac, state, out), writing the rows TAU..FRAC of ``out`` and
+updating the law's own ``state`` (rows, 3) in place.
 """
 from __future__ import annotations
 
@@ -21,7 +25,6 @@ import math
 import numpy as np
 from numba.extending import register_jitable
 
-LAW_IDS = {'pd': 0, 'smc': 1, 'fosmc': 2}
 SWITCH_IDS = {'sign': 0, 'sat': 1, 'tanh': 2}
 
 # rows of the (9, 3) output array
@@ -63,40 +66,99 @@ def oustaloup_step(e, x, e0, last, steps, pole, residue, c0, gain, period, frac,
     steps[0] += 1
 
 
-def law_output(law, gains, switching, boundary, effort_limit, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac, dfrac,
-               out):
-    """The torque of one law at one sample; writes the rows TAU..FRAC of ``out`` (9, 3).
-
-    law: LAW_IDS; gains (3, 3): PD rows Kp, Kd; SMC/FOSMC rows K, Ks, eta; switching: SWITCH_IDS;
-    M, C: 9 floats by rows; GF: G + F, 3 floats; frac, dfrac: D^a e, D^(a+1) e (used by FOSMC only).
-    """
+@register_jitable
+def _errors(q, qd, q_d, qd_d, out):
     for i in range(3):
         out[E, i] = q[i] - q_d[i]
         out[EDOT, i] = qd[i] - qd_d[i]
-    a = np.empty(3)
-    v = np.empty(3)
-    for i in range(3):
-        if law == 0:                                    # computed-torque PD
-            a[i] = qdd_d[i] - gains[1, i] * out[EDOT, i] - gains[0, i] * out[E, i]
-            v[i] = qd[i]
-            out[S, i] = out[EDOT, i] + gains[0, i] / gains[1, i] * out[E, i]
-            out[FRAC, i] = 0.0
-        else:                                           # SMC, or FOSMC with the fractional terms
-            fr = frac[i] if law == 2 else 0.0
-            dfr = dfrac[i] if law == 2 else 0.0
-            out[S, i] = out[EDOT, i] + fr + gains[0, i] * out[E, i]
-            v[i] = qd_d[i] - fr - gains[0, i] * out[E, i]
-            a[i] = qdd_d[i] - dfr - gains[0, i] * out[EDOT, i]
-            out[FRAC, i] = fr
+
+
+@register_jitable
+def _torque(M, C, GF, a, v, out):
+    """tau_raw = M a + C v + G + F into the TAU_RAW row."""
     for i in range(3):
         acc = GF[i]
         for j in range(3):
             acc += M[3 * i + j] * a[j] + C[3 * i + j] * v[j]
-        if law != 0:
-            si = out[S, i]
-            acc -= gains[1, i] * si + gains[2, i] * switch(si, switching, boundary)
         out[TAU_RAW, i] = acc
+
+
+@register_jitable
+def _saturate(effort_limit, out):
     for i in range(3):
         t = out[TAU_RAW, i]
         out[TAU, i] = min(max(t, -effort_limit), effort_limit)
         out[SATURATED, i] = 1.0 if abs(t) > effort_limit else 0.0
+
+
+def pd_output(gains, switching, boundary, effort_limit, period, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac, dfrac, state,
+              out):
+    """Computed-torque PD (a law function: the signature every law's compiled torque has, LAW_SIGNATURE
+    in delta_control.law_api). gains rows: Kp, Kd."""
+    _errors(q, qd, q_d, qd_d, out)
+    a = np.empty(3)
+    v = np.empty(3)
+    for i in range(3):
+        a[i] = qdd_d[i] - gains[1, i] * out[EDOT, i] - gains[0, i] * out[E, i]
+        v[i] = qd[i]
+        out[S, i] = out[EDOT, i] + gains[0, i] / gains[1, i] * out[E, i]
+        out[FRAC, i] = 0.0
+    _torque(M, C, GF, a, v, out)
+    _saturate(effort_limit, out)
+
+
+@register_jitable
+def _sliding_output(fractional, gains, switching, boundary, effort_limit, M, C, GF, q, qd, q_d, qd_d, qdd_d,
+                    frac, dfrac, out):
+    """SMC (fractional False) or FOSMC (True): gains rows K, Ks, eta."""
+    _errors(q, qd, q_d, qd_d, out)
+    a = np.empty(3)
+    v = np.empty(3)
+    for i in range(3):
+        fr = frac[i] if fractional else 0.0
+        dfr = dfrac[i] if fractional else 0.0
+        out[S, i] = out[EDOT, i] + fr + gains[0, i] * out[E, i]
+        v[i] = qd_d[i] - fr - gains[0, i] * out[E, i]
+        a[i] = qdd_d[i] - dfr - gains[0, i] * out[EDOT, i]
+        out[FRAC, i] = fr
+    _torque(M, C, GF, a, v, out)
+    for i in range(3):
+        si = out[S, i]
+        out[TAU_RAW, i] -= gains[1, i] * si + gains[2, i] * switch(si, switching, boundary)
+    _saturate(effort_limit, out)
+
+
+def smc_output(gains, switching, boundary, effort_limit, period, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac, dfrac, state,
+               out):
+    """Computed-torque SMC (a law function). gains rows: lambda, Ks, eta."""
+    _sliding_output(False, gains, switching, boundary, effort_limit, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac,
+                    dfrac, out)
+
+
+def fosmc_output(gains, switching, boundary, effort_limit, period, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac, dfrac, state,
+                 out):
+    """Fractional-order SMC (a law function). gains rows: Kp, Ks, eta; frac, dfrac: D^a e, D^(a+1) e."""
+    _sliding_output(True, gains, switching, boundary, effort_limit, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac,
+                    dfrac, out)
+
+
+def sta_output(gains, switching, boundary, effort_limit, period, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac, dfrac, state,
+               out):
+    """Super-twisting SMC (a law function; derivation in delta_control.laws.STALaw). gains rows:
+    lambda, k1, k2; state row 0: the integral z (rad/s^2). s = edot + lambda e;
+    u = -k1 |s|^(1/2) sign(s) + z; z <- z - period k2 sign(s); tau = M (qdd_d - lambda edot + u) + C qd + G + F."""
+    _errors(q, qd, q_d, qd_d, out)
+    h = period
+    a = np.empty(3)
+    v = np.empty(3)
+    for i in range(3):
+        si = out[EDOT, i] + gains[0, i] * out[E, i]
+        out[S, i] = si
+        sg = math.copysign(1.0, si) if si != 0.0 else 0.0
+        u = -gains[1, i] * math.sqrt(abs(si)) * sg + state[0, i]
+        a[i] = qdd_d[i] - gains[0, i] * out[EDOT, i] + u
+        v[i] = qd[i]
+        out[FRAC, i] = 0.0
+        state[0, i] -= h * gains[2, i] * sg
+    _torque(M, C, GF, a, v, out)
+    _saturate(effort_limit, out)

@@ -47,7 +47,6 @@ TOPIC_TYPES = {
     MARKERS: 'visualization_msgs/msg/MarkerArray',
 }
 
-CONTROLLER_TYPES = ('pd', 'smc', 'fosmc')
 SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
 ENGINES = ('pybullet', 'mujoco')          # the plant's physics engines (delta_sim.plant.make_plant)
 INTEGRATORS = ('Euler', 'implicitfast', 'RK4')   # MuJoCo's (pybullet has one: semi-implicit Euler)

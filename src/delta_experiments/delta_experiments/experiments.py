@@ -15,6 +15,8 @@ import pathlib
 
 import numpy as np
 
+from delta_control import law_api
+
 from .paper_tables import CONTROLLERS, ROWS, TABLE_NUMBER, paper_value
 
 SCENARIO_ORDER = ('nominal', 'disturbance', 'payload', 'noise')
@@ -105,9 +107,18 @@ def run_case(case: Case) -> dict:
     return {'case': case, 'rows': metric_row_values(res.metrics.as_dict()), 'series': series}
 
 
-def cases(controllers=CONTROLLERS, trajectories=TRAJECTORIES, scenarios=SCENARIO_ORDER, seeds: int = 10,
+def laws_in(agg) -> list[str]:
+    """The laws a set of results holds, in the registry's order (delta_control.law_api), then any other."""
+    present = {k[2] if isinstance(k, tuple) else k['case'].controller for k in agg}
+    order = list(law_api.law_names())
+    return [c for c in order if c in present] + sorted(present - set(order))
+
+
+def cases(controllers=None, trajectories=TRAJECTORIES, scenarios=SCENARIO_ORDER, seeds: int = 10,
           duration: float = 10.0, gains: dict | None = None, via_ros: bool = False, engine: str = 'pybullet',
           substeps: int = 1, integrator: str = 'Euler') -> list[Case]:
+    """The study's cases: every scenario, trajectory and law (default: every installed law)."""
+    controllers = law_api.law_names() if controllers is None else controllers
     frozen = freeze_gains(gains)
     out = []
     for sc in scenarios:
@@ -166,31 +177,34 @@ def write_tables(agg: dict, out: pathlib.Path, error_bars: dict | None = None) -
         if not any(k[0] == sc for k in agg):
             continue
         n = TABLE_NUMBER[sc]
+        laws = laws_in(agg)
         md = [f'# Table {n} ({sc}): ours beside the paper\'s',
-              '', 'Each cell: ours / paper. Joint RMSE in rad, position RMSE and global norm in mm '
+              '', 'Each cell: ours / paper (– where the paper has no such law). Joint RMSE in rad, position RMSE and global norm in mm '
               '(and mm/s), torque RMS in N m, individual norm from rad and rad/s.'
               + (' Noise: mean ± std over seeds.' if sc == 'noise' else '')
               + (' [±x %]: the integration error of our value at the plant\'s 1 ms physics step against a converged '
                  'step (results/step_study.md).' if any(k[0] == sc for k in error_bars) else ''), '']
-        head = '| index |' + ''.join(f' traj {t} {c.upper()} |' for t in TRAJECTORIES for c in CONTROLLERS)
-        md += [head, '|---|' + '---|' * 9]
-        rows_csv = [['index'] + [f'traj{t}_{c}_{w}' for t in TRAJECTORIES for c in CONTROLLERS
+        head = '| index |' + ''.join(f' traj {t} {c.upper()} |' for t in TRAJECTORIES for c in laws)
+        md += [head, '|---|' + '---|' * (len(TRAJECTORIES) * len(laws))]
+        rows_csv = [['index'] + [f'traj{t}_{c}_{w}' for t in TRAJECTORIES for c in laws
                                  for w in ('ours_mean', 'ours_std', 'paper')]]
         for row in ROWS:
             cells, csv_cells = [], [row]
             for t in TRAJECTORIES:
-                for c in CONTROLLERS:
+                for c in laws:
                     ours = agg.get((sc, t, c))
-                    paper = paper_value(sc, row, t, c)
+                    paper = paper_value(sc, row, t, c) if c in CONTROLLERS else float('nan')
+                    paper_text = f'{paper:.4g}' if c in CONTROLLERS else '–'
+                    paper_csv = paper if c in CONTROLLERS else ''
                     if ours is None:
-                        cells.append(f' – / {paper:.4g}')
-                        csv_cells += ['', '', paper]
+                        cells.append(f' – / {paper_text}')
+                        csv_cells += ['', '', paper_csv]
                     else:
                         mean, std, k = ours[row]
                         bar = error_bars.get((sc, t, c), {}).get(row)
                         shown = _fmt(mean, std, k) + (f' [±{100 * bar:.2g} %]' if bar is not None else '')
-                        cells.append(f' {shown} / {paper:.4g}')
-                        csv_cells += [mean, std, paper]
+                        cells.append(f' {shown} / {paper_text}')
+                        csv_cells += [mean, std, paper_csv]
             md.append(f'| {row} |' + ' |'.join(cells) + ' |')
             rows_csv.append(csv_cells)
         p_md, p_csv = out / f'table{n}_{sc}.md', out / f'table{n}_{sc}.csv'
@@ -236,6 +250,21 @@ def verdicts(agg: dict) -> str:
                     paper_ok.append(str(t))
             lines.append(f'| {sc} | {text} | {", ".join(ours_ok) or "none"} | {"; ".join(ours_fail) or "–"} '
                          f'| {", ".join(paper_ok) or "none"} |')
+    laws = laws_in(agg)
+    if set(laws) - set(CONTROLLERS):
+        lines += ['', f'## The lowest value per row among every law run ({", ".join(c.upper() for c in laws)})', '',
+                  'For each scenario and trajectory, the law with the lowest mean on each row group (ties: both).',
+                  '', '| scenario | trajectory | ' + ' | '.join(text for text, _ in CLAIMS) + ' |',
+                  '|---|---|' + '---|' * len(CLAIMS)]
+        for sc in SCENARIO_ORDER:
+            for t in TRAJECTORIES:
+                if not all((sc, t, c) in agg for c in laws):
+                    continue
+                cells = []
+                for _text, rows in CLAIMS:
+                    best = [min(laws, key=lambda c: agg[(sc, t, c)][r][0]) for r in rows]
+                    cells.append(', '.join(f'{r}: {b.upper()}' for r, b in zip(rows, best)))
+                lines.append(f'| {sc} | {t} | ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines) + '\n'
 
 
@@ -274,7 +303,8 @@ def engine_comparison(aggs: dict, command: str = 'scripts/experiments.py --engin
                                                               for e in names) + ' | max rel. difference |',
               '|---|---|---|' + '---|---|' * len(names) + '---|']
     keys = ('global_norm', 'rmse_x_mm', 'rmse_y_mm', 'rmse_z_mm')
-    for key in sorted(aggs[first], key=lambda k: (SCENARIO_ORDER.index(k[0]), k[1], CONTROLLERS.index(k[2]))):
+    order = laws_in(aggs[first])
+    for key in sorted(aggs[first], key=lambda k: (SCENARIO_ORDER.index(k[0]), k[1], order.index(k[2]))):
         if not all(key in aggs[e] for e in others):
             continue
         vals = {e: [aggs[e][key][r][0] for r in keys] for e in names}
@@ -288,12 +318,13 @@ def write_figures(results: list[dict], out: pathlib.Path) -> list[pathlib.Path]:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    colours = {'fosmc': 'tab:red', 'smc': 'tab:blue', 'pd': 'tab:green'}
     pick = {}
     for r in results:
         c = r['case']
         if c.seed == 0 and r['series'] is not None:
             pick[(c.scenario, c.trajectory, c.controller)] = r['series']
+    laws = laws_in(results)
+    colours = {c: law_api.colour(c) for c in laws}
     written = []
     kinds = {'tracking': 'platform path (mm)', 'x_error': 'x position error (mm)',
              'joint1_error': 'joint 1 error (rad)', 'joint1_torque': 'joint 1 torque (N m)'}
@@ -304,7 +335,7 @@ def write_figures(results: list[dict], out: pathlib.Path) -> list[pathlib.Path]:
             fig = plt.figure(figsize=(15, 4.6))
             for j, t in enumerate(TRAJECTORIES):
                 ax = fig.add_subplot(1, 3, j + 1, projection='3d' if kind == 'tracking' else None)
-                for c in CONTROLLERS:
+                for c in laws:
                     s = pick.get((sc, t, c))
                     if s is None:
                         continue
@@ -314,7 +345,7 @@ def write_figures(results: list[dict], out: pathlib.Path) -> list[pathlib.Path]:
                         y = {'x_error': 1e3 * (s['p'][:, 0] - s['p_d'][:, 0]), 'joint1_error': s['e_joint1'],
                              'joint1_torque': s['tau1']}[kind]
                         ax.plot(s['t'], y, color=colours[c], lw=0.8, label=c.upper())
-                s = next((pick[(sc, t, c)] for c in CONTROLLERS if (sc, t, c) in pick), None)
+                s = next((pick[(sc, t, c)] for c in laws if (sc, t, c) in pick), None)
                 if kind == 'tracking' and s is not None:
                     ax.plot(*(1e3 * s['p_d']).T, 'k--', lw=0.8, label='reference')
                     ax.set_xlabel('x (mm)'), ax.set_ylabel('y (mm)'), ax.set_zlabel('z (mm)')

@@ -329,6 +329,7 @@ def fault_parameter_abuse() -> FaultResult:
 
     from delta_bringup.bringup import node_commands, parse_args
     from delta_bringup.graph import wait_for_nodes
+    from delta_control.law_api import law_names
 
     def pv(v):
         if isinstance(v, str):
@@ -361,7 +362,7 @@ def fault_parameter_abuse() -> FaultResult:
         spin_until(lambda: len(states) > 200, timeout=120)
         # back-to-back switches while the loop runs (a count, not a rate: the machine's speed varies)
         tries = 60
-        switches = sum(set_('controller_type', ['pd', 'smc', 'fosmc'][i % 3]).successful for i in range(tries))
+        switches = sum(set_('controller_type', law_names()[i % len(law_names())]).successful for i in range(tries))
         n_before = len(states)
         progressed = spin_until(lambda: len(states) > n_before + 200, timeout=120)
         effort = np.array([m.effort for m in states])

@@ -13,7 +13,7 @@ noise-free plant alone every law just wants the largest gains the search
 allows (measured: PD, SMC and FOSMC all ended on their upper bounds); the
 +-0.5 deg measurement noise is what makes high gains pay, as on a real robot.
 A run that fails (a diverged simulation) costs +inf. Searched gains and
-bounds: :data:`SEARCH_SPACE`; switching is ``sat`` with the default boundary
+bounds: each law's gains table (``Gain.search``, :func:`search_space`); switching is ``sat`` with the default boundary
 (sign chatters at 1 kHz), fixed.
 """
 from __future__ import annotations
@@ -24,18 +24,33 @@ import math
 import numpy as np
 import yaml
 
-from delta_control.core import DEFAULT_GAINS
+from delta_control.gains import DEFAULT_GAINS
 
 from .executors import make_executor
 from .pso import PSOResult, pso
 
 TORQUE_WEIGHT = 1e-4   # rad per N m
 TUNING_SCENARIOS = ('nominal', 'noise')
-SEARCH_SPACE = {       # gain: (lower, upper)
-    'pd': {'kp': (1.0, 400.0), 'kd': (1.0, 60.0)},
-    'smc': {'lam': (1.0, 100.0), 'ks': (0.0, 10.0), 'eta': (0.0, 2.0)},
-    'fosmc': {'kp': (1.0, 100.0), 'alpha': (0.01, 0.99), 'ks': (0.0, 10.0), 'eta': (0.0, 2.0)},
-}
+
+
+def search_space(controller: str) -> dict[str, tuple[float, float]]:
+    """{gain: (lower, upper)} PSO searches for one installed law: the gains its table gives
+    search bounds (``Gain.search``); ValueError for an unknown law or one with nothing to tune."""
+    from delta_control.law_api import law_class
+    try:
+        table = law_class(controller).gains
+    except ValueError as exc:
+        raise ValueError(str(exc)) from None
+    space = {g.name: tuple(g.search) for g in table if g.search is not None}
+    if not space:
+        raise ValueError(f'law {controller!r} declares no search bounds (Gain.search) to tune')
+    return space
+
+
+def tunable_laws() -> list[str]:
+    """The installed laws with at least one gain to tune."""
+    from delta_control.law_api import laws
+    return [name for name, cls in laws().items() if any(g.search is not None for g in cls.gains)]
 
 
 def tracking_cost(result) -> float:
@@ -55,7 +70,7 @@ class GainCost:
     engine: str = 'pybullet'
 
     def gains(self, x) -> dict:
-        names = list(SEARCH_SPACE[self.controller])
+        names = list(search_space(self.controller))
         return dict(DEFAULT_GAINS[self.controller], **{n: float(v) for n, v in zip(names, x)})
 
     def __call__(self, x) -> float:
@@ -83,9 +98,7 @@ class TuningResult:
 def tune(controller: str, particles: int = 12, iterations: int = 10, seed: int = 0, duration: float = 10.0,
          trajectory: str = '1', executor_kind: str = 'process', scheduler: str | None = None,
          workers: int | None = None, progress: bool = True, engine: str = 'pybullet') -> TuningResult:
-    if controller not in SEARCH_SPACE:
-        raise ValueError(f'unknown controller {controller!r}; valid: {", ".join(SEARCH_SPACE)}')
-    space = SEARCH_SPACE[controller]
+    space = search_space(controller)
     lower = np.array([b[0] for b in space.values()])
     upper = np.array([b[1] for b in space.values()])
     cost = GainCost(controller, trajectory, TUNING_SCENARIOS, duration, engine)

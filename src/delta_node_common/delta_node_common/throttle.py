@@ -35,6 +35,10 @@ class ThrottledLogger:
         if self.due(key, every_s):
             self._logger.warn(text)
 
+    def error(self, key: str, text: str, every_s: float = 1.0) -> None:
+        if self.due(key, every_s):
+            self._logger.error(text)
+
     def info(self, key: str, text: str, every_s: float = 1.0) -> None:
         if self.due(key, every_s):
             self._logger.info(text)

@@ -13,6 +13,7 @@ import time
 import numpy as np
 
 from delta_control.core import ControllerCore
+from delta_control.law_api import DEFAULT_LAW
 from delta_control.metrics import Metrics, tracking_metrics
 from delta_description import DeltaRobot, load_robot
 from delta_description.trajectories import Reference, resolve_name, sample_grid
@@ -37,7 +38,7 @@ class OfflineResult:
     loop_seconds: float = 0.0  # wall clock of the period loop alone (no set-up, no metrics): make bench
 
 
-def run_offline(controller_type: str = 'fosmc', trajectory: str = 'spiral1', scenario: str = 'nominal',
+def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1', scenario: str = 'nominal',
                 duration: float = 10.0, period: float = 1e-3, seed: int = 0, gains: dict | None = None,
                 robot: DeltaRobot | None = None, model=None, plant: ClosedChainPlant | None = None,
                 engine: str = 'pybullet', substeps: int = 1, integrator: str = 'Euler',
@@ -66,7 +67,7 @@ def run_offline(controller_type: str = 'fosmc', trajectory: str = 'spiral1', sce
     try:
         plant.reset(ref.q[0])
         started = time.perf_counter()
-        if fused and core.law.runs_compiled(core.memory) and not sensor_cfg.velocity_from_position:
+        if fused and core.law.runs_compiled_offline(core.memory) and not sensor_cfg.velocity_from_position:
             _fused_loop(plant, sensor, core, ref, record)
         else:
             _object_loop(plant, sensor, core, ref, record)
@@ -102,8 +103,9 @@ def _fused_loop(plant: ClosedChainPlant, sensor: Sensor, core: ControllerCore, r
     noise = sensor.noise_draws(n)
     kernel_args, memory_arrays = core.law.tick_arguments(core.memory)
     qm, qdm, out = np.empty(3), np.empty(3), np.empty((offline_kernel.OUT_ROWS, 3))
-    constants = (noise, ref.q, ref.qd, ref.qdd, record, *kernel_args, *memory_arrays, qm, qdm, out)
-    control_period, advance, platform_motion = offline_kernel.control_period, plant.advance, plant.platform_motion
+    state = core.states[core.controller_type]
+    constants = (noise, ref.q, ref.qd, ref.qdd, record, *kernel_args, *memory_arrays, state, qm, qdm, out)
+    control_period, advance, platform_motion = type(core.law).compiled_period, plant.advance, plant.platform_motion
     q, qd = plant.q.tolist(), plant.qd.tolist()
     for k in range(n):
         p, pd = platform_motion()
