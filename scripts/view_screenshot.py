@@ -14,6 +14,7 @@ import subprocess
 import sys
 
 from delta_bringup.bringup import announced_view
+from delta_control.law_api import DEFAULT_LAW, law_names
 from delta_description import exit_codes
 from delta_viz.browser import CHROMIUM_ENV, chromium_path, launch, shot_until, wait_for_text
 
@@ -26,7 +27,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('out', help='PNG file to write')
     ap.add_argument('--duration', type=float, default=10.0, help='s of sim time')
-    ap.add_argument('--controller', default='fosmc')
+    ap.add_argument('--controller', default=DEFAULT_LAW, choices=law_names())
     ap.add_argument('--trajectory', default='1')
     args = ap.parse_args(argv)
     if chromium_path() is None:       # before starting the stack

@@ -1,0 +1,72 @@
+#!/usr/bin/env python3
+"""The whole stack of this tree against another checkout's, in alternated pairs of bringup runs.
+
+    .venv/bin/python benchmarks/stack_ab.py OTHER_CHECKOUT [--pairs 3] [--realtime] [--duration S]
+
+OTHER_CHECKOUT is a git worktree of another commit (``git worktree add /tmp/old COMMIT``); its
+packages go first on PYTHONPATH for its runs (its nodes inherit it); the venv and the delta_msgs
+build are this tree's. Lockstep: control steps per second of wall clock; realtime: the share of
+plant periods unanswered and the latency p99 (the plant's own statistics, ``--realtime-stats``).
+Prints every run, then per figure the median ratio this / other and its spread over the pairs.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import pathlib
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+
+PACKAGES = ('delta_description', 'delta_node_common', 'delta_control', 'delta_sim', 'delta_ident', 'delta_viz',
+            'delta_bringup', 'delta_experiments')
+HERE = pathlib.Path(__file__).resolve().parents[1]
+
+
+def run(tree: pathlib.Path, realtime: bool, duration: float) -> dict:
+    env = dict(os.environ)
+    if tree != HERE:
+        env['PYTHONPATH'] = os.pathsep.join(str(tree / 'src' / p) for p in PACKAGES)
+    with tempfile.TemporaryDirectory() as tmp:
+        stats = pathlib.Path(tmp) / 'stats.json'
+        cmd = [sys.executable, str(tree / 'scripts' / 'bringup.py'), '--duration', str(duration)]
+        if realtime:
+            cmd += ['--realtime', '--realtime-stats', str(stats)]
+        out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=duration * 10 + 300)
+        if out.returncode != 0:
+            raise RuntimeError(f'{tree}: bringup exited {out.returncode}: {out.stderr.strip().splitlines()[-3:]}')
+        if realtime:
+            s = json.loads(stats.read_text())
+            return {'unanswered %': 100.0 * s['deadline_misses'] / max(s['ticks'], 1),
+                    'p99 ms': 1e3 * s['latency_p99_s']}
+        rate = float(re.search(r'control steps per second of wall clock: (\d+)', out.stdout).group(1))
+        return {'steps/s': rate}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('other', type=pathlib.Path)
+    ap.add_argument('--pairs', type=int, default=3)
+    ap.add_argument('--realtime', action='store_true')
+    ap.add_argument('--duration', type=float, default=10.0, help='s of sim time per run')
+    args = ap.parse_args(argv)
+    ratios: dict[str, list[float]] = {}
+    for k in range(args.pairs):
+        order = (HERE, args.other.resolve()) if k % 2 == 0 else (args.other.resolve(), HERE)
+        got = {tree: run(tree, args.realtime, args.duration) for tree in order}
+        this, other = got[HERE], got[args.other.resolve()]
+        for key in this:
+            ratios.setdefault(key, []).append(this[key] / other[key] if other[key] else float('nan'))
+        print(f'pair {k + 1}: this ' + ', '.join(f'{key} {v:.4g}' for key, v in this.items())
+              + '; other ' + ', '.join(f'{key} {v:.4g}' for key, v in other.items()), flush=True)
+    for key, r in ratios.items():
+        print(f'{key}: median ratio this / other {statistics.median(r):.3f} (spread {min(r):.3f}-{max(r):.3f}, '
+              f'{args.pairs} alternated pairs)')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
