@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
-"""Tune PD, SMC and FOSMC gains by PSO on trajectory 1 with the offline runner (the paper's Table 2).
+"""Tune the control laws' gains by PSO on trajectory 1 with the offline runner (the paper's Table 2).
 
-    scripts/tune_gains.py [--controllers pd smc fosmc] [--particles 12] [--iterations 10] [--out gains.yaml]
+    scripts/tune_gains.py [--controllers LAW ...] [--particles 12] [--iterations 10] [--out gains.yaml]
                           [--scheduler tcp://host:8786]
+
+Every installed law whose gains table gives search bounds (``Gain.search``) can be tuned; the
+default is all of them.
 
 The cost is documented in delta_ident/tuning.py. Writes a gains file that
 ``bringup.py --gains-file`` and the controller's ``gains_file`` parameter use.

@@ -40,7 +40,7 @@ def test_tables_put_ours_beside_the_paper(results, tmp_path):
 def test_verdicts_and_figures(results, tmp_path):
     text = E.verdicts(E.aggregate(results))
     assert 'lowest global norm' in text and '| nominal |' in text
-    assert 'among every law run (PD, SMC, FOSMC, STA)' in text
+    assert 'among every law run (FOSMC, SMC, PD, STA)' in text
     figs = E.write_figures(results, tmp_path)
     assert len(figs) == 8 and all(p.stat().st_size > 10_000 for p in figs)
 

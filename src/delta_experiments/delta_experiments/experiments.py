@@ -108,9 +108,10 @@ def run_case(case: Case) -> dict:
 
 
 def laws_in(agg) -> list[str]:
-    """The laws a set of results holds, in the registry's order (delta_control.law_api), then any other."""
+    """The laws a set of results holds: the paper's in its tables' order (FOSMC, SMC, PD), then the
+    others in the registry's order (delta_control.law_api), then any other."""
     present = {k[2] if isinstance(k, tuple) else k['case'].controller for k in agg}
-    order = list(law_api.law_names())
+    order = list(CONTROLLERS) + [c for c in law_api.law_names() if c not in CONTROLLERS]
     return [c for c in order if c in present] + sorted(present - set(order))
 
 
