@@ -162,7 +162,8 @@ class ControllerNode(ManagedNode):
         self.activations = 0
         self.resync_pending = False
         self.law_failures = 0
-        self._window = Window()
+        self._window = Window()             # the diagnostics' counts of rare events
+        self._ticks, self._tick_seconds, self._max_tick, self._max_error = 0, 0.0, 0.0, 0.0
         self.last_error = np.zeros(3)
         Diagnostics(self, 'controller', self._diagnostics)
 
@@ -343,7 +344,7 @@ class ControllerNode(ManagedNode):
             if answer.t_ns > 0:             # joining a run under way: bumpless, from the robot's state
                 self.core.reset()
                 self.resync.start(answer.t_ns, answer.q, answer.qd, q_d, qd_d)
-        if self.resync.active:
+        if self.resync.start_ns is not None:        # a blend under way (ReferenceResync.active)
             q_d, qd_d, qdd_d = self.resync.apply(answer.t_ns, q_d, qd_d, qdd_d)
         started = time.perf_counter()
         try:
@@ -353,20 +354,20 @@ class ControllerNode(ManagedNode):
         except BadSample as exc:
             self._drop_state(str(exc))
             out = zero_output()
-        window = self._window.counts
         tick_s = time.perf_counter() - started
         if tick_s > self.period and not self._is_safe(out):
             # a law slower than the period: its torque is late and the next one may be too
             out = self._law_failed(f'law {self.core.controller_type} took {tick_s * 1e3:.2f} ms, longer than the '
                                    f'period {self.period * 1e3:.2f} ms', answer)
-        window['ticks'] = window.get('ticks', 0) + 1
-        window['tick time (s)'] = window.get('tick time (s)', 0.0) + tick_s
-        if tick_s > window.get('max tick time (s)', 0.0):
-            window['max tick time (s)'] = tick_s
-        self.last_error = out.e
-        error = float(np.max(np.abs(out.e)))
-        if error > window.get('max error (rad)', 0.0):
-            window['max error (rad)'] = error
+        # the diagnostics' window, in plain floats (this is the 1 kHz path)
+        self._ticks += 1
+        self._tick_seconds += tick_s
+        if tick_s > self._max_tick:
+            self._max_tick = tick_s
+        e0, e1, e2 = out.e.tolist()
+        error = max(abs(e0), abs(e1), abs(e2))
+        if error > self._max_error:
+            self._max_error = error
         self._publish(answer.t_ns, out, ref[0])
 
     def _publish(self, t: int, out, k_ref) -> None:
@@ -405,11 +406,11 @@ class ControllerNode(ManagedNode):
     # -- diagnostics ---------------------------------------------------------------------
     def _diagnostics(self):
         window = self._window.take()
-        ticks = window.get('ticks', 0)
+        ticks, tick_seconds, max_tick, max_error = self._ticks, self._tick_seconds, self._max_tick, self._max_error
+        self._ticks, self._tick_seconds, self._max_tick, self._max_error = 0, 0.0, 0.0, 0.0
         values = {'controller type': self.core.controller_type, 'mode': self.mode, 'ticks': ticks,
-                  'mean tick time (s)': window.get('tick time (s)', 0.0) / max(ticks, 1),
-                  'max tick time (s)': window.get('max tick time (s)', 0.0),
-                  'max tracking error (rad)': window.get('max error (rad)', 0.0),
+                  'mean tick time (s)': tick_seconds / max(ticks, 1), 'max tick time (s)': max_tick,
+                  'max tracking error (rad)': max_error,
                   'dropped states': getattr(self, 'dropped_state', 0),
                   'dropped references': getattr(self, 'dropped_reference', 0), 'switches': self.switches,
                   'law failures': self.law_failures}

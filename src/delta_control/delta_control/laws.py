@@ -147,9 +147,13 @@ class ComputedTorqueLaw:
         self.switching = self.values.get('switching', 'sat')
         boundary = self.values.get('boundary')
         self.boundary = float(boundary[0]) if boundary is not None else 1.0
+        # the order the shared memory must have (read every tick: computed once)
+        self._order = (float(self.values[self.memory_order_gain][0]) if self.memory_order_gain is not None
+                       else None)
         rows = np.array(self.gain_rows(), dtype=float).reshape(-1, 3)
         self._law_args = (rows, tick_core.SWITCH_IDS[self.switching], self.boundary, self.effort_limit)
         self._kernel_args = None
+        self._compiled_tick = type(self).compiled_tick
         if self.compiled_tick is not None and isinstance(model, LumpedModel):
             geometry, params = kernel.model_arrays(model.dynamics)
             self._kernel_args = (geometry, params, *self._law_args)
@@ -162,9 +166,7 @@ class ComputedTorqueLaw:
     @property
     def memory_order(self) -> float | None:
         """The order this law needs the shared fractional memory to have, or None."""
-        if self.memory_order_gain is None:
-            return None
-        return float(self.values[self.memory_order_gain][0])
+        return self._order
 
     def new_state(self) -> np.ndarray:
         """The law's own state at rest: zeros (max(state_rows, 1), 3)."""
@@ -179,7 +181,7 @@ class ComputedTorqueLaw:
         """
         if state is None:
             state = self.new_state()
-        if self.runs_compiled(memory):
+        if self._kernel_args is not None and isinstance(memory.op, Oustaloup):     # runs_compiled, inlined
             return self._step_compiled(memory, state, q, qd, q_d, qd_d, qdd_d)
         return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d, state)
 
@@ -226,12 +228,12 @@ class ComputedTorqueLaw:
 
     def _step_compiled(self, memory, state, q, qd, q_d, qd_d, qdd_d) -> LawOutput:
         self._check_memory(memory)
-        return self._output(memory.compiled_tick(type(self).compiled_tick, self._kernel_args, state, q, qd, q_d,
+        return self._output(memory.compiled_tick(self._compiled_tick, self._kernel_args, state, q, qd, q_d,
                                                  qd_d, qdd_d))
 
     def _check_memory(self, memory) -> None:
         """Raise GainError if the memory does not suit this law (its order is not the law's)."""
-        order = self.memory_order
+        order = self._order
         if order is not None and memory.alpha != order:
             raise GainError(f'memory has alpha = {memory.alpha}, law has {order}: call memory.set_alpha')
 
@@ -338,8 +340,10 @@ class STALaw(ComputedTorqueLaw):
               u = -k_1 |s|^{1/2}\,\mathrm{sign}(s) + z, \qquad \dot z = -k_2\,\mathrm{sign}(s),
 
     the surface obeys :math:`\dot s = u - M^{-1}	au_d` per joint (the model's M, C, G exact):
-    the super-twisting algorithm with the matched perturbation :math:`ho = -M^{-1}	au_d`.
-    If :math:`|\dotho| \le L`, gains such as :math:`k_1 = 1.5\sqrt L`, :math:`k_2 = 1.1 L`
+    the super-twisting algorithm with the matched perturbation :math:`
+ho = -M^{-1}	au_d`.
+    If :math:`|\dot
+ho| \le L`, gains such as :math:`k_1 = 1.5\sqrt L`, :math:`k_2 = 1.1 L`
     (Levant 2003; Moreno and Osorio 2012 give a Lyapunov proof) reach :math:`s = \dot s = 0`
     in finite time, and z converges to :math:`M^{-1}	au_d`: the integral term learns the
     disturbance, so the control is continuous (no chattering from a discontinuous sign, unlike

@@ -172,6 +172,9 @@ class PlantNode(ManagedNode):
         self._answers = AnswerMatcher()     # which command answers which state (module docstring)
         self._measure = self.mode == 'realtime'
         self._recent_latencies: list[float] = []
+        self._limit = self.robot.effort_limit
+        # the diagnostics' window, in plain ints (this is the 1 kHz path)
+        self._periods = self._saturated = self._ticks = self._misses = 0
 
         self._js = JointState()
         self._js.name = list(self.robot.joint_names)
@@ -274,9 +277,10 @@ class PlantNode(ManagedNode):
             return level, (f'safe stop latched ({self.stop_reason})' if self.stop_latched else 'not configured'), \
                 values
         window = self._window.take()
-        periods = max(window.get('periods', 0), 1)
-        missed = window.get('misses', 0) / max(window.get('ticks', 0), 1)
-        saturated = window.get('saturated', 0) / periods
+        periods = max(self._periods, 1)
+        missed = self._misses / max(self._ticks, 1)
+        saturated = self._saturated / periods
+        self._periods = self._saturated = self._ticks = self._misses = 0
         limit = self.get_parameter('diagnostics.miss_warn').value
         values.update({'mode': self.mode, 'sim time (s)': self.plant.t, 'output': self.output,
                        'commands': self.received, 'dropped commands': self.dropped,
@@ -333,15 +337,15 @@ class PlantNode(ManagedNode):
     def _advance(self, output: str) -> None:
         """One period of ``output``: 'command' (the last valid one), 'zero' or 'brakes'."""
         self.output = output
-        self._window.add('periods')
+        self._periods += 1
         try:
             if output == 'brakes':
                 self.plant.hold()
             else:
                 t0, t1, t2 = self.command if output == 'command' else (0.0, 0.0, 0.0)
-                lim = self.robot.effort_limit
+                lim = self._limit
                 if abs(t0) > lim or abs(t1) > lim or abs(t2) > lim:
-                    self._window.add('saturated')
+                    self._saturated += 1
                 self.plant.advance(float(t0), float(t1), float(t2))
         except PlantDiverged as exc:
             self._fail(str(exc))
@@ -418,9 +422,8 @@ class PlantNode(ManagedNode):
         if self._measure:
             missed = self._answers.last_state_unanswered()
             self.stats.tick(previous_unanswered=missed)
-            self._window.add('ticks')
-            if missed:
-                self._window.add('misses')
+            self._ticks += 1
+            self._misses += missed
         # counted in plant periods, not wall time: if this process itself was descheduled, the
         # controller is not to blame for the periods that did not happen
         since = self.ticks_since_command
