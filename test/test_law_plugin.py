@@ -122,7 +122,9 @@ def _nan(*args):
 
 
 def _slow(*args):
-    time.sleep(0.005)                     # five periods of 1 ms
+    until = time.thread_time() + 0.005    # five periods of 1 ms of CPU
+    while time.thread_time() < until:
+        pass
     pd_output(*args)
 
 

@@ -346,7 +346,7 @@ class ControllerNode(ManagedNode):
                 self.resync.start(answer.t_ns, answer.q, answer.qd, q_d, qd_d)
         if self.resync.start_ns is not None:        # a blend under way (ReferenceResync.active)
             q_d, qd_d, qdd_d = self.resync.apply(answer.t_ns, q_d, qd_d, qdd_d)
-        started = time.perf_counter()
+        started, started_cpu = time.perf_counter(), time.thread_time()
         try:
             out = self.core.compute(answer.q, answer.qd, q_d, qd_d, qdd_d)
         except LawFailed as exc:
@@ -356,9 +356,13 @@ class ControllerNode(ManagedNode):
             out = zero_output()
         tick_s = time.perf_counter() - started
         if tick_s > self.period and not self._is_safe(out):
-            # a law slower than the period: its torque is late and the next one may be too
-            out = self._law_failed(f'law {self.core.controller_type} took {tick_s * 1e3:.2f} ms, longer than the '
-                                   f'period {self.period * 1e3:.2f} ms', answer)
+            # the law's own CPU time, not the wall clock: a process descheduled on a busy machine is
+            # not a slow law (and its torque is as good as ever)
+            cpu_s = time.thread_time() - started_cpu
+            if cpu_s > self.period:
+                # a law slower than the period: its torque is late and the next one may be too
+                out = self._law_failed(f'law {self.core.controller_type} took {cpu_s * 1e3:.2f} ms of CPU, longer '
+                                       f'than the period {self.period * 1e3:.2f} ms', answer)
         # the diagnostics' window, in plain floats (this is the 1 kHz path)
         self._ticks += 1
         self._tick_seconds += tick_s
