@@ -2,6 +2,11 @@
 """The whole stack of this tree against another checkout's, in alternated pairs of bringup runs.
 
     .venv/bin/python benchmarks/stack_ab.py OTHER_CHECKOUT [--pairs 3] [--realtime] [--duration S]
+           [--this-args "..."] [--other-args "..."] [--load]
+
+OTHER_CHECKOUT may be ``.`` (this tree) to compare bringup options instead (``--this-args
+"--rt-priority 50" --other-args "--rt-priority 0"``); ``--load`` keeps one CPU busy with
+another process meanwhile.
 
 OTHER_CHECKOUT is a git worktree of another commit (``git worktree add /tmp/old COMMIT``); its
 packages go first on PYTHONPATH for its runs (its nodes inherit it); the venv and the delta_msgs
@@ -26,13 +31,13 @@ PACKAGES = ('delta_description', 'delta_node_common', 'delta_control', 'delta_si
 HERE = pathlib.Path(__file__).resolve().parents[1]
 
 
-def run(tree: pathlib.Path, realtime: bool, duration: float) -> dict:
+def run(tree: pathlib.Path, realtime: bool, duration: float, extra: list[str]) -> dict:
     env = dict(os.environ)
     if tree != HERE:
         env['PYTHONPATH'] = os.pathsep.join(str(tree / 'src' / p) for p in PACKAGES)
     with tempfile.TemporaryDirectory() as tmp:
         stats = pathlib.Path(tmp) / 'stats.json'
-        cmd = [sys.executable, str(tree / 'scripts' / 'bringup.py'), '--duration', str(duration)]
+        cmd = [sys.executable, str(tree / 'scripts' / 'bringup.py'), '--duration', str(duration), *extra]
         if realtime:
             cmd += ['--realtime', '--realtime-stats', str(stats)]
         out = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=duration * 10 + 300)
@@ -52,20 +57,35 @@ def main(argv=None) -> int:
     ap.add_argument('--pairs', type=int, default=3)
     ap.add_argument('--realtime', action='store_true')
     ap.add_argument('--duration', type=float, default=10.0, help='s of sim time per run')
+    ap.add_argument('--this-args', default='', help="bringup options of this tree's runs")
+    ap.add_argument('--other-args', default='', help="bringup options of the other's runs")
+    ap.add_argument('--load', action='store_true', help='keep one CPU busy with another process meanwhile')
     args = ap.parse_args(argv)
+    sides = {'this': (HERE, args.this_args.split()), 'other': (args.other.resolve(), args.other_args.split())}
+    load = subprocess.Popen([sys.executable, '-c', 'while True:\n    pass\n']) if args.load else None
     ratios: dict[str, list[float]] = {}
-    for k in range(args.pairs):
-        order = (HERE, args.other.resolve()) if k % 2 == 0 else (args.other.resolve(), HERE)
-        got = {tree: run(tree, args.realtime, args.duration) for tree in order}
-        this, other = got[HERE], got[args.other.resolve()]
+    try:
+        pairs = [run_pair(sides, k, args) for k in range(args.pairs)]
+    finally:
+        if load is not None:
+            load.kill()
+    for this, other in pairs:
         for key in this:
             ratios.setdefault(key, []).append(this[key] / other[key] if other[key] else float('nan'))
-        print(f'pair {k + 1}: this ' + ', '.join(f'{key} {v:.4g}' for key, v in this.items())
-              + '; other ' + ', '.join(f'{key} {v:.4g}' for key, v in other.items()), flush=True)
     for key, r in ratios.items():
         print(f'{key}: median ratio this / other {statistics.median(r):.3f} (spread {min(r):.3f}-{max(r):.3f}, '
-              f'{args.pairs} alternated pairs)')
+              f'{args.pairs} alternated pairs{", one CPU busy" if args.load else ""})')
     return 0
+
+
+def run_pair(sides: dict, k: int, args) -> tuple[dict, dict]:
+    """Pair k: this then the other (the other way round for odd k); both runs' figures."""
+    order = ('this', 'other') if k % 2 == 0 else ('other', 'this')
+    got = {side: run(sides[side][0], args.realtime, args.duration, sides[side][1]) for side in order}
+    this, other = got['this'], got['other']
+    print(f'pair {k + 1}: this ' + ', '.join(f'{key} {v:.4g}' for key, v in this.items())
+          + '; other ' + ', '.join(f'{key} {v:.4g}' for key, v in other.items()), flush=True)
+    return this, other
 
 
 if __name__ == '__main__':

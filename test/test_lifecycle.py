@@ -115,6 +115,12 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
                what='three lifecycle nodes')
     for node in ('delta_plant', 'delta_controller', 'delta_trajectory'):
         assert _get_state(ros_graph, node) == 'active'       # autostart (default true)
+    # realtime: the plant's and the controller's loop threads under SCHED_FIFO 50 where permitted
+    import os
+    for child in ros_graph.group.children[:2]:
+        fifo = os.sched_getscheduler(child.pid) == os.SCHED_FIFO
+        said = 'SCHED_FIFO priority 50' in child.log_tail(50)
+        assert said and (fifo == ('loop thread under SCHED_FIFO' in child.log_tail(50))), child.log_tail(50)
 
     newest = lambda: max((p.t[-1] for p in truth.parts if len(p)), default=-1.0)
     spin_until(ros_graph, lambda: newest() >= 1.0, what='1 s of the run')

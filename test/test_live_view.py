@@ -284,7 +284,9 @@ def test_the_page_shows_the_worst_health_the_safe_stop_and_a_silent_node_as_stal
                what="the view's page and its /diagnostics subscription")
     page = browser.new_page(viewport={'width': 1000, 'height': 700})
     page.goto(url_file.read_text().strip(), timeout=BROWSER_TIMEOUT_MS)
-    wait_for_text(page, 'no diagnostics yet')
+    # the view reports its own health on /diagnostics too: OK, named after it
+    wait_for_text(page, 'health: OK')
+    wait_for_text(page, 'view: serving')
     diagnostics.publish(DiagnosticArray(status=[
         DiagnosticStatus(level=DiagnosticStatus.ERROR, name='delta_plant: plant', message='stop button pressed',
                          values=[KeyValue(key=SAFE_STOP_KEY, value=SAFE_STOP_LATCHED)]),

@@ -81,6 +81,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                          'split: the plant on a CPU of its own, the controller and the rest on the others; '
                          'none: no pinning. Default: loop in lockstep, split in realtime (the faster of each, '
                          'measured by make bench; docs/performance.md)')
+    ap.add_argument('--rt-priority', type=int, default=None,
+                    help='realtime: SCHED_FIFO priority of the plant\'s and the controller\'s loop threads where '
+                         'permitted (0: off; default: the nodes\' own, 50)')
     ap.add_argument('--no-cpu-latency-qos', action='store_true',
                     help='realtime: do not hold /dev/cpu_dma_latency at 0 (see docs/performance.md)')
     ap.add_argument('--params-file', metavar='YAML',
@@ -98,6 +101,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error('--domain-id must be in 0..101')
     if args.substeps < 1:
         ap.error('--substeps must be >= 1')
+    if args.rt_priority is not None and not 0 <= args.rt_priority <= 99:
+        ap.error('--rt-priority must be in 0..99')
     if not 0 <= args.view_port <= 65535:
         ap.error('--view-port must be in 0..65535')
     return args
@@ -288,6 +293,9 @@ def node_commands(args, period: float, managed: bool = True) -> dict[str, list[s
                            '-p', f'port:={args.view_port}', '-p', f'url_file:={view_url_file(args)}']
     if args.record:
         cmds[RECORDER_NODE] = [py, '-m', NODE_MODULES[RECORDER_NODE], '--ros-args', '-p', f'output:={args.record}']
+    if args.rt_priority is not None:
+        for name in (PLANT_NODE, CONTROLLER_NODE):
+            cmds[name] += ['-p', f'rt_priority:={args.rt_priority}']
     for name, argv in cmds.items():
         if '--ros-args' not in argv:
             argv.append('--ros-args')

@@ -85,6 +85,8 @@ CONFIG_PARAMETERS = (
     Param('fractional_operator', 'oustaloup', 'Caputo operator: oustaloup (O(1)) or gl (full memory)',
           choices=tuple(sorted(OPERATORS))),
     Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
+    Param('rt_priority', 50, 'realtime: SCHED_FIFO priority of the loop thread where permitted, memory locked '
+          '(0: off; delta_node_common.realtime)', low=0, high=99),
 )
 
 
@@ -142,6 +144,7 @@ class ControllerNode(ManagedNode):
         config = declare(self, CONFIG_PARAMETERS)
         self.mode = config['mode']
         self.period = float(config['period'])
+        self.rt_priority = config['rt_priority'] if self.mode == 'realtime' else 0   # main() applies it
         # the robot, the model and the gains are read here, not at configure: the gains' parameters
         # are declared with the file's values and validated by the laws they build
         self.robot = load_robot(config['robot_file'] or None)

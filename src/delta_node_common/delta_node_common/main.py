@@ -34,6 +34,7 @@ from delta_description import exit_codes
 
 from delta_node_common.fast_spin import spin_fast
 from delta_node_common.managed import ManagedNode
+from delta_node_common.realtime import enable_realtime
 from delta_node_common.middleware import use_middleware_defaults
 from delta_node_common.parameters import ParameterError
 from delta_node_common.startup import DEBUG_ENV, debug, report_install_problem
@@ -74,6 +75,11 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         node = factory()
         if isinstance(node, ManagedNode) and node.autostart:
             node.bring_up()     # started alone: unconfigured -> inactive -> active by itself
+        priority = getattr(node, 'rt_priority', 0)
+        if priority:
+            # this thread runs the loop; the middleware's threads exist already and keep their policy
+            applied, line = enable_realtime(priority)
+            (node.get_logger().info if applied else node.get_logger().warn)(line)
         # everything built so far lives for the whole run: keep it out of the cyclic GC's scans,
         # so that a full collection in the 1 kHz loop stays short
         gc.collect()

@@ -109,6 +109,8 @@ PARAMETERS = (
     Param('limit_effort', True, "saturate commands at the robot file's effort limit"),
     Param('max_loop_error', 1e-3, 'stop as diverged above this loop-closure error', 'm', low=0.0, open_low=True),
     Param('stats_file', '', 'realtime: write deadline and latency statistics (JSON) here at exit'),
+    Param('rt_priority', 50, 'realtime: SCHED_FIFO priority of the loop thread where permitted, memory locked '
+          '(0: off; delta_node_common.realtime)', low=0, high=99),
     Param('watchdog_periods', 3, 'realtime: zero torque after this many periods without a valid command',
           'periods', settable=True, low=1, high=100_000),
     Param('brake_periods', 20, 'realtime: brakes on after this many periods without a valid command, never '
@@ -132,6 +134,7 @@ class PlantNode(ManagedNode):
         self.values = declare(self, PARAMETERS)
         self.mode = self.values['mode']
         self.period = float(self.values['period'])
+        self.rt_priority = self.values['rt_priority'] if self.mode == 'realtime' else 0   # main() applies it
         self.stop_latched = False           # the safe stop: latched by stop, released only by reset
         self.stop_reason = ''
         self.stop_t = 0.0                   # sim time of the last period before the stop (s)

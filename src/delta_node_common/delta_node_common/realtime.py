@@ -1,0 +1,67 @@
+"""Real-time scheduling of a node's loop thread, where the system permits it (no ROS import).
+
+What ros2_control's control loop does: the thread that runs the control loop goes to
+``SCHED_FIFO`` at a priority (50 by default) and the process's memory is locked
+(``mlockall``), so that another busy process cannot take the CPU from it between a state and
+its answer. Only the calling thread changes policy (call it from the loop's thread after the
+middleware's threads exist: they keep the ordinary policy); threads it creates later inherit
+FIFO, as Linux does.
+
+Not permitted (no root, no ``CAP_SYS_NICE``, an ``RLIMIT_RTPRIO`` below the priority): one
+line says so and the thread runs as before. A runaway FIFO loop cannot lock the machine:
+the kernel's real-time throttling (``/proc/sys/kernel/sched_rt_runtime_us``, 950,000 of every
+1,000,000 µs by default) leaves the other threads at least the rest of each second; with
+throttling disabled (-1) FIFO is refused. The stack's loops block in the middleware's wait
+between periods, so they use a few per cent of a CPU, and the plant's watchdog still runs
+in its own loop.
+"""
+from __future__ import annotations
+
+import ctypes
+import ctypes.util
+import os
+
+RT_RUNTIME = '/proc/sys/kernel/sched_rt_runtime_us'
+RT_PERIOD = '/proc/sys/kernel/sched_rt_period_us'
+MCL_CURRENT, MCL_FUTURE = 1, 2
+
+
+def rt_throttle() -> tuple[int, int] | None:
+    """(runtime, period) in µs of the kernel's real-time throttling, or None if unreadable."""
+    try:
+        with open(RT_RUNTIME) as a, open(RT_PERIOD) as b:
+            return int(a.read()), int(b.read())
+    except (OSError, ValueError):
+        return None
+
+
+def lock_memory() -> str | None:
+    """mlockall(MCL_CURRENT | MCL_FUTURE); None when done, else why not (one phrase)."""
+    libc = ctypes.CDLL(ctypes.util.find_library('c') or None, use_errno=True)
+    if libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0:
+        return f'memory not locked ({os.strerror(ctypes.get_errno())})'
+    return None
+
+
+def enable_realtime(priority: int, lock: bool = True) -> tuple[bool, str]:
+    """Put the calling thread under SCHED_FIFO at ``priority`` (1-99; 0: leave it as it is) and lock
+    the process's memory. Returns (applied, one line saying what was done or why not)."""
+    if priority == 0:
+        return False, 'real-time scheduling off (rt_priority 0)'
+    if not 1 <= priority <= 99:
+        raise ValueError(f'rt_priority = {priority} is not allowed: must be 0 (off) or 1-99')
+    throttle = rt_throttle()
+    if throttle is not None and throttle[0] < 0:
+        return False, ('SCHED_FIFO refused: the kernel\'s real-time throttling is off (sched_rt_runtime_us = -1), '
+                       'so a runaway loop could take a CPU for good; running as SCHED_OTHER')
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+    except PermissionError:
+        return False, (f'SCHED_FIFO priority {priority} not permitted (needs root, CAP_SYS_NICE or an rtprio limit '
+                       f'of at least {priority}): running as SCHED_OTHER')
+    except OSError as exc:
+        return False, f'SCHED_FIFO priority {priority} failed ({exc}): running as SCHED_OTHER'
+    memory = lock_memory() if lock else 'memory not locked (not asked)'
+    share = f'; the kernel throttles real-time threads to {throttle[0]} of every {throttle[1]} us' if throttle else ''
+    return True, f'loop thread under SCHED_FIFO priority {priority}' + (f', {memory}' if memory else ', memory locked') \
+        + share

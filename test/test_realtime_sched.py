@@ -1,0 +1,56 @@
+"""Real-time scheduling of the loop threads (delta_node_common.realtime): FIFO where permitted,
+one line and the ordinary policy where not, and the nodes applying it in realtime mode."""
+import os
+import shutil
+import subprocess
+import sys
+
+import pytest
+
+from delta_node_common.realtime import enable_realtime, rt_throttle
+
+PROBE = ('import os; from delta_node_common.realtime import enable_realtime; '
+         'applied, line = enable_realtime(20); '
+         'print(applied, os.sched_getscheduler(0) == os.SCHED_FIFO, os.sched_getparam(0).sched_priority); print(line)')
+
+
+def _permitted() -> bool:
+    try:
+        return os.sched_get_priority_max(os.SCHED_FIFO) >= 20 and (os.geteuid() == 0 or
+                                                                   os.getrlimit(os.RLIMIT_RTPRIO)[0] >= 20)
+    except (OSError, AttributeError):
+        return False
+
+
+def test_priority_zero_is_off_and_out_of_range_is_refused():
+    assert enable_realtime(0) == (False, 'real-time scheduling off (rt_priority 0)')
+    with pytest.raises(ValueError, match='0 .off. or 1-99'):
+        enable_realtime(100)
+
+
+def test_the_thread_goes_to_fifo_where_permitted():
+    """In a fresh process (the test process keeps its policy): FIFO at the priority, memory locked;
+    where not permitted, the one line says so and the policy stays SCHED_OTHER."""
+    out = subprocess.run([sys.executable, '-c', PROBE], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    result, line = out.stdout.strip().splitlines()[-2:]
+    throttle = rt_throttle()
+    if _permitted() and (throttle is None or throttle[0] >= 0):
+        assert result == 'True True 20' and 'SCHED_FIFO priority 20' in line
+    else:
+        assert result.startswith('False False') and 'SCHED_OTHER' in line
+
+
+@pytest.mark.skipif(shutil.which('setpriv') is None, reason='setpriv (util-linux) is not installed')
+def test_without_cap_sys_nice_it_says_so_in_one_line_and_runs_as_before():
+    """As a user without CAP_SYS_NICE (the capability dropped from the bounding set, as on a laptop
+    or a CI runner without privileges): not permitted, one line, SCHED_OTHER."""
+    out = subprocess.run(['setpriv', '--bounding-set=-sys_nice', '--inh-caps=-sys_nice', sys.executable, '-c', PROBE],
+                         capture_output=True, text=True, timeout=120)
+    if out.returncode != 0 and 'setpriv' in out.stderr:
+        pytest.skip(f'setpriv cannot drop the capability here: {out.stderr.strip()}')
+    assert out.returncode == 0, out.stderr
+    result, line = out.stdout.strip().splitlines()[-2:]
+    assert result.startswith('False False')
+    assert line == ('SCHED_FIFO priority 20 not permitted (needs root, CAP_SYS_NICE or an rtprio limit of at least '
+                    '20): running as SCHED_OTHER')
