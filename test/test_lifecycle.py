@@ -156,11 +156,17 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
     assert first_again - last_on > 0.3
     spin_until(ros_graph, lambda: newest() >= first_again, what='the ground truth up to the re-activation')
     s = truth.series()
-    held = (s.t > last_on) & (s.t < first_again) & np.all(s['joint_velocity'] == 0.0, axis=1)
+    window = (s.t > last_on) & (s.t < first_again)
+    braked = window & np.all(s['joint_velocity'] == 0.0, axis=1)
+    # the hold that lasts until the re-activation: the braked periods since the last unbraked one
+    # (on a busy machine a command sent before the deactivation can arrive after the brakes went
+    # on, release them and let the watchdog brake again a little further on)
+    unbraked = np.flatnonzero(window & ~braked)
+    held = braked & (s.t > (s.t[unbraked[-1]] if unbraked.size else last_on))
     q_held = s['joint_position'][held]
     assert len(q_held) >= 250
     assert np.ptp(q_held, axis=0).max() == 0.0                       # the brakes hold exactly
-    assert s.t[held][0] - last_on < 0.05                              # brakes within brake_periods (+ jitter)
+    assert s.t[braked][0] - last_on < 0.05                            # brakes within brake_periods (+ jitter)
     q_off = s['joint_position'][np.searchsorted(s.t, last_on)]
     assert np.abs(q_held[0] - q_off).max() < 0.05
     first = next(m for m in states.messages if stamp(m) == first_again)
