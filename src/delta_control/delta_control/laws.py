@@ -159,6 +159,13 @@ class ComputedTorqueLaw:
             self._kernel_args = (geometry, params, *self._law_args)
             kernel.warm_up(type(self).compiled_tick)
 
+    def __getattr__(self, name: str):
+        # a gain by its table name (law.kp, law.eta): the values the law was built with
+        values = self.__dict__.get('values')
+        if values is not None and name in values:
+            return values[name]
+        raise AttributeError(f'{type(self).__name__!r} object has no attribute {name!r}')
+
     def gain_rows(self) -> list:
         """The (k, 3) gain rows the law function reads (default: the numeric gains in table order)."""
         return [self.values[g.name] for g in self.gains if not g.choices]
@@ -255,14 +262,6 @@ class PDLaw(ComputedTorqueLaw):
     def gain_rows(self):
         return [self.values['kp'], self.values['kd'], np.zeros(3)]
 
-    @property
-    def kp(self):
-        return self.values['kp']
-
-    @property
-    def kd(self):
-        return self.values['kd']
-
 
 class SMCLaw(ComputedTorqueLaw):
     r"""Computed-torque SMC: s = edot + lambda e,
@@ -286,14 +285,6 @@ class SMCLaw(ComputedTorqueLaw):
     @property
     def lam(self):
         return self.values[self.surface_gain]
-
-    @property
-    def ks(self):
-        return self.values['ks']
-
-    @property
-    def eta(self):
-        return self.values['eta']
 
 
 class FOSMCLaw(SMCLaw):
@@ -320,10 +311,6 @@ class FOSMCLaw(SMCLaw):
         if np.ndim(gains.get('alpha', 0.5)) != 0:
             raise GainError(f'fosmc gain alpha = {gains["alpha"]!r}: one order for all joints')
         super().__init__(model, effort_limit, **gains)
-
-    @property
-    def kp(self):
-        return self.lam
 
     @property
     def alpha(self):
