@@ -171,7 +171,7 @@ class ControllerNode(ManagedNode):
         Diagnostics(self, 'controller', self._diagnostics)
 
     def configure(self) -> None:
-        self.zeroed_for_stale_state = False
+        self.state_outage_said = False
         self.last_state_wall = None
         self.dropped_state = 0
         self.commanded = False              # a command has been sent (the state watchdog then acts)
@@ -205,7 +205,7 @@ class ControllerNode(ManagedNode):
         self.activations += 1
         self.resync_pending = True          # decided at the first state: re-sync unless it is t = 0
         self.commanded = False
-        self.zeroed_for_stale_state = False
+        self.state_outage_said = False
         self.last_state_wall = None
 
     def deactivate(self) -> None:
@@ -283,6 +283,7 @@ class ControllerNode(ManagedNode):
             self._drop_state(reason)
             return
         self.last_state_wall = time.monotonic()
+        self.state_outage_said = False
         self._serve()
 
     def _on_reference(self, msg: TrackingReferenceChunk) -> None:
@@ -403,11 +404,11 @@ class ControllerNode(ManagedNode):
             # brakes before the first reference (it starts with the first command)
             return
         if time.monotonic() - self.last_state_wall > self.state_timeout_periods * self.period:
-            if not self.zeroed_for_stale_state:       # once per outage; the plant's watchdog brakes meanwhile
-                self.zeroed_for_stale_state = True
-                self._say.warn('states stopped', 'joint states stopped: no command until they resume')
-        else:
-            self.zeroed_for_stale_state = False
+            # once per outage (a state taken ends it: _on_state), and no more often than once a
+            # second: an outage that starts inside that second is said when the second is over
+            if not self.state_outage_said and self._say.due('states stopped', 1.0):
+                self.state_outage_said = True
+                self.get_logger().warn('joint states stopped: no command until they resume')
 
 
     # -- diagnostics ---------------------------------------------------------------------

@@ -289,31 +289,48 @@ def fault_controller_inputs_stop() -> FaultResult:
             answer(k)
         for k in range(refs_until, refs_until + stale_periods):    # still current: answered
             answer(k)
-        n_fresh = len(cmds)
+        # every answer has its command (the two topics may arrive in either order)
+        spin_until(lambda: len(cmds) >= len(answered), timeout=60)
         # a state the newest reference is 11 periods older than: refused, the controller says so
         stale_k = refs_until + 10
         pub_js.publish(state(stale_k))
         said = spin_until(lambda: 'no current reference' in ctrl.log_tail(20), timeout=60)
-        # then a reference again and a state it answers: the controller is still serving
-        pub_ref.publish(encode(TrackingReferenceChunk(), (refs_until + 20) * 1_000_000, 1_000_000,
-                               ref.chunk_fields(refs_until + 20, refs_until + 40), REFERENCE_LAYOUT))
-        answer(refs_until + 20)
-        stale_commands = len(cmds) - n_fresh - 1          # all but the answer to the last state
+        # then a reference again and states it answers: the controller is still serving. Newer
+        # states until one is answered: the first can arrive before the chunk (then it is stale,
+        # and a state with the same stamp is refused as not newer)
+        resume = refs_until + 20
+        pub_ref.publish(encode(TrackingReferenceChunk(), resume * 1_000_000, 1_000_000,
+                               ref.chunk_fields(resume, resume + 20), REFERENCE_LAYOUT))
+        for k in range(resume, resume + 20):
+            pub_js.publish(state(k))
+            last_state_sent = time.time()   # the clock of the log lines' stamps
+            if spin_until(lambda k=k: k * 1_000_000 in answered, timeout=0.2):
+                break
+        resumed = any(k * 1_000_000 in answered for k in range(resume, resume + 20))
+        spin_until(lambda: len(cmds) >= len(answered), timeout=60)
+        stale_commands = len(cmds) - len(answered)        # commands that answered no state
         refused = stale_k * 1_000_000 not in answered
         n = len(cmds)
+
+        def outage_said():
+            # a warning stamped after the last state was sent ('[WARN] [<unix s>] [node]: text'):
+            # the waits above can have been outages of their own
+            return any(float(line.split('] [', 2)[1]) > last_state_sent
+                       for line in ctrl.log_tail(10_000).splitlines()
+                       if 'joint states stopped' in line and line.count('] [') >= 2)
         states_stopped = time.monotonic()
-        warned = spin_until(lambda: 'joint states stopped' in ctrl.log_tail(20), timeout=60)
+        warned = spin_until(outage_said, timeout=60)
         wall = time.monotonic() - states_stopped
         spin_until(lambda: False, timeout=0.3)
         extra = len(cmds) - n
         alive = ctrl.alive()
     finite = all(all(math.isfinite(v) for v in c) for c, _ in cmds)
-    ok = alive and finite and said and refused and stale_commands == 0 and warned and extra == 0
+    ok = alive and finite and said and refused and resumed and stale_commands == 0 and warned and extra == 0
     return FaultResult('the realtime controller\'s reference stops, then its states stop',
                        f'no command once the newest reference is more than stale_periods ({stale_periods}) old '
                        '(the plant brakes); then a warning after state_timeout_periods (100 ms) and no command',
                        f'a state 11 periods past the last reference: refused={refused}, said so={said}, '
-                       f'{stale_commands} command(s); after the states stopped: '
+                       f'{stale_commands} command(s) beside the answers, served again={resumed}; after the states stopped: '
                        f'warned={warned} after {wall * 1e3:.0f} ms, {extra} command(s); all finite={finite}',
                        'n/a', wall, ok)
 
