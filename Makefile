@@ -73,7 +73,7 @@ $(STAMP_MSGS): $(MSG_INPUTS) $(STAMP_REQ)
 	  || { tail -50 $(BUILD)/delta_msgs.build.log >&2; echo "delta_msgs: build FAILED" >&2; exit 1; }
 	cmake --install $(BUILD)/delta_msgs > $(BUILD)/delta_msgs.install.log 2>&1 \
 	  || { tail -50 $(BUILD)/delta_msgs.install.log >&2; echo "delta_msgs: install FAILED" >&2; exit 1; }
-	$(PY) -c "import delta_msgs.msg as m; m.TrackingReferenceChunk(); m.ControllerState(); m.PlantGroundTruthChunk(); import delta_msgs.srv as s; s.GetEndpoints.Request()"
+	$(PY) -c "import delta_msgs.msg as m; m.TrackingReferenceChunk(); m.ControllerState(); m.PlantGroundTruthChunk(); m.MotionStatus(); import delta_msgs.srv as s; s.GetEndpoints.Request()"
 	touch $@
 
 $(STAMP_PKGS): $(PY_PKG_INPUTS) $(STAMP_MSGS)

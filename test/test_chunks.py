@@ -110,7 +110,23 @@ def test_reference_store_lookups_exact_newest_and_forgetting():
     store.forget_before(10)
     assert store.exact(9) is None and store.exact(12) is not None
     assert store.add(series(0, 5), after=12) == 0 and store.exact(3) is None    # too late: not kept
-    assert store.add(series(30, 5)) == 0 and store.add(series(20, 5)) == 0       # out of order: sorted
+    assert store.add(series(30, 5)) == 0 and store.add(series(20, 5)) == 0
     assert store.newest_at_or_before(27)[0] == 24
+    assert store.exact(32) is None              # a chunk supersedes every sample from its first on
     with pytest.raises(ChunkError, match='control period'):
         store.add(Series(np.arange(3) * 2 * MS, 2 * MS, REF.chunk_fields(0, 3)))
+
+
+def test_a_chunk_replaces_what_remains_from_its_first_sample():
+    """A new motion from sample 5 on: samples before it stay, the old ones after it are gone."""
+    store = ReferenceStore(MS)
+    store.add(series(0, 10))
+    store.add(series(10, 10))
+    replaced = REF.q[5:12] + 0.1
+    store.add(series(5, 7, replaced))
+    assert np.array_equal(store.exact(4)[0], REF.q[4])
+    assert np.array_equal(store.exact(5)[0], replaced[0]) and np.array_equal(store.exact(11)[0], replaced[6])
+    assert store.exact(12) is None and not store.has_after(11)
+    assert store.newest_at_or_before(100)[0] == 11
+    store.add(series(12, 3))                    # streaming goes on after the replacement
+    assert np.array_equal(store.exact(13)[0], REF.q[13])

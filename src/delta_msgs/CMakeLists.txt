@@ -10,6 +10,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TrackingReferenceChunk.msg"
   "msg/ControllerState.msg"
   "msg/PlantGroundTruthChunk.msg"
+  "msg/MotionStatus.msg"
   "srv/GetEndpoints.srv"
   DEPENDENCIES std_msgs builtin_interfaces
 )

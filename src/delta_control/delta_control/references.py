@@ -1,7 +1,8 @@
 """The controller's reference samples, by control-grid index, filled from reference chunks (no ROS).
 
 The trajectory streams the reference ahead of time in chunks
-(delta_description.chunks); the controller's tick asks for the sample of its
+(delta_description.chunks), each superseding whatever earlier chunks said from its first
+sample on; the controller's tick asks for the sample of its
 state's grid index k (lockstep) or the newest one not after k (realtime), and
 forgets what no later state can use. A non-finite sample is dropped (counted);
 its k then has no reference, as if it had been lost.
@@ -34,10 +35,18 @@ class ReferenceStore:
         if k0 + len(series) - 1 <= after:
             return bad                                   # entirely too late to be used: harmless
         entry = (k0, q, qd, qdd, ok)
-        if not self._chunks or k0 > self._chunks[-1][0]:
+        last = self._chunks[-1] if self._chunks else None
+        if last is None or k0 >= last[0] + len(last[4]):
             self._chunks.append(entry)                   # the usual case: the next chunk in time
         else:
-            self._chunks = sorted([c for c in self._chunks if c[0] != k0] + [entry], key=lambda c: c[0])
+            # a chunk supersedes every sample from its first on (a new motion replaces what
+            # remains of the one under way from its start time: delta_control.motion)
+            kept = []
+            for c0, cq, cqd, cqdd, cok in self._chunks:
+                if c0 < k0:
+                    n = k0 - c0
+                    kept.append((c0, cq[:n], cqd[:n], cqdd[:n], cok[:n]))
+            self._chunks = kept + [entry]
         return bad
 
     def exact(self, k: int):

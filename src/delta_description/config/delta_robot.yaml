@@ -36,6 +36,8 @@ inertia:
 
 actuators:
   effort_limit: 15.0         # |tau_i| <= effort_limit, N m
+  velocity_limit: 10.0       # |theta_dot_i| a motion may ask, rad/s (optional: none if absent)
+  acceleration_limit: 400.0  # |theta_ddot_i| a motion may ask, rad/s^2 (optional)
   viscous_friction: 0.0      # tau_f = viscous * theta_dot, N m s/rad
   coulomb_friction: 0.0      # tau_f = coulomb * sign(theta_dot), N m
 

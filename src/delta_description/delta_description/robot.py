@@ -46,6 +46,8 @@ class DeltaRobot:
     platform_inertia_com: tuple[float, float, float]  # kg m^2
     motor_inertia: float                      # kg m^2, reflected, per actuator
     effort_limit: float                       # N m
+    velocity_limit: float                     # rad/s (inf: none given)
+    acceleration_limit: float                 # rad/s^2 (inf: none given)
     viscous_friction: float                   # N m s/rad
     coulomb_friction: float                   # N m
     joint_lower: float                        # rad
@@ -74,6 +76,10 @@ class DeltaRobot:
             value = getattr(self, field)
             if not (math.isfinite(value) and value > 0.0):
                 raise RobotDefinitionError(f'{field} must be a finite number > 0, got {value!r}')
+        for field in ('velocity_limit', 'acceleration_limit'):
+            value = getattr(self, field)
+            if not value > 0.0:       # inf allowed: no limit
+                raise RobotDefinitionError(f'{field} must be a number > 0 (or .inf), got {value!r}')
         for field in ('motor_inertia', 'viscous_friction', 'coulomb_friction', 'upper_arm_com'):
             value = getattr(self, field)
             if not (math.isfinite(value) and value >= 0.0):
@@ -109,6 +115,11 @@ def robot_from_dict(tree: Mapping[str, Any]) -> DeltaRobot:
             raise RobotDefinitionError(f'robot file: {path} must be a number, got {value!r}')
         return float(value)
 
+    def optional(path: str) -> float:
+        # limits a motion is checked against (delta_control.motion); absent: none
+        parent, _, key = path.rpartition('.')
+        return num(path) if key in _require(tree, parent) else math.inf
+
     def triple(path: str) -> tuple[float, float, float]:
         value = _require(tree, path)
         if not isinstance(value, (list, tuple)) or len(value) != 3:
@@ -133,6 +144,8 @@ def robot_from_dict(tree: Mapping[str, Any]) -> DeltaRobot:
         platform_inertia_com=triple('inertia.platform.inertia_com'),
         motor_inertia=num('inertia.motor_inertia'),
         effort_limit=num('actuators.effort_limit'),
+        velocity_limit=optional('actuators.velocity_limit'),
+        acceleration_limit=optional('actuators.acceleration_limit'),
         viscous_friction=num('actuators.viscous_friction'),
         coulomb_friction=num('actuators.coulomb_friction'),
         joint_lower=num('joint_limits.lower'),

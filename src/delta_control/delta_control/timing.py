@@ -1,0 +1,315 @@
+r"""Time-optimal timing of a path under the actuators' limits, and the pick-and-place cycle (no ROS).
+
+A geometric path :math:`q(s)` is timed by TOPP-RA (the ``toppra`` package: reachability analysis
+on a grid of the path, Pham & Pham 2018) under three constraints at every grid point: the joint
+velocity limit :math:`|q'(s)\dot s| \le \dot q_{max}`, the acceleration limit
+:math:`|q'\ddot s + q''\dot s^2| \le \ddot q_{max}` and the effort limit through the project's own
+model. With :math:`\tau = M(q)\ddot q + C(q,\dot q)\dot q + G(q)` and
+:math:`\dot q = q'\dot s`, :math:`\ddot q = q'\ddot s + q''\dot s^2`, the torque is linear in
+:math:`u = \ddot s` and :math:`x = \dot s^2`:
+
+.. math::  \tau(s) = \underbrace{M q'}_{a(s)}\,u + \underbrace{(M q'' + C(q, q')\,q')}_{b(s)}\,x
+           + \underbrace{G(q)}_{c(s)}
+
+(:math:`C(q, \dot q)\dot q` is quadratic in :math:`\dot q`), and all three come from one batch of
+``DeltaDynamics.rne`` calls: :math:`c = \mathrm{rne}(q, 0, 0)`,
+:math:`a = \mathrm{rne}(q, 0, q') - c`, :math:`b = \mathrm{rne}(q, q', q'') - c`. Friction breaks
+that form (Coulomb is not a function of :math:`x`); the reference robot has none, and a plan is
+checked afterwards with the full ``rne`` along the sampled motion anyway
+(delta_control.motion.check). ``effort_fraction`` keeps a margin for the feedback (0.9: plan
+with 90 % of the effort limit).
+
+Why TOPP-RA and not Ruckig: the effort limit of a Delta robot depends on the pose and the
+motion (the arm inertia seen by a motor changes with the pose, gravity with the height), so
+it must be a constraint along the path with the dynamic model; Ruckig bounds velocity,
+acceleration and jerk per joint and times point-to-point motions, not a given path, and knows
+nothing of torque. Jerk is not limited here: the const-acceleration parametrization has
+piecewise-constant path acceleration.
+
+The pick-and-place cycle is the industry's standard 25/305/25 mm cycle (ABB IRB 360: up 25 mm,
+across 305 mm, down 25 mm and back, on a 1130 mm working diameter), scaled by this robot's
+working diameter at the home height over 1130 mm (:func:`standard_cycle`), with the two
+corners blended by curvature-continuous quintic Bézier arcs (:func:`blended_path`). The way back is the way there
+reversed in time: without friction, :math:`\tau(t)` of a motion and of its time reversal are
+equal (:math:`\ddot q` is unchanged, :math:`C(q,\dot q)\dot q` is quadratic in :math:`\dot q`),
+so the reversal is time-optimal too.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from delta_description.dynamics import DeltaDynamics
+from delta_description.kinematics import WorkspaceError, fkine, ikine
+from delta_description.robot import DeltaRobot
+from delta_description.trajectories import Reference
+
+from .motion import Limits, MotionRefused, to_reference
+
+STANDARD_ACROSS, STANDARD_LIFT, STANDARD_DIAMETER = 0.305, 0.025, 1.130   # m, ABB IRB 360-1/1130
+EFFORT_FRACTION = 0.9       # plan with this fraction of the effort limit (the rest for feedback)
+PATH_STEP = 5e-4            # m between the task-space samples of a path
+GRID_POINTS = 400           # TOPP-RA's grid along one path
+
+
+def blended_path(corners, blend: float, step: float = PATH_STEP) -> tuple[np.ndarray, np.ndarray]:
+    """A polyline through ``corners`` (n, 3) whose inner corners are replaced by quintic Bézier
+    arcs (curvature continuous) starting ``blend`` m before and ending ``blend`` m after the corner (at most half of
+    either segment); sampled about every ``step`` m: (s (M,), p (M, 3)), s the sample's
+    cumulative chord length."""
+    c = np.asarray(corners, dtype=float)
+    if c.ndim != 2 or c.shape[1] != 3 or len(c) < 2:
+        raise ValueError('a path needs at least 2 points of 3 coordinates')
+    if not np.all(np.isfinite(c)):
+        raise ValueError('path points must be finite')
+    seg = np.diff(c, axis=0)
+    length = np.linalg.norm(seg, axis=1)
+    if np.any(length <= 0):
+        raise ValueError('two consecutive path points coincide')
+    pieces = []
+    start = c[0]
+    for i in range(1, len(c) - 1):
+        r = min(blend, length[i - 1] / 2, length[i] / 2)
+        a = c[i] - seg[i - 1] / length[i - 1] * r
+        b = c[i] + seg[i] / length[i] * r
+        pieces.append(_line(start, a, step))
+        if r > 0:
+            # a quintic Bezier with three control points on each line: zero curvature where it
+            # meets them, so that the path's curvature (and the torque) has no jump there
+            u1, u2 = seg[i - 1] / length[i - 1], seg[i] / length[i]
+            control = [c[i] - u1 * r, c[i] - u1 * r * 2 / 3, c[i] - u1 * r / 3,
+                       c[i] + u2 * r / 3, c[i] + u2 * r * 2 / 3, c[i] + u2 * r]
+            w = np.linspace(0, 1, max(int(np.ceil(2 * r / step)) * 2, 4))[:, None]
+            pieces.append(sum(math.comb(5, k) * w ** k * (1 - w) ** (5 - k) * control[k] for k in range(6)))
+        start = b
+    pieces.append(_line(start, c[-1], step))
+    p = np.vstack(pieces)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(p, axis=0), axis=1) > 1e-12])
+    p = p[keep]
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+    return s, p
+
+
+def _line(a, b, step):
+    n = max(int(np.ceil(np.linalg.norm(b - a) / step)), 1)
+    return a + np.linspace(0, 1, n + 1)[:-1, None] * (b - a)
+
+
+class ModelTorqueConstraint:
+    """TOPP-RA's canonical linear constraint :math:`|a u + b x + c| \\le \\tau_{max}` with a, b, c
+    from ``dynamics.rne`` (module docstring), vectorized over the grid."""
+
+    def __new__(cls, dynamics: DeltaDynamics, tau_max: float, payload: float = 0.0):
+        from toppra.constraint import DiscretizationType, LinearConstraint
+        from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+
+        class _Constraint(LinearConstraint):
+            def __init__(self):
+                super().__init__()
+                # interpolation: each interval's constant path acceleration is held to the limit
+                # at both of its ends, not only at its start (collocation overshoots in between)
+                self.set_discretization_type(DiscretizationType.Interpolation)
+                self.identical = True
+                self.dof = 3
+
+            def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+                a, b, c = path_torque_terms(dynamics, path, gridpoints, payload)
+                F = np.vstack([np.eye(3), -np.eye(3)])
+                g = np.full(6, tau_max)
+                return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints, identical=True)
+
+        return _Constraint()
+
+
+def path_torque_terms(dynamics: DeltaDynamics, path, s, payload: float = 0.0):
+    """(a, b, c), each (len(s), 3): the torque along ``path`` is a u + b x + c."""
+    q, q1, q2 = path(s), path(s, 1), path(s, 2)
+    zero = np.zeros_like(q)
+    c = dynamics.rne(q, zero, zero, payload)
+    a = dynamics.rne(q, zero, q1, payload) - c
+    b = dynamics.rne(q, q1, q2, payload) - c
+    return a, b, c
+
+
+@dataclasses.dataclass
+class TimedPath:
+    """A path timed by TOPP-RA: ``trajectory(t, order)`` is q, q_dot or q_ddot at times t
+    (0..duration); ``s``, ``sd``, ``sdd`` the solution on the grid; ``predicted_torque`` the
+    planner's own a u + b x + c there (N m, (len(s), 3))."""
+    duration: float
+    trajectory: object
+    s: np.ndarray
+    sd: np.ndarray
+    sdd: np.ndarray
+    t_grid: np.ndarray
+    predicted_torque: np.ndarray
+
+    def sample(self, t, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """q, q_dot, q_ddot at times t (s) of the motion slowed to ``speed`` of the optimum
+        (t' = speed t: velocities scale by speed, accelerations by speed^2); held at the end."""
+        tau = np.clip(np.asarray(t, dtype=float) * speed, 0.0, self.duration)
+        q, qd, qdd = (np.asarray(self.trajectory(tau, k)).reshape(-1, 3) for k in (0, 1, 2))
+        end = tau >= self.duration
+        qd, qdd = qd * speed, qdd * speed ** 2
+        qd[end], qdd[end] = 0.0, 0.0
+        return q, qd, qdd
+
+
+def time_optimal(dynamics: DeltaDynamics, s, q, limits: Limits, payload: float = 0.0,
+                 grid_points: int = GRID_POINTS) -> TimedPath:
+    """The fastest motion along the joint path q(s) (samples (M, 3) at s (M,)), from rest to rest,
+    within ``limits``; MotionRefused('effort_limit') when no timing can hold it (e.g. gravity
+    alone needs more than the effort limit somewhere on the path)."""
+    import toppra
+    import toppra.algorithm as algo
+    import toppra.constraint as constraint
+
+    toppra.setup_logging('CRITICAL')
+    path = toppra.SplineInterpolator(np.asarray(s, dtype=float), np.asarray(q, dtype=float))
+    constraints = [ModelTorqueConstraint(dynamics, limits.effort, payload)]
+    if math.isfinite(limits.velocity):
+        constraints.append(constraint.JointVelocityConstraint(np.full((3, 2), [-limits.velocity, limits.velocity])))
+    if math.isfinite(limits.acceleration):
+        constraints.append(constraint.JointAccelerationConstraint(
+            np.full((3, 2), [-limits.acceleration, limits.acceleration]),
+            discretization_scheme=constraint.DiscretizationType.Interpolation))
+    grid = np.linspace(s[0], s[-1], grid_points + 1)
+    solver = algo.TOPPRA(constraints, path, gridpoints=grid, parametrizer='ParametrizeConstAccel')
+    trajectory = solver.compute_trajectory(0.0, 0.0)
+    if trajectory is None:
+        raise MotionRefused('effort_limit', 'no timing of this path stays within the effort limit '
+                                            f'{limits.effort:.4g} N m (gravity alone may need more)')
+    data = solver.problem_data
+    sd = np.asarray(data.sd_vec)
+    x = sd ** 2
+    u = np.diff(x) / (2 * np.diff(grid))         # the constant path acceleration of each interval
+    sdd = np.concatenate([u, [u[-1]]])
+    dt = 2 * np.diff(grid) / np.maximum(sd[:-1] + sd[1:], 1e-300)
+    t_grid = np.concatenate([[0.0], np.cumsum(dt)])
+    a, b, c = path_torque_terms(dynamics, path, grid, payload)
+    predicted = a * sdd[:, None] + b * x[:, None] + c
+    return TimedPath(float(trajectory.duration), trajectory, grid, sd, sdd, t_grid, predicted)
+
+
+def workspace_radius(robot: DeltaRobot, z: float, ring: int = 72, tol: float = 1e-4) -> float:
+    """The largest r (m) such that the circle of radius r around the z axis at height z is
+    reachable within the joint limits (bisection; the kinematics' own workspace test)."""
+    def reachable(r):
+        a = np.linspace(0, 2 * np.pi, ring, endpoint=False)
+        p = np.stack([r * np.cos(a), r * np.sin(a), np.full(ring, z)], axis=1)
+        try:
+            q = ikine(robot, p)
+        except WorkspaceError:
+            return False
+        return bool(np.all((q >= robot.joint_lower) & (q <= robot.joint_upper)))
+    if not reachable(0.0):
+        raise ValueError(f'z = {z} m is outside the workspace')
+    lo, hi = 0.0, robot.upper_arm_length + robot.lower_arm_length + robot.c
+    while hi - lo > tol:
+        mid = (lo + hi) / 2
+        lo, hi = (mid, hi) if reachable(mid) else (lo, mid)
+    return lo
+
+
+@dataclasses.dataclass(frozen=True)
+class PickPlace:
+    """A pick-and-place cycle: pick and place points (m, ``delta_base``), lift height (m), corner
+    blend (m), dwell at each end (s)."""
+    pick: tuple[float, float, float]
+    place: tuple[float, float, float]
+    lift: float
+    blend: float
+    dwell: float = 0.0
+
+    def corners(self) -> np.ndarray:
+        up = np.array([0.0, 0.0, self.lift])
+        a, b = np.asarray(self.pick, dtype=float), np.asarray(self.place, dtype=float)
+        return np.array([a, a + up, b + up, b])
+
+
+def standard_cycle(robot: DeltaRobot) -> PickPlace:
+    """The 25/305/25 mm cycle scaled to ``robot``: lengths times its working diameter at the home
+    height over the IRB 360's 1130 mm, centred on home along x; corners blended by half the lift."""
+    home = np.asarray(robot.home_position, dtype=float)
+    scale = 2 * workspace_radius(robot, float(home[2])) / STANDARD_DIAMETER
+    half = np.array([STANDARD_ACROSS * scale / 2, 0.0, 0.0])
+    lift = STANDARD_LIFT * scale
+    return PickPlace(tuple(home - half), tuple(home + half), lift, lift / 2)
+
+
+@dataclasses.dataclass
+class CyclePlan:
+    """The timed leg pick -> place (its reversal is the way back) and the cycle built from it."""
+    cycle: PickPlace
+    leg: TimedPath
+    path_points: np.ndarray          # the task-space path of the leg, m
+
+    @property
+    def leg_time(self) -> float:
+        return self.leg.duration
+
+    def cycle_time(self, speed: float = 1.0) -> float:
+        """Time of one cycle (there, dwell, back, dwell) at ``speed`` of the optimum, s."""
+        return 2 * (self.leg.duration / speed + self.cycle.dwell)
+
+    def arrivals(self, cycles: int, speed: float = 1.0) -> list[tuple[float, str]]:
+        """(time, 'place' | 'pick') at which the reference arrives at each end, s."""
+        out = []
+        leg, dwell = self.leg.duration / speed, self.cycle.dwell
+        for n in range(cycles):
+            t = n * self.cycle_time(speed)
+            out += [(t + leg, 'place'), (t + 2 * leg + dwell, 'pick')]
+        return out
+
+    def sample(self, t, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint q, q_dot, q_ddot at times t (s) of the cycle repeated (pick at t = 0)."""
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        leg, dwell, period = self.leg.duration / speed, self.cycle.dwell, self.cycle_time(speed)
+        phase = np.mod(t, period)
+        there = phase <= leg + dwell                        # there, then the dwell at place
+        forward = np.where(there, np.minimum(phase, leg), 0.0)
+        back = np.where(there, 0.0, np.minimum(phase - leg - dwell, leg))
+        qf, qdf, qddf = self.leg.sample(forward, speed)
+        qb, qdb, qddb = self.leg.sample(leg - back, speed)   # the leg reversed in time
+        sel = there[:, None]
+        return np.where(sel, qf, qb), np.where(sel, qdf, -qdb), np.where(sel, qddf, qddb)
+
+    def reference(self, robot: DeltaRobot, t, speed: float = 1.0) -> Reference:
+        q, qd, qdd = self.sample(t, speed)
+        ref = to_reference(robot, _Sampled(q, qd, qdd), t)
+        return dataclasses.replace(ref, name='pick_place')
+
+
+class _Sampled:
+    """An already sampled joint motion, in the shape to_reference reads."""
+    space = 'joint'
+
+    def __init__(self, q, qd, qdd):
+        self._x = (q, qd, qdd)
+
+    def evaluate(self, t):
+        return self._x
+
+
+def plan_cycle(robot: DeltaRobot, dynamics: DeltaDynamics, cycle: PickPlace,
+               effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0) -> CyclePlan:
+    """The time-optimal pick -> place leg of ``cycle`` (MotionRefused where the path leaves the
+    workspace or no timing holds it)."""
+    s, p = blended_path(cycle.corners(), cycle.blend)
+    try:
+        q = ikine(robot, p)
+    except WorkspaceError as exc:
+        raise MotionRefused('workspace', f'the pick-and-place path leaves the workspace: {exc}') from None
+    limits = Limits.of(robot, effort_fraction)
+    bad = (q < robot.joint_lower) | (q > robot.joint_upper)
+    if bad.any():
+        raise MotionRefused('joint_limit', 'the pick-and-place path leaves the joint limits')
+    leg = time_optimal(dynamics, s, q, limits, payload)
+    return CyclePlan(cycle, leg, fkine(robot, q))
+
+
+__all__ = ['blended_path', 'time_optimal', 'TimedPath', 'path_torque_terms', 'workspace_radius', 'PickPlace',
+           'standard_cycle', 'CyclePlan', 'plan_cycle', 'EFFORT_FRACTION', 'STANDARD_ACROSS', 'STANDARD_LIFT',
+           'STANDARD_DIAMETER']
