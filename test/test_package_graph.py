@@ -23,11 +23,11 @@ ROSDEP_KEYS = {
     'matplotlib': 'python3-matplotlib', 'tqdm': 'python3-tqdm', 'numba': 'python3-numba',
     'pybullet': 'python3-pybullet', 'distributed': 'python3-distributed', 'psutil': 'python3-psutil',
     'rosbags': 'python3-rosbags-pip', 'viser': 'python3-viser-pip', 'PIL': 'python3-pil',
-    'playwright': 'python3-playwright-pip', 'mujoco': 'python3-mujoco-pip',
+    'playwright': 'python3-playwright-pip', 'mujoco': 'python3-mujoco-pip', 'toppra': 'python3-toppra-pip',
 }
 # ROS packages imported by their own name
 ROS_PACKAGES = {'rclpy', 'rosidl_default_runtime', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs',
-                'sensor_msgs', 'std_msgs', 'visualization_msgs', 'geometry_msgs', 'diagnostic_msgs',
+                'sensor_msgs', 'std_msgs', 'trajectory_msgs', 'visualization_msgs', 'geometry_msgs', 'diagnostic_msgs',
                 'lifecycle_msgs', 'std_srvs'}
 # where the ROS client library may be imported: the node modules and the ROS-side packages
 ROS_SIDE_PACKAGES = {'delta_node_common', 'delta_bringup', 'delta_experiments'}

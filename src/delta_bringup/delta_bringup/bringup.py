@@ -30,14 +30,15 @@ from delta_control.law_api import DEFAULT_LAW, law_names
 from delta_description.names import CONTROLLER_NODE, GROUND_TRUTH, MARKERS, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, REFERENCE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
 from delta_node_common.qos import QOS_DEPTH, stack_qos
 from delta_description import exit_codes
-from delta_description.trajectories import resolve_name
+from delta_description.trajectories import MOTION_SOURCES, PICK_PLACE, resolve_name
 from delta_viz.live_view import DEFAULT_PORT, LOOPBACK
 
 from .processes import CPU_PLACEMENTS, ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
 from delta_node_common.middleware import MIDDLEWARE_VARIABLES
 
 
-TRAJECTORY_CHOICES = ('1', '2', '3')
+TRAJECTORY_CHOICES = ('1', '2', '3') + MOTION_SOURCES
+PICK_PLACE_TAIL_S = 0.2      # pick_place: the run goes on this long after the last cycle (the last arrival)
 OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
 RECORDER_DRAIN_TIMEOUT_S = 120.0   # bounds the wait for the recorder to take what was sent (a hang)
 
@@ -47,7 +48,17 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog='bringup.py', description=__doc__.split('\n\n')[0],
                                  formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     ap.add_argument('--controller', default=DEFAULT_LAW, choices=law_names())
-    ap.add_argument('--trajectory', default='1', choices=TRAJECTORY_CHOICES, help="the paper's spiral 1, 2 or 3")
+    ap.add_argument('--trajectory', default='1', choices=TRAJECTORY_CHOICES,
+                    help="the paper's spiral 1, 2 or 3; pick_place: the pick-and-place cycle (--cycles, --pick, "
+                         '--place, --lift, --speed); external: hold the home pose and follow the motions sent on '
+                         '/delta/joint_trajectory and /delta/cartesian_trajectory (docs/motion.md)')
+    ap.add_argument('--cycles', type=int, default=5, help='pick_place: cycles (the run lasts as long as they do)')
+    ap.add_argument('--pick', default='', help="pick_place: pick point 'x,y,z' in m (default: the standard cycle "
+                                               'scaled to the robot)')
+    ap.add_argument('--place', default='', help="pick_place: place point 'x,y,z' in m")
+    ap.add_argument('--lift', type=float, default=0.0, help='pick_place: lift height, m (0: the standard cycle\'s)')
+    ap.add_argument('--dwell', type=float, default=0.0, help='pick_place: rest at each end, s')
+    ap.add_argument('--speed', type=float, default=1.0, help='pick_place: fraction of the time-optimal speed')
     ap.add_argument('--scenario', default='nominal', choices=SCENARIOS)
     ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")
     ap.add_argument('--substeps', type=int, default=1, help='physics steps per control period')
@@ -95,6 +106,14 @@ def parse_args(argv=None) -> argparse.Namespace:
     args = ap.parse_args(argv)
     if not args.duration > 0:
         ap.error('--duration must be > 0 s')
+    if args.trajectory == PICK_PLACE:
+        if args.cycles < 1 or not 0 < args.speed <= 1 or args.lift < 0 or args.dwell < 0:
+            ap.error('pick_place: --cycles >= 1, 0 < --speed <= 1, --lift >= 0, --dwell >= 0')
+        try:
+            args.plan = pick_place_plan(args)
+        except ValueError as exc:
+            ap.error(str(exc))
+        args.duration = round(args.cycles * args.plan.cycle_time(args.speed) + PICK_PLACE_TAIL_S, 3)
     if not 1e-4 <= args.period <= 0.1:
         ap.error('--period must be in [1e-4, 0.1] s')
     if args.domain_id is not None and not 0 <= args.domain_id <= 101:
@@ -106,6 +125,21 @@ def parse_args(argv=None) -> argparse.Namespace:
     if not 0 <= args.view_port <= 65535:
         ap.error('--view-port must be in 0..65535')
     return args
+
+
+def pick_place_values(args) -> dict:
+    """The trajectory node's pick_place.* parameters from bringup's options."""
+    from delta_control.timing import EFFORT_FRACTION
+    return {'pick_place.pick': args.pick, 'pick_place.place': args.place, 'pick_place.lift': float(args.lift),
+            'pick_place.blend': 0.0, 'pick_place.dwell': float(args.dwell), 'pick_place.cycles': args.cycles,
+            'pick_place.speed': float(args.speed), 'motion.effort_fraction': EFFORT_FRACTION}
+
+
+def pick_place_plan(args):
+    """The plan the trajectory node will stream (the same function on the same values)."""
+    from delta_control.timing import plan_from_parameters
+    from delta_description import load_robot
+    return plan_from_parameters(load_robot(), pick_place_values(args))
 
 
 class Collector:
@@ -190,6 +224,20 @@ class Collector:
     def progress(self) -> float:
         return min(1.0, self.count() / self.n)
 
+    def cycle_metrics(self, args) -> dict | None:
+        """pick_place: what the cycles achieved (delta_control.timing.cycle_metrics)."""
+        if args.trajectory != PICK_PLACE:
+            return None
+        from delta_control.timing import cycle_metrics, plan_cycle
+        from delta_description import load_robot
+        from delta_description.dynamics import DeltaDynamics
+        t = np.arange(self.n) * self.period_ns * 1e-9
+        truth, ref = self.fields['truth'], self.fields['ref']
+        robot = load_robot()
+        full = plan_cycle(robot, DeltaDynamics(robot), args.plan.cycle, effort_fraction=1.0).cycle_time()
+        return cycle_metrics(args.plan, t, truth['ee_position'][:self.n], ref['ee_position'],
+                             truth['applied_effort'][1:self.n + 1], args.speed, args.cycles, full)
+
     def metrics(self):
         def series(name):
             seen = self._seen[name]
@@ -273,18 +321,23 @@ def node_commands(args, period: float, managed: bool = True) -> dict[str, list[s
     nodes wait for bringup's transitions (``autostart:=false``); else they come up active by themselves."""
     py = sys.executable
     mode = 'realtime' if args.realtime else 'lockstep'
-    traj = resolve_name(args.trajectory)
+    traj = args.trajectory if args.trajectory in MOTION_SOURCES else resolve_name(args.trajectory)
+    start = [] if traj not in MOTION_SOURCES else \
+        ['-p', 'start_position:=' + ','.join(f'{v!r}' for v in start_point(args))]
+    motion = [] if traj != PICK_PLACE else \
+        [a for name, v in pick_place_values(args).items() for a in ('-p', f'{name}:={v!r}' if isinstance(v, str)
+                                                                    else f'{name}:={v}')]
     cmds = {
         PLANT_NODE: [py, '-m', NODE_MODULES[PLANT_NODE], '--ros-args', '-p', f'mode:={mode}',
                      '-p', f'period:={period}', '-p', f'scenario:={args.scenario}', '-p', f'seed:={args.seed}',
-                     '-p', f'start_trajectory:={traj}', '-p', f'engine:={args.engine}',
+                     *(start or ['-p', f'start_trajectory:={traj}']), '-p', f'engine:={args.engine}',
                      '-p', f'substeps:={args.substeps}', '-p', f'integrator:={args.integrator}']
                     + (['-p', f'stats_file:={args.realtime_stats}'] if args.realtime_stats else []),
         CONTROLLER_NODE: [py, '-m', NODE_MODULES[CONTROLLER_NODE], '--ros-args', '-p', f'mode:={mode}',
                           '-p', f'period:={period}', '-p', f'controller_type:={args.controller}']
                          + (['-p', f'gains_file:={args.gains_file}'] if args.gains_file else []),
         TRAJECTORY_NODE: [py, '-m', NODE_MODULES[TRAJECTORY_NODE], '--ros-args', '-p', f'trajectory:={traj}',
-                          '-p', f'duration:={args.duration}', '-p', f'period:={period}'],
+                          '-p', f'duration:={args.duration}', '-p', f'period:={period}', *motion],
     }
     if args.markers:
         cmds[MARKERS_NODE] = [py, '-m', NODE_MODULES[MARKERS_NODE]]
@@ -306,6 +359,14 @@ def node_commands(args, period: float, managed: bool = True) -> dict[str, list[s
         if managed and name in MANAGED_NODES:
             argv += ['-p', 'autostart:=false']        # bringup drives their lifecycle
     return cmds
+
+
+def start_point(args) -> tuple:
+    """Where the platform starts (m): the pick point, or home for external motions."""
+    if args.trajectory == PICK_PLACE:
+        return tuple(float(v) for v in args.plan.cycle.pick)
+    from delta_description import load_robot
+    return tuple(load_robot().home_position)
 
 
 def view_url_file(args) -> pathlib.Path:
@@ -383,14 +444,19 @@ def observe(node, group: ProcessGroup, collector: Collector, args, stop: dict) -
     return exit_codes.OK
 
 
-def report(args, metrics, rate: float) -> None:
+def report(args, metrics, rate: float, cycle: dict | None = None) -> None:
     """Print the metrics table (and write --metrics-json)."""
-    title = (f'{args.controller} on spiral{args.trajectory}, scenario {args.scenario}, {args.engine} plant, '
+    name = args.trajectory if args.trajectory in MOTION_SOURCES else f'spiral{args.trajectory}'
+    title = (f'{args.controller} on {name}, scenario {args.scenario}, {args.engine} plant, '
              f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
     print(format_table(metrics, title))
+    if cycle:
+        from delta_control.timing import format_cycle_metrics
+        print(format_cycle_metrics(cycle))
     print(f'  control steps per second of wall clock: {rate:.0f} ({rate * args.period:.2f}x real time)')
     if args.metrics_json:
-        payload = {'controller': args.controller, 'trajectory': resolve_name(args.trajectory), 'engine': args.engine,
+        payload = {'controller': args.controller, 'engine': args.engine, **(cycle or {}),
+                   'trajectory': args.trajectory if args.trajectory in MOTION_SOURCES else resolve_name(args.trajectory),
                    'substeps': args.substeps,
                    'scenario': args.scenario, 'duration': args.duration,
                    'mode': 'realtime' if args.realtime else 'lockstep', 'steps_per_second': rate,
@@ -548,7 +614,7 @@ def run(args) -> int:
             activate_all(supervisor)
             status = observe(node, group, collector, args, stop)
             if status == exit_codes.OK:
-                result = collector.metrics()[0], collector.steps_per_second()
+                result = collector.metrics()[0], collector.steps_per_second(), collector.cycle_metrics(args)
         except StartFailed as exc:
             status = exit_codes.NODE_FAILED
             print(f'bringup: {exc}', file=sys.stderr)

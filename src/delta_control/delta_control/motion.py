@@ -37,7 +37,7 @@ from delta_description.trajectories import Reference
 
 JOINT, TASK = 'joint', 'task'
 # refusal kinds, in the order check() looks for them (the status topic's ``kind``)
-REFUSALS = ('empty', 'joint_names', 'size', 'non_finite', 'times', 'start', 'end_velocity', 'workspace',
+REFUSALS = ('inactive', 'empty', 'joint_names', 'size', 'non_finite', 'times', 'start', 'end_velocity', 'workspace',
             'singularity', 'joint_limit', 'velocity_limit', 'acceleration_limit', 'effort_limit')
 START_TOLERANCE = 1e-3     # rad or m: a first point at time 0 must be this close to the reference
 

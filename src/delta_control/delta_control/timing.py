@@ -16,8 +16,8 @@ model. With :math:`\tau = M(q)\ddot q + C(q,\dot q)\dot q + G(q)` and
 :math:`a = \mathrm{rne}(q, 0, q') - c`, :math:`b = \mathrm{rne}(q, q', q'') - c`. Friction breaks
 that form (Coulomb is not a function of :math:`x`); the reference robot has none, and a plan is
 checked afterwards with the full ``rne`` along the sampled motion anyway
-(delta_control.motion.check). ``effort_fraction`` keeps a margin for the feedback (0.9: plan
-with 90 % of the effort limit).
+(delta_control.motion.check). ``effort_fraction`` keeps a margin for the feedback (0.8: plan
+with 80 % of the effort limit).
 
 Why TOPP-RA and not Ruckig: the effort limit of a Delta robot depends on the pose and the
 motion (the arm inertia seen by a motor changes with the pose, gravity with the height), so
@@ -42,14 +42,16 @@ import math
 import numpy as np
 
 from delta_description.dynamics import DeltaDynamics
-from delta_description.kinematics import WorkspaceError, fkine, ikine
+from delta_description.kinematics import SingularityError, WorkspaceError, fkine, ikine
 from delta_description.robot import DeltaRobot
 from delta_description.trajectories import Reference
 
-from .motion import Limits, MotionRefused, to_reference
+from .motion import JOINT, Limits, Motion, MotionRefused, to_reference
 
 STANDARD_ACROSS, STANDARD_LIFT, STANDARD_DIAMETER = 0.305, 0.025, 1.130   # m, ABB IRB 360-1/1130
-EFFORT_FRACTION = 0.9       # plan with this fraction of the effort limit (the rest for feedback)
+# plan with this fraction of the effort limit, the rest for the feedback: with 0.9 FOSMC's
+# switching term saturates the motors on the standard cycle at full speed (scripts/pick_place_study.py)
+EFFORT_FRACTION = 0.8
 PATH_STEP = 5e-4            # m between the task-space samples of a path
 GRID_POINTS = 400           # TOPP-RA's grid along one path
 
@@ -84,7 +86,7 @@ def blended_path(corners, blend: float, step: float = PATH_STEP) -> tuple[np.nda
             w = np.linspace(0, 1, max(int(np.ceil(2 * r / step)) * 2, 4))[:, None]
             pieces.append(sum(math.comb(5, k) * w ** k * (1 - w) ** (5 - k) * control[k] for k in range(6)))
         start = b
-    pieces.append(_line(start, c[-1], step))
+    pieces += [_line(start, c[-1], step), c[-1:]]
     p = np.vstack(pieces)
     keep = np.concatenate([[True], np.linalg.norm(np.diff(p, axis=0), axis=1) > 1e-12])
     p = p[keep]
@@ -263,23 +265,61 @@ class CyclePlan:
             out += [(t + leg, 'place'), (t + 2 * leg + dwell, 'pick')]
         return out
 
-    def sample(self, t, speed: float = 1.0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Joint q, q_dot, q_ddot at times t (s) of the cycle repeated (pick at t = 0)."""
+    def sample(self, t, speed: float = 1.0, cycles: int | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Joint q, q_dot, q_ddot at times t (s) of the cycle repeated (pick at t = 0), ``cycles``
+        times (None: for ever), then held at the pick point."""
         t = np.atleast_1d(np.asarray(t, dtype=float))
         leg, dwell, period = self.leg.duration / speed, self.cycle.dwell, self.cycle_time(speed)
         phase = np.mod(t, period)
-        there = phase <= leg + dwell                        # there, then the dwell at place
-        forward = np.where(there, np.minimum(phase, leg), 0.0)
-        back = np.where(there, 0.0, np.minimum(phase - leg - dwell, leg))
-        qf, qdf, qddf = self.leg.sample(forward, speed)
-        qb, qdb, qddb = self.leg.sample(leg - back, speed)   # the leg reversed in time
-        sel = there[:, None]
-        return np.where(sel, qf, qb), np.where(sel, qdf, -qdb), np.where(sel, qddf, qddb)
+        if cycles is not None:
+            phase = np.where(t >= cycles * period, period, phase)     # done: at rest at the pick point
+        forward = phase < leg
+        back = (phase > leg + dwell) & (phase < 2 * leg + dwell)
+        # at rest at the pick point, except on the way there and back (the way back is the leg
+        # reversed in time: the position of leg - b, the velocity negated, the same acceleration)
+        tau = np.where(forward, phase, np.where(back, leg - (phase - leg - dwell), 0.0))
+        q, qd, qdd = self.leg.sample(tau, speed)
+        at_place = ~forward & ~back & (phase <= leg + dwell)
+        q[at_place] = self.leg.sample(np.array([leg]), speed)[0][0]
+        rest = ~forward & ~back
+        qd[rest], qdd[rest] = 0.0, 0.0
+        qd[back] = -qd[back]
+        return q, qd, qdd
 
-    def reference(self, robot: DeltaRobot, t, speed: float = 1.0) -> Reference:
-        q, qd, qdd = self.sample(t, speed)
-        ref = to_reference(robot, _Sampled(q, qd, qdd), t)
+    def reference(self, robot: DeltaRobot, t, speed: float = 1.0, cycles: int | None = None) -> Reference:
+        """:meth:`sample` in joint and task space."""
+        ref = to_reference(robot, _Sampled(*self.sample(t, speed, cycles)), t)
         return dataclasses.replace(ref, name='pick_place')
+
+
+class TimedPathMotion(Motion):
+    """A path timed by :func:`time_optimal`, as a motion starting at ``t0`` (s) in joint space."""
+
+    def __init__(self, timed: TimedPath, t0: float):
+        q_end = timed.sample(np.array([timed.duration]))[0][0]
+        super().__init__(None, t0, JOINT, hold=q_end)
+        self.timed, self.t_end = timed, float(t0) + timed.duration
+
+    def evaluate(self, t):
+        return self.timed.sample(np.atleast_1d(np.asarray(t, dtype=float)) - self.t0)
+
+
+def time_path_through(robot: DeltaRobot, dynamics: DeltaDynamics, points, blend: float,
+                      effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0) -> TimedPath:
+    """The fastest motion from rest to rest along the straight lines through task-space
+    ``points`` (n, 3), corners blended by ``blend`` m; MotionRefused where it cannot be."""
+    s, p = blended_path(points, blend)
+    try:
+        q = ikine(robot, p)
+    except WorkspaceError as exc:
+        kind = 'singularity' if isinstance(exc, SingularityError) else 'workspace'
+        raise MotionRefused(kind, f'the path between the points: {exc}') from None
+    bad = (q < robot.joint_lower) | (q > robot.joint_upper)
+    if bad.any():
+        n, j = map(int, np.argwhere(bad)[0])
+        raise MotionRefused('joint_limit', f'the path between the points takes {robot.joint_names[j]} to '
+                                           f'{q[n, j]:.4f} rad, outside [{robot.joint_lower}, {robot.joint_upper}] rad')
+    return time_optimal(dynamics, s, q, Limits.of(robot, effort_fraction), payload)
 
 
 class _Sampled:
@@ -297,19 +337,95 @@ def plan_cycle(robot: DeltaRobot, dynamics: DeltaDynamics, cycle: PickPlace,
                effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0) -> CyclePlan:
     """The time-optimal pick -> place leg of ``cycle`` (MotionRefused where the path leaves the
     workspace or no timing holds it)."""
-    s, p = blended_path(cycle.corners(), cycle.blend)
-    try:
-        q = ikine(robot, p)
-    except WorkspaceError as exc:
-        raise MotionRefused('workspace', f'the pick-and-place path leaves the workspace: {exc}') from None
-    limits = Limits.of(robot, effort_fraction)
-    bad = (q < robot.joint_lower) | (q > robot.joint_upper)
-    if bad.any():
-        raise MotionRefused('joint_limit', 'the pick-and-place path leaves the joint limits')
-    leg = time_optimal(dynamics, s, q, limits, payload)
+    leg = time_path_through(robot, dynamics, cycle.corners(), cycle.blend, effort_fraction, payload)
+    q = leg.sample(np.linspace(0, leg.duration, 200))[0]
     return CyclePlan(cycle, leg, fkine(robot, q))
 
 
-__all__ = ['blended_path', 'time_optimal', 'TimedPath', 'path_torque_terms', 'workspace_radius', 'PickPlace',
-           'standard_cycle', 'CyclePlan', 'plan_cycle', 'EFFORT_FRACTION', 'STANDARD_ACROSS', 'STANDARD_LIFT',
+def cycle_from_options(robot: DeltaRobot, pick=(), place=(), lift: float = 0.0, blend: float = 0.0,
+                       dwell: float = 0.0) -> PickPlace:
+    """A cycle from the node's and bringup's options; what is empty or 0 comes from
+    :func:`standard_cycle` (blend 0: half the lift)."""
+    standard = standard_cycle(robot) if not (len(pick) and len(place) and lift > 0) else None
+    pick = tuple(float(v) for v in pick) if len(pick) else standard.pick
+    place = tuple(float(v) for v in place) if len(place) else standard.place
+    for name, point in (('pick', pick), ('place', place)):
+        if len(point) != 3 or not all(math.isfinite(v) for v in point):
+            raise ValueError(f'{name} must be 3 finite coordinates (m), got {point!r}')
+    lift = lift if lift > 0 else standard.lift
+    return PickPlace(pick, place, lift, blend if blend > 0 else lift / 2, dwell)
+
+
+def plan_from_parameters(robot: DeltaRobot, values: dict) -> CyclePlan:
+    """The cycle plan of delta_trajectory's ``pick_place.*`` and ``motion.effort_fraction``
+    parameters (bringup plans with the same function to know the run's length); ValueError."""
+    from delta_node_common.parameters import parse_point
+    cycle = cycle_from_options(robot, parse_point(values['pick_place.pick'], 'pick_place.pick'),
+                               parse_point(values['pick_place.place'], 'pick_place.place'),
+                               values['pick_place.lift'], values['pick_place.blend'], values['pick_place.dwell'])
+    return plan_cycle(robot, DeltaDynamics(robot), cycle, values['motion.effort_fraction'])
+
+
+SETTLE_TOLERANCE = 1e-4     # m: "at the place point" (the study's 0.1 mm)
+
+
+def cycle_metrics(plan: CyclePlan, t, p, p_ref, tau, speed: float = 1.0, cycles: int = 1,
+                  full_effort_bound_s: float | None = None) -> dict:
+    """What a pick-and-place run achieved, from the platform's true position ``p`` (m), the
+    reference ``p_ref`` and the applied torque ``tau`` (N m) at times ``t`` (s, the control grid):
+
+    * ``pick_errors_mm``, ``place_errors_mm``: distance to the point at the instant the reference
+      arrives there (dwell 0: the robot leaves it at once), per arrival;
+    * ``closest_place_mm``: the closest the platform comes to the place point in each cycle, and
+      ``settle_time_s``: how long after the reference's arrival it first is within
+      SETTLE_TOLERANCE of it (NaN: never, in that cycle);
+    * ``cycle_time_s``: the mean interval between the platform's closest approaches to the place
+      point (the planned cycle when there is one cycle); ``cycles_per_minute``;
+      ``cycle_time_bound_s``: the planner's time-optimal cycle of the same path under the same
+      limits (``full_effort_bound_s``, if given: with the whole effort limit);
+    * ``peak_torque_nm``, ``max_position_error_mm`` (to the reference, whole run)."""
+    t, p, p_ref, tau = (np.asarray(a, dtype=float) for a in (t, p, p_ref, tau))
+    period = float(t[1] - t[0]) if len(t) > 1 else 1e-3
+    points = {'pick': np.asarray(plan.cycle.pick), 'place': np.asarray(plan.cycle.place)}
+    errors = {'pick': [], 'place': []}
+    closest, closest_t, settle = [], [], []
+    cycle, leg = plan.cycle_time(speed), plan.leg_time / speed
+    for t_a, which in plan.arrivals(cycles, speed):
+        k = int(round((t_a - t[0]) / period))
+        if k >= len(t):
+            continue
+        d = np.linalg.norm(p - points[which], axis=1)
+        errors[which].append(float(d[k] * 1e3))
+        if which == 'place':
+            window = (t >= t_a - leg / 2) & (t <= t_a + plan.cycle.dwell + leg / 2)
+            i = np.flatnonzero(window)[np.argmin(d[window])]
+            closest.append(float(d[i] * 1e3))
+            closest_t.append(float(t[i]))
+            inside = np.flatnonzero(window & (t >= t_a) & (d < SETTLE_TOLERANCE))
+            settle.append(float(t[inside[0]] - t_a) if inside.size else float('nan'))
+    measured = float(np.mean(np.diff(closest_t))) if len(closest_t) > 1 else cycle
+    return {'cycle_time_s': measured, 'cycles_per_minute': 60.0 / measured,
+            'cycle_time_bound_s': plan.cycle_time(1.0), 'planned_cycle_time_s': cycle,
+            **({'full_effort_bound_s': full_effort_bound_s} if full_effort_bound_s else {}),
+            'peak_torque_nm': float(np.max(np.abs(tau))),
+            'max_position_error_mm': float(np.max(np.linalg.norm(p - p_ref, axis=1)) * 1e3),
+            'pick_errors_mm': errors['pick'], 'place_errors_mm': errors['place'],
+            'max_place_error_mm': max(errors['place'], default=float('nan')),
+            'closest_place_mm': closest, 'settle_time_s': settle}
+
+
+def format_cycle_metrics(m: dict) -> str:
+    """The cycle metrics as the lines bringup prints under the tracking table."""
+    return '\n'.join([
+        f'  pick and place: cycle {m["cycle_time_s"]:.4f} s ({m["cycles_per_minute"]:.1f} cycles/min); '
+        f'time-optimal bound {m["cycle_time_bound_s"]:.4f} s (planner), planned {m["planned_cycle_time_s"]:.4f} s'
+        + (f'; with the whole effort limit {m["full_effort_bound_s"]:.4f} s' if 'full_effort_bound_s' in m else ''),
+        f'  peak torque {m["peak_torque_nm"]:.2f} N m; max position error {m["max_position_error_mm"]:.3f} mm',
+        '  error on arrival at place (mm): ' + ', '.join(f'{e:.3f}' for e in m['place_errors_mm']),
+        '  error on arrival at pick (mm): ' + ', '.join(f'{e:.3f}' for e in m['pick_errors_mm'])])
+
+
+__all__ = ['plan_from_parameters', 'cycle_metrics', 'format_cycle_metrics', 'SETTLE_TOLERANCE', 'blended_path', 'time_optimal', 'TimedPath', 'path_torque_terms', 'workspace_radius', 'PickPlace',
+           'standard_cycle', 'CyclePlan', 'plan_cycle', 'cycle_from_options', 'TimedPathMotion',
+           'time_path_through', 'EFFORT_FRACTION', 'STANDARD_ACROSS', 'STANDARD_LIFT',
            'STANDARD_DIAMETER']

@@ -16,6 +16,12 @@ ROBOT_DESCRIPTION = '/robot_description'            # std_msgs/String, the URDF 
 MARKERS = '/delta/markers'                          # visualization_msgs/MarkerArray, the robot for viewers
 DIAGNOSTICS = '/diagnostics'                        # diagnostic_msgs/DiagnosticArray, every node at 1 Hz
 STOP_BUTTON = '/delta/stop_button'                  # std_msgs/Bool, plant: true latches the safe stop
+# Motions a user sends to delta_trajectory (trajectory:=external), and what it did with each
+JOINT_TRAJECTORY = '/delta/joint_trajectory'        # trajectory_msgs/JointTrajectory, the robot's joint names
+CARTESIAN_TRAJECTORY = '/delta/cartesian_trajectory'  # trajectory_msgs/MultiDOFJointTrajectory, PLATFORM_JOINT
+MOTION_STATUS = '/delta/motion_status'              # delta_msgs/MotionStatus, one per motion received
+# The one joint of a Cartesian motion: the platform (its translation in the base frame)
+PLATFORM_JOINT = 'platform'
 
 # Services (std_srvs/srv/Trigger) of the plant's safe stop: stop latches, reset releases
 STOP_SERVICE = '/delta/stop'

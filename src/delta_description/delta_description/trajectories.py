@@ -65,6 +65,10 @@ TRAJECTORIES: dict[str, TaskSpaceFunction] = {
 # The paper numbers them 1, 2, 3.
 ALIASES = {'1': 'spiral1', '2': 'spiral2', '3': 'spiral3'}
 TRAJECTORY_CHOICES = tuple(sorted(TRAJECTORIES)) + tuple(ALIASES)   # every name resolve_name accepts
+# What delta_trajectory streams besides these: the pick-and-place cycle (delta_control.timing) and
+# motions sent from outside (delta_control.motion)
+PICK_PLACE, EXTERNAL = 'pick_place', 'external'
+MOTION_SOURCES = (PICK_PLACE, EXTERNAL)
 
 
 def register_trajectory(name: str, func: TaskSpaceFunction) -> None:
@@ -135,4 +139,4 @@ def sample_grid(robot: DeltaRobot, name: str | int, duration: float = DEFAULT_DU
 
 
 __all__ = ['TRAJECTORIES', 'Reference', 'sample', 'sample_grid', 'register_trajectory',
-           'resolve_name', 'trajectory_names', 'TRAJECTORY_CHOICES', 'DEFAULT_DURATION', 'fkine']
+           'resolve_name', 'trajectory_names', 'TRAJECTORY_CHOICES', 'PICK_PLACE', 'EXTERNAL', 'MOTION_SOURCES', 'DEFAULT_DURATION', 'fkine']

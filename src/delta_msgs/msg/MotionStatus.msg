@@ -11,7 +11,7 @@ uint32 sequence
 
 bool accepted
 # Accepted: "accepted". Refused: what is wrong, one of delta_control.motion.REFUSALS
-# (empty, joint_names, size, non_finite, times, start, end_velocity, workspace, singularity,
+# (inactive, empty, joint_names, size, non_finite, times, start, end_velocity, workspace, singularity,
 # joint_limit, velocity_limit, acceleration_limit, effort_limit).
 string kind
 # One line saying what was wrong (or what will be done), the same line the node logs.

@@ -112,6 +112,19 @@ class Param:
         return desc
 
 
+def parse_point(text: str, name: str) -> tuple:
+    """'x,y,z' (m) -> (x, y, z); '' -> () (the standard cycle's); ParameterError naming ``name``."""
+    if not text.strip():
+        return ()
+    try:
+        values = tuple(float(v) for v in text.replace(' ', ',').split(',') if v)
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise ParameterError(f"{name} = {text!r}: give 3 finite coordinates in m, 'x,y,z'")
+    return values
+
+
 def table_check(table: Sequence[Param], params) -> str | None:
     """The first reason any of ``params`` (rclpy Parameters or (name, value) pairs) is refused."""
     specs = {p.name: p for p in table}

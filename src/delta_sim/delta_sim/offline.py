@@ -42,7 +42,7 @@ def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1',
                 duration: float = 10.0, period: float = 1e-3, seed: int = 0, gains: dict | None = None,
                 robot: DeltaRobot | None = None, model=None, plant: ClosedChainPlant | None = None,
                 engine: str = 'pybullet', substeps: int = 1, integrator: str = 'Euler',
-                fused: bool = True) -> OfflineResult:
+                fused: bool = True, reference: Reference | None = None) -> OfflineResult:
     """Run one experiment without ROS and return the signals and the Eq. 32-35 metrics.
 
     ``engine`` (delta_sim.plant.ENGINES), ``substeps`` (physics steps per control period) and
@@ -52,9 +52,12 @@ def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1',
     in one compiled call per period) whenever the controller's law runs compiled (the lumped
     model and an Oustaloup memory) and the sensor adds only position noise; else, or with
     ``fused=False``, each object's own method per period: the definition the fused loop is tested
-    against (bitwise equal). Both raise the same errors."""
+    against (bitwise equal). Both raise the same errors.
+
+    ``reference``: follow this one (on the control grid from t = 0; e.g. a pick-and-place
+    cycle, delta_control.timing) instead of ``trajectory`` for ``duration``."""
     robot = robot or load_robot()
-    ref = sample_grid(robot, resolve_name(trajectory), duration, period)
+    ref = reference if reference is not None else sample_grid(robot, resolve_name(trajectory), duration, period)
     plant_cfg, sensor_cfg = make_scenario(scenario, period, seed)
     plant_cfg = dataclasses.replace(plant_cfg, engine=engine, substeps=substeps, integrator=integrator)
     own_plant = plant is None

@@ -65,12 +65,13 @@ from std_srvs.srv import Trigger
 
 from delta_node_common.main import run_node
 from delta_node_common.managed import ERROR, OK, WARN, Diagnostics, ManagedNode, StackPublisher, Window, worst
-from delta_node_common.parameters import Param, declare
+from delta_node_common.parameters import Param, declare, parse_point
 from delta_description import exit_codes, load_robot
 from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
 from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, ENGINES, GROUND_TRUTH, INTEGRATORS,
                                      JOINT_STATES, PLANT_NODE, RESET_SERVICE, ROBOT_DESCRIPTION, SAFE_STOP_KEY,
                                      SAFE_STOP_LATCHED, SAFE_STOP_RELEASED, SCENARIOS, STOP_BUTTON, STOP_SERVICE)
+from delta_description.kinematics import ikine
 from delta_description.urdf import urdf
 from delta_node_common.qos import header_stamp_ns, stack_qos
 from delta_node_common.period_trace import COMMAND_TAKEN, STATE_SENT, TICK, PeriodTrace
@@ -102,6 +103,8 @@ PARAMETERS = (
     Param('seed', 0, 'seed of the sensor noise', low=0),
     Param('start_trajectory', 'spiral1', "the robot starts at rest at this trajectory's first pose",
           choices=TRAJECTORY_CHOICES),
+    Param('start_position', '', "the robot starts at rest with the platform at 'x,y,z' in delta_base (empty: "
+          'at start_trajectory\'s first pose)', 'm'),
     Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
     Param('clock_every', 10, 'publish /clock every this many steps (10: 100 Hz at 1 kHz); stamps, not /clock, '
           'pace the control loop', low=1, high=100_000),
@@ -156,8 +159,13 @@ class PlantNode(ManagedNode):
                                         substeps=values['substeps'], integrator=values['integrator'])
         self.plant = make_plant(self.robot, plant_cfg)
         self.sensor = Sensor(sensor_cfg, self.period)
-        start = resolve_name(values['start_trajectory'])
-        self.plant.reset(sample(self.robot, start, [0.0]).q[0])
+        if values['start_position'].strip():
+            point = parse_point(values['start_position'], 'start_position')
+            self.plant.reset(ikine(self.robot, np.asarray(point)))
+            start = 'the platform at ' + ', '.join(f'{v:g}' for v in point) + ' m'
+        else:
+            start = resolve_name(values['start_trajectory'])
+            self.plant.reset(sample(self.robot, start, [0.0]).q[0])
         self.period_ns = int(round(self.period * 1e9))
         self.clock_every = values['clock_every']
 
