@@ -1,0 +1,336 @@
+"""Motions from outside: interpolation, splicing, refusals, time-optimal timing, the pick-and-place
+cycle, and the trajectory node following JointTrajectory and MultiDOFJointTrajectory messages
+sent by a plain rclpy program."""
+import pathlib
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from delta_control import motion as mo
+from delta_control.timing import (EFFORT_FRACTION, blended_path, cycle_metrics, plan_cycle, standard_cycle,
+                                  time_path_through, workspace_radius)
+from delta_description import load_robot
+from delta_description.dynamics import DeltaDynamics
+from delta_description.kinematics import ikine
+
+ROBOT = load_robot()
+DYN = DeltaDynamics(ROBOT)
+HOME_Q = ikine(ROBOT, np.asarray(ROBOT.home_position))
+
+
+def _fd(f, t, h=1e-6):
+    return (f(t + h) - f(t - h)) / (2 * h)
+
+
+# -- interpolation --------------------------------------------------------------------------------
+@pytest.mark.parametrize('given', ['pva', 'pv', 'p'])
+def test_interpolation_passes_the_points_and_is_continuous_with_the_start(given):
+    t = np.array([0.4, 0.9, 1.5])
+    p = HOME_Q + np.array([[0.1, -0.05, 0.02], [0.2, 0.0, -0.1], [0.15, 0.05, 0.0]])
+    v = np.array([[0.3, 0.1, -0.2], [0.1, 0.0, 0.1], [0.0, 0.0, 0.0]]) if 'v' in given else None
+    a = np.array([[1.0, -1.0, 0.5], [0.0, 0.5, 0.0], [-0.5, 0.0, 0.2]]) if 'a' in given else None
+    start = (HOME_Q, np.array([0.05, 0.0, -0.05]), np.array([0.2, 0.0, 0.0]))
+    m = mo.interpolate(mo.waypoints(t, p, v, a), 2.0, start)
+    x, xd, xdd = m.evaluate(2.0 + t)
+    assert np.allclose(x, p, atol=1e-12)
+    if v is not None:
+        assert np.allclose(xd, v, atol=1e-9)
+    if a is not None:
+        assert np.allclose(xdd[:-1], a[:-1], atol=1e-7)
+    x0, xd0, xdd0 = m.evaluate(2.0)
+    assert np.allclose(x0[0], start[0]) and np.allclose(xd0[0], start[1], atol=1e-9)
+    if given == 'pva':
+        assert np.allclose(xdd0[0], start[2], atol=1e-7)       # quintic: the acceleration too
+    # the velocity and acceleration are the derivatives of the position (finite differences)
+    ts = 2.0 + np.array([0.1, 0.3, 0.55, 0.7, 1.0, 1.2, 1.4])     # away from the knots (cubic: a kink in qdd)
+    assert np.allclose(_fd(lambda s: m.evaluate(s)[0], ts), m.evaluate(ts)[1], atol=1e-5)
+    assert np.allclose(_fd(lambda s: m.evaluate(s)[1], ts), m.evaluate(ts)[2], atol=1e-4)
+    # held after the end, at rest
+    x, xd, xdd = m.evaluate([3.5, 10.0])
+    assert np.allclose(x, p[-1]) and not xd.any() and not xdd.any()
+
+
+def test_a_new_motion_replaces_what_remains_from_its_start():
+    line = mo.Timeline(ROBOT, HOME_Q)
+    first = mo.interpolate(mo.waypoints([1.0], [HOME_Q + 0.2]), 0.5, line.state(0.5, mo.JOINT))
+    line.splice(first)
+    before = line.sample([0.2, 0.9])
+    second = mo.interpolate(mo.waypoints([0.5], [HOME_Q - 0.1]), 1.0, line.state(1.0, mo.JOINT))
+    line.splice(second)
+    after = line.sample([0.2, 0.9, 1.0, 1.5, 3.0])
+    assert np.allclose(after.q[:2], before.q)                   # before the new start: unchanged
+    q_first_at_1 = first.evaluate(1.0)
+    assert np.allclose(after.q[2], q_first_at_1[0][0]) and np.allclose(after.qd[2], q_first_at_1[1][0])
+    assert np.allclose(after.q[3:], HOME_Q - 0.1)               # the new end, held
+    # the task-space reference is the forward kinematics of the joint one
+    from delta_description.kinematics import fkine
+    assert np.allclose(after.p, fkine(ROBOT, after.q))
+
+
+# -- refusals -------------------------------------------------------------------------------------
+def _joint_msg(names, points):
+    from builtin_interfaces.msg import Duration
+    from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+    msg = JointTrajectory(joint_names=list(names))
+    for t, q in points:
+        msg.points.append(JointTrajectoryPoint(positions=list(q), time_from_start=Duration(
+            sec=int(t), nanosec=int(round((t - int(t)) * 1e9)))))
+    return msg
+
+
+def _cartesian_msg(names, points):
+    from builtin_interfaces.msg import Duration
+    from geometry_msgs.msg import Transform, Vector3
+    from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+    msg = MultiDOFJointTrajectory(joint_names=list(names))
+    for t, p in points:
+        msg.points.append(MultiDOFJointTrajectoryPoint(
+            transforms=[Transform(translation=Vector3(x=p[0], y=p[1], z=p[2]))],
+            time_from_start=Duration(sec=int(t), nanosec=int(round((t - int(t)) * 1e9)))))
+    return msg
+
+
+def _judge(msg):
+    """What the trajectory node decides for ``msg`` at t0 = 0 from rest at home (its own functions)."""
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+    from delta_control.trajectory_node import cartesian_waypoints, joint_waypoints
+    points = cartesian_waypoints(msg) if isinstance(msg, MultiDOFJointTrajectory) else joint_waypoints(ROBOT, msg)
+    mo.check_points(ROBOT, points)
+    line = mo.Timeline(ROBOT, HOME_Q)
+    if points.timed:
+        motion = mo.interpolate(points, 0.0, line.state(0.0, points.space))
+    else:
+        from delta_control.timing import TimedPathMotion
+        start = line.state(0.0, mo.TASK)[0]
+        motion = TimedPathMotion(time_path_through(ROBOT, DYN, np.vstack([start, points.positions]), 0.005), 0.0)
+    return mo.check(ROBOT, DYN, motion, 1e-3)
+
+
+NAMES = ROBOT.joint_names
+HOME = np.asarray(ROBOT.home_position)
+REFUSED = {
+    'joint_names': _joint_msg(['a', 'b', 'c'], [(1.0, HOME_Q)]),
+    'empty': _joint_msg(NAMES, []),
+    'size': _joint_msg(NAMES, [(1.0, HOME_Q[:2])]),
+    'non_finite': _joint_msg(NAMES, [(1.0, [np.nan, 0.0, 0.0])]),
+    'times': _joint_msg(NAMES, [(1.0, HOME_Q + 0.1), (1.0, HOME_Q)]),
+    'start': _joint_msg(NAMES, [(0.0, HOME_Q + 0.3), (1.0, HOME_Q)]),
+    'joint_limit': _joint_msg(NAMES, [(2.0, [1.6, 0.4, 0.4])]),
+    # a clamped cubic from rest over T moving D: peak velocity 1.5 D / T, acceleration 6 D / T^2
+    'velocity_limit': _joint_msg(NAMES, [(0.14, HOME_Q + 1.0)]),         # 10.7 rad/s, 306 rad/s^2
+    'acceleration_limit': _joint_msg(NAMES, [(0.055, HOME_Q + 0.3)]),     # 8.2 rad/s, 595 rad/s^2
+    'effort_limit': _joint_msg(NAMES, [(0.0688, HOME_Q + 0.3)]),          # 6.5 rad/s, 380 rad/s^2: 15.5 N m
+    'workspace': _cartesian_msg(['platform'], [(1.0, HOME + [0.0, 0.0, -0.3])]),
+}
+# 'singularity' (delta_control.motion.REFUSALS) has no case here: within the reference robot's joint
+# limits no pose is singular, and the inverse kinematics refuses the workspace boundary (a serial
+# singularity) as 'workspace' before it is reached
+
+
+@pytest.mark.parametrize('kind', sorted(REFUSED))
+def test_each_infeasible_motion_is_refused_by_name(kind):
+    with pytest.raises(mo.MotionRefused) as refused:
+        _judge(REFUSED[kind])
+    assert refused.value.kind == kind, str(refused.value)
+    assert str(refused.value) and '\n' not in str(refused.value)
+
+
+def test_feasible_motions_pass_and_the_cartesian_names_are_checked():
+    ref = _judge(_joint_msg(NAMES, [(1.0, HOME_Q + 0.2), (2.0, HOME_Q)]))
+    assert np.allclose(ref.q[-1], HOME_Q) and np.all(np.abs(DYN.rne(ref.q, ref.qd, ref.qdd)) < ROBOT.effort_limit)
+    ref = _judge(_cartesian_msg(['platform'], [(0.0, HOME), (0.0, HOME + [0.05, 0.0, 0.0])]))   # untimed: planned
+    assert np.allclose(ref.p[-1], HOME + [0.05, 0.0, 0.0], atol=1e-6)
+    with pytest.raises(mo.MotionRefused, match='platform') as refused:
+        _judge(_cartesian_msg(['tool0'], [(1.0, HOME)]))
+    assert refused.value.kind == 'joint_names'
+
+
+# -- time-optimal timing --------------------------------------------------------------------------
+@pytest.fixture(scope='module')
+def plan():
+    return plan_cycle(ROBOT, DYN, standard_cycle(ROBOT))
+
+
+def test_the_planners_torque_is_the_inverse_dynamics_of_the_planned_motion(plan):
+    leg = plan.leg
+    # at each grid point the planner's a u + b x + c; the motion there (just after, in the
+    # interval whose constant path acceleration u it has) through DeltaDynamics.rne
+    t = leg.t_grid[:-1] + 1e-9
+    q, qd, qdd = leg.sample(t)
+    assert np.allclose(DYN.rne(q, qd, qdd), leg.predicted_torque[:-1], atol=1e-3 * ROBOT.effort_limit)
+    # within the planned fraction of the effort limit at the grid, and the limit on the 0.1 ms samples
+    assert np.max(np.abs(leg.predicted_torque)) <= EFFORT_FRACTION * ROBOT.effort_limit * (1 + 1e-6)
+    q, qd, qdd = leg.sample(np.arange(0, leg.duration, 1e-4))
+    assert np.max(np.abs(DYN.rne(q, qd, qdd))) < ROBOT.effort_limit
+    assert np.max(np.abs(qd)) <= ROBOT.velocity_limit * 1.001
+
+
+def test_the_timing_is_time_optimal_and_the_way_back_mirrors_it(plan):
+    leg = plan.leg
+    # 3 % faster along the same path breaks a limit somewhere (so the planner left nothing on the table)
+    t = np.arange(0, leg.duration / 1.03, 1e-4)
+    q, qd, qdd = leg.sample(t, speed=1.03)
+    torque = np.max(np.abs(DYN.rne(q, qd, qdd))) / (EFFORT_FRACTION * ROBOT.effort_limit)
+    velocity = np.max(np.abs(qd)) / ROBOT.velocity_limit
+    acceleration = np.max(np.abs(qdd)) / ROBOT.acceleration_limit
+    assert max(torque, velocity, acceleration) > 1.02
+    # a finer grid finds the same optimum within 1 %
+    from delta_control.timing import time_optimal
+    s, p = blended_path(plan.cycle.corners(), plan.cycle.blend)
+    fine = time_optimal(DYN, s, ikine(ROBOT, p), mo.Limits.of(ROBOT, EFFORT_FRACTION), grid_points=1200)
+    assert abs(fine.duration - leg.duration) < 0.01 * leg.duration
+    # the way back: the same torque as the way there (time reversal, no friction), at mirrored times
+    tt = np.linspace(0.01, leg.duration - 0.01, 7)
+    there = plan.sample(tt)
+    back = plan.sample(plan.cycle_time() - tt)
+    assert np.allclose(there[0], back[0]) and np.allclose(there[1], -back[1])
+    assert np.allclose(DYN.rne(*there), DYN.rne(*back))
+
+
+def test_the_standard_cycle_is_scaled_by_the_working_diameter(plan):
+    c = standard_cycle(ROBOT)
+    diameter = 2 * workspace_radius(ROBOT, ROBOT.home_position[2])
+    across = np.linalg.norm(np.subtract(c.place, c.pick))
+    assert across == pytest.approx(0.305 / 1.130 * diameter) and c.lift == pytest.approx(0.025 / 1.130 * diameter)
+    # the radius is the workspace's edge: inside reachable, just outside not
+    from delta_description.kinematics import WorkspaceError
+    r = diameter / 2
+    ikine(ROBOT, [r - 1e-3, 0.0, ROBOT.home_position[2]])
+    with pytest.raises((WorkspaceError, AssertionError)):
+        q = ikine(ROBOT, [[(r + 5e-3) * np.cos(a), (r + 5e-3) * np.sin(a), ROBOT.home_position[2]]
+                          for a in np.linspace(0, 2 * np.pi, 72, endpoint=False)])
+        assert np.all((q >= ROBOT.joint_lower) & (q <= ROBOT.joint_upper))
+    s, p = blended_path(c.corners(), c.blend)
+    assert np.allclose(p[0], c.pick) and np.allclose(p[-1], c.place)
+    assert np.max(p[:, 2]) == pytest.approx(c.pick[2] + c.lift, abs=1e-9)
+
+
+def test_cycle_metrics_of_a_run_that_follows_exactly(plan):
+    t = np.arange(0, 3 * plan.cycle_time() + 0.1, 1e-3)
+    ref = plan.reference(ROBOT, t, cycles=3)
+    m = cycle_metrics(plan, t, ref.p, ref.p, np.zeros_like(ref.p), cycles=3)
+    assert m['max_position_error_mm'] == 0.0 and len(m['place_errors_mm']) == 3
+    # the reference reaches the points (within what it moves in the half period to the grid sample)
+    assert max(m['place_errors_mm'] + m['pick_errors_mm']) < 1e-2
+    assert m['cycle_time_s'] == pytest.approx(plan.cycle_time(), abs=2e-3)
+    late = cycle_metrics(plan, t, np.roll(ref.p, 5, axis=0), ref.p, np.zeros_like(ref.p), cycles=3)
+    assert min(late['place_errors_mm']) > 0.0
+
+
+# -- ROS: messages from a plain rclpy program -----------------------------------------------------
+SENDER = '''
+import sys, rclpy
+from builtin_interfaces.msg import Duration
+from geometry_msgs.msg import Transform, Vector3
+from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
+                                 MultiDOFJointTrajectoryPoint)
+kind, values = sys.argv[1], [float(v) for v in sys.argv[2:]]
+rclpy.init()
+node = rclpy.create_node('a_users_program')
+if kind == 'joint':
+    msg = JointTrajectory(joint_names=['delta_joint_1', 'delta_joint_2', 'delta_joint_3'])
+    for i in range(0, len(values), 4):
+        t, q = values[i], values[i + 1:i + 4]
+        msg.points.append(JointTrajectoryPoint(positions=q, time_from_start=Duration(sec=int(t), nanosec=int(t % 1 * 1e9))))
+    pub = node.create_publisher(JointTrajectory, '/delta/joint_trajectory', 10)
+else:
+    msg = MultiDOFJointTrajectory(joint_names=[kind])
+    for i in range(0, len(values), 4):
+        t, p = values[i], values[i + 1:i + 4]
+        msg.points.append(MultiDOFJointTrajectoryPoint(transforms=[Transform(translation=Vector3(x=p[0], y=p[1], z=p[2]))],
+                                                       time_from_start=Duration(sec=int(t), nanosec=int(t % 1 * 1e9))))
+    pub = node.create_publisher(MultiDOFJointTrajectory, '/delta/cartesian_trajectory', 10)
+while pub.get_subscription_count() < 1:          # as `ros2 topic pub -w 1` waits for a subscriber
+    rclpy.spin_once(node, timeout_sec=0.05)
+pub.publish(msg)
+while pub.wait_for_all_acked is not None and not pub.wait_for_all_acked(timeout_sec=5.0):
+    pass
+node.destroy_node()
+rclpy.shutdown()
+'''
+
+
+def _send(ros_graph, tmp_path, kind, points):
+    import os
+    script = tmp_path / 'users_program.py'
+    script.write_text(SENDER)
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_graph.domain_id))
+    args = [str(v) for t, x in points for v in (t, *x)]
+    subprocess.run([sys.executable, str(script), kind, *args], env=env, check=True, timeout=120)
+
+
+def _follow_external(ros_graph, tmp_path, mode):
+    from delta_msgs.msg import MotionStatus
+    from delta_node_common.qos import stack_qos
+    from rosutil import Inbox, spin_until, truth_inbox
+    truth = truth_inbox(ros_graph)
+    status = Inbox(ros_graph, MotionStatus, '/delta/motion_status', stack_qos())
+    home = ','.join(repr(v) for v in ROBOT.home_position)
+    ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}',
+                           '-p', f'start_position:={home}')
+    ros_graph.start_module('controller', 'delta_control.controller_node', '--ros-args', '-p', f'mode:={mode}')
+    ros_graph.start_module('trajectory', 'delta_control.trajectory_node', '--ros-args',
+                           '-p', 'trajectory:=external', '-p', 'duration:=60.0')
+    ros_graph.wait_for_nodes('delta_plant', 'delta_controller', 'delta_trajectory')
+    newest = lambda: max((p.t[-1] for p in truth.parts if len(p)), default=-1.0)
+    spin_until(ros_graph, lambda: newest() >= 0.1, what='the run under way')
+
+    def sent(kind, points, n):
+        _send(ros_graph, tmp_path, kind, points)
+        spin_until(ros_graph, lambda: len(status.messages) >= n, what=f'motion status #{n}')
+        return status.messages[n - 1]
+
+    joint_points = [(0.6, HOME_Q + [0.15, -0.1, 0.05]), (1.2, HOME_Q + [0.05, 0.1, -0.1])]
+    first = sent('joint', joint_points, 1)
+    assert first.accepted, first.message
+    refused = sent('joint', [(0.01, HOME_Q + 0.5)], 2)                       # far too fast
+    assert not refused.accepted and refused.kind == 'velocity_limit', refused.message
+    t0 = first.start.sec + first.start.nanosec * 1e-9
+    end = t0 + joint_points[-1][0]
+    spin_until(ros_graph, lambda: newest() >= end + 0.05, what='the joint motion done')
+    cart_points = [(0.5, HOME + [0.03, 0.02, -0.01]), (1.0, HOME + [-0.02, 0.0, 0.0])]
+    second = sent('platform', cart_points, 3)
+    assert second.accepted, second.message
+    t1 = second.start.sec + second.start.nanosec * 1e-9
+    spin_until(ros_graph, lambda: newest() >= t1 + cart_points[-1][0] + 0.05, what='the Cartesian motion done')
+    s = truth.series()
+    at = lambda t: int(np.argmin(np.abs(s.t - t)))
+    # the refused motion changed nothing: the joints reached the first motion's points
+    for t, q in joint_points:
+        assert np.max(np.abs(s['joint_position'][at(t0 + t)] - q)) < 5e-3, (t, s['joint_position'][at(t0 + t)], q)
+    for t, p in cart_points:
+        assert np.linalg.norm(s['ee_position'][at(t1 + t)] - p) < 1e-3, (t, s['ee_position'][at(t1 + t)], p)
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_external_motions_are_followed_in_lockstep(ros_graph, tmp_path):
+    _follow_external(ros_graph, tmp_path, 'lockstep')
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_external_motions_are_followed_in_realtime(ros_graph, tmp_path):
+    _follow_external(ros_graph, tmp_path, 'realtime')
+
+
+BRINGUP = pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'bringup.py'
+
+
+@pytest.mark.ros
+@pytest.mark.slow
+def test_bringup_pick_place_runs_the_cycles_within_the_limits(tmp_path):
+    import json
+    out = tmp_path / 'metrics.json'
+    proc = subprocess.run([sys.executable, str(BRINGUP), '--trajectory', 'pick_place', '--cycles', '5',
+                           '--metrics-json', str(out)], capture_output=True, text=True, timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert 'cycles/min' in proc.stdout and 'time-optimal bound' in proc.stdout
+    m = json.loads(out.read_text())
+    assert m['trajectory'] == 'pick_place' and len(m['place_errors_mm']) == 5
+    assert m['peak_torque_nm'] < ROBOT.effort_limit
+    assert abs(m['cycle_time_s'] - m['cycle_time_bound_s']) <= 0.05 * m['cycle_time_bound_s']
+    assert m['full_effort_bound_s'] < m['cycle_time_bound_s']
