@@ -246,7 +246,8 @@ else:
 while pub.get_subscription_count() < 1:          # as `ros2 topic pub -w 1` waits for a subscriber
     rclpy.spin_once(node, timeout_sec=0.05)
 pub.publish(msg)
-while pub.wait_for_all_acked is not None and not pub.wait_for_all_acked(timeout_sec=5.0):
+from rclpy.duration import Duration as Wait
+while not pub.wait_for_all_acked(Wait(seconds=5.0)):     # reliable: the subscriber has it
     pass
 node.destroy_node()
 rclpy.shutdown()
@@ -300,7 +301,7 @@ def _follow_external(ros_graph, tmp_path, mode):
     at = lambda t: int(np.argmin(np.abs(s.t - t)))
     # the refused motion changed nothing: the joints reached the first motion's points
     for t, q in joint_points:
-        assert np.max(np.abs(s['joint_position'][at(t0 + t)] - q)) < 5e-3, (t, s['joint_position'][at(t0 + t)], q)
+        assert np.max(np.abs(s['joint_position'][at(t0 + t)] - q)) < 5e-3, (t, t0, s.t[at(t0 + t)], first.message, s['joint_position'][at(t0 + t)], q)
     for t, p in cart_points:
         assert np.linalg.norm(s['ee_position'][at(t1 + t)] - p) < 1e-3, (t, s['ee_position'][at(t1 + t)], p)
 

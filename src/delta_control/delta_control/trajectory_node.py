@@ -74,8 +74,9 @@ PARAMETERS = (
           high=1.0),
     Param('motion.blend', 0.005, 'external untimed Cartesian path: corner blend length', 'm', low=0.0,
           open_low=True, high=0.5),
-    Param('motion.reaction_time', 0.05, 'external: a motion starts at least this long after the newest /clock '
-          '(the controller must get it before it is due)', 's', low=0.0, high=10.0),
+    Param('motion.lookahead', 0.2, 'external: send only this much reference ahead of /clock (in place of '
+          'lookahead): a motion starts with the first sample not yet sent, so at most this late', 's',
+          low=0.0, open_low=True, high=10.0),
     Param('diagnostics.margin_warn', 0.1, 'WARN when less than this much reference is ahead of /clock', 's',
           settable=True, low=0.0, high=3600.0),
 )
@@ -117,6 +118,7 @@ class TrajectoryNode(ManagedNode):
         self.source = self._source()
         self.pub = self.publisher(TrackingReferenceChunk, REFERENCE, stack_qos(topic=REFERENCE))
         if self.name_ == EXTERNAL:
+            self.lookahead = min(self.lookahead, max(self.values['motion.lookahead'], self.period))
             self.pub_status = self.publisher(MotionStatus, MOTION_STATUS, stack_qos(topic=MOTION_STATUS))
             self.subscription(JointTrajectory, JOINT_TRAJECTORY, self._on_joint_trajectory, 10)
             self.subscription(MultiDOFJointTrajectory, CARTESIAN_TRAJECTORY, self._on_cartesian_trajectory, 10)
@@ -220,7 +222,7 @@ class TrajectoryNode(ManagedNode):
         try:
             points = read()
             mo.check_points(self.robot, points)
-            t0 = self._start_time(msg, now_ns, points)
+            t0 = self._start_time(msg, points)
             motion = self._motion(points, t0)
             ref = mo.check(self.robot, self.dynamics, motion, self.period)
         except mo.MotionRefused as exc:
@@ -228,7 +230,6 @@ class TrajectoryNode(ManagedNode):
             return
         self.timeline.splice(motion)
         k0 = int(math.ceil(round(motion.t0 / self.period, 9)))
-        self.next_index = min(self.next_index, k0)
         peak = float(np.max(np.abs(self.dynamics.rne(ref.q, ref.qd, ref.qdd)))) if len(ref) else 0.0
         status.start.sec, status.start.nanosec = divmod(k0 * self.period_ns, 1_000_000_000)
         status.duration, status.peak_effort = motion.duration, peak
@@ -238,11 +239,11 @@ class TrajectoryNode(ManagedNode):
         if self.clock_ns is not None:
             self._publish_until(self.clock_ns)
 
-    def _start_time(self, msg, now_ns: int, points: mo.Waypoints) -> float:
-        """When the motion starts, s: its stamp (zero: now), never before the newest /clock plus
-        the reaction time; an untimed Cartesian path starts when the motion under way is at rest."""
-        earliest = now_ns * 1e-9 + self.values['motion.reaction_time']
-        t0 = max(stamp_ns(msg.header.stamp) * 1e-9, earliest)
+    def _start_time(self, msg, points: mo.Waypoints) -> float:
+        """When the motion starts, s: its stamp (zero: now), but not before the first sample not
+        yet sent (what was sent stays: in lockstep the controller may already have used it); an
+        untimed Cartesian path starts when the motion under way is at rest."""
+        t0 = max(stamp_ns(msg.header.stamp), self.next_index * self.period_ns) * 1e-9
         t0 = math.ceil(round(t0 / self.period, 9)) * self.period     # on the control grid
         if not points.timed:
             _, qd, _ = self.timeline.state(t0, mo.JOINT)
@@ -267,7 +268,10 @@ class TrajectoryNode(ManagedNode):
     def _report(self, status: MotionStatus, accepted: bool, kind: str, message: str) -> None:
         status.accepted, status.kind, status.message = accepted, kind, message
         line = f'motion #{status.sequence} on {status.source}: {message}'
-        (self.get_logger().info if accepted else self.get_logger().warn)(line)
+        if accepted:            # one call site per severity (rclpy's logger insists)
+            self.get_logger().info(line)
+        else:
+            self.get_logger().warn(line)
         self.pub_status.publish(status)
 
 
