@@ -1,0 +1,45 @@
+#!/usr/bin/env python3
+"""The pick-and-place study (delta_experiments/pick_place_study.py): every law on the standard
+cycle at 50, 75, 90 and 100 % of the time-optimal speed, with and without the paper's payload,
+on pybullet and MuJoCo.
+
+    scripts/pick_place_study.py [--out results] [--laws pd,smc,...]
+
+Writes OUT/pick_place.md (tables and verdict), OUT/pick_place.json and OUT/pick_place.png.
+"""
+import argparse
+import datetime
+import json
+import pathlib
+import subprocess
+import sys
+
+from delta_experiments import pick_place_study as S
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--out', default='results')
+    ap.add_argument('--laws', default='', help='comma-separated laws (default: every installed law)')
+    args = ap.parse_args(argv)
+    out = pathlib.Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    laws = [n for n in args.laws.split(',') if n] or None
+    rows = []
+    for case in S.cases(laws):
+        rows.append(S.run_case(case))
+        print(f'pick_place_study: {case.engine} {case.scenario} {case.law} speed {case.speed:g}: '
+              f'{rows[-1]["max_place_error_mm"]:.3f} mm', file=sys.stderr)
+    commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
+    stamp = f'commit {commit or "unknown"}, {datetime.date.today().isoformat()}'
+    command = 'scripts/pick_place_study.py' + (f' --laws {args.laws}' if args.laws else '')
+    text = S.report(rows, command, stamp)
+    (out / 'pick_place.md').write_text(text)
+    (out / 'pick_place.json').write_text(json.dumps(rows, indent=1, sort_keys=True))
+    S.figure(rows, out / 'pick_place.png')
+    print(text)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
