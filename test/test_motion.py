@@ -106,7 +106,7 @@ def _judge(msg):
         from delta_control.timing import TimedPathMotion
         start = line.state(0.0, mo.TASK)[0]
         motion = TimedPathMotion(time_path_through(ROBOT, DYN, np.vstack([start, points.positions]), 0.005), 0.0)
-    return mo.check(ROBOT, DYN, motion, 1e-3)
+    return mo.check(ROBOT, DYN, motion, 1e-3)[0]
 
 
 NAMES = ROBOT.joint_names

@@ -178,12 +178,6 @@ class Timeline:
         hold = np.asarray(hold_q, dtype=float)
         self.motions: list[Motion] = [Motion.at_rest(hold if space == JOINT else fkine(robot, hold), 0.0, space)]
 
-    def motion_at(self, t: float) -> Motion:
-        for m in reversed(self.motions):
-            if m.t0 <= t:
-                return m
-        return self.motions[0]
-
     def state(self, t: float, space: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Position, velocity, acceleration of the reference at time t (s) in ``space``."""
         ref = self.sample(np.array([t]))
@@ -250,25 +244,26 @@ class Limits:
 
 def check_points(robot: DeltaRobot, points: Waypoints) -> None:
     """The checks that need no interpolation (well under a control period): the waypoints'
-    workspace and joint limits. MotionRefused naming the point."""
+    workspace and joint limits (for task-space points ``ikine`` refuses both). MotionRefused
+    naming the point."""
     if points.space == TASK:
         for i, p in enumerate(points.positions):
             try:
-                q = ikine(robot, p)
+                ikine(robot, p)
             except SingularityError as exc:
                 raise MotionRefused('singularity', f'point {i} at {_mm(p)}: {exc}') from None
             except WorkspaceError as exc:
                 raise MotionRefused('workspace', f'point {i} at {_mm(p)}: {exc}') from None
-            _joint_limits(robot, q[None], f'point {i}')
     else:
-        _joint_limits(robot, points.positions, 'point')
+        check_joint_limits(robot, points.positions, 'point')
 
 
 def _mm(p) -> str:
     return '(' + ', '.join(f'{v * 1e3:.1f}' for v in p) + ') mm'
 
 
-def _joint_limits(robot: DeltaRobot, q: np.ndarray, where: str, t=None) -> None:
+def check_joint_limits(robot: DeltaRobot, q: np.ndarray, where: str, t=None) -> None:
+    """MotionRefused('joint_limit') naming the first sample of q (N, 3) outside the joint limits."""
     bad = (q < robot.joint_lower) | (q > robot.joint_upper)
     if bad.any():
         n, j = map(int, np.argwhere(bad)[0])
@@ -278,11 +273,11 @@ def _joint_limits(robot: DeltaRobot, q: np.ndarray, where: str, t=None) -> None:
 
 
 def check(robot: DeltaRobot, dynamics: DeltaDynamics, motion: Motion, period: float,
-          limits: Limits | None = None, payload: float = 0.0) -> Reference:
+          limits: Limits | None = None, payload: float = 0.0) -> tuple[Reference, np.ndarray]:
     """Sample ``motion`` on the control grid and refuse it (MotionRefused) where it leaves the
     workspace, passes near a singularity, or asks more than ``limits`` of a joint (position,
     velocity, acceleration, or the effort of the inverse dynamics ``dynamics.rne``); the sampled
-    reference when it is feasible."""
+    reference and that effort (N m, (N, 3)) when it is feasible."""
     limits = limits or Limits.of(robot)
     n = max(int(np.ceil(motion.duration / period)), 0)
     t = motion.t0 + np.arange(n + 1) * period
@@ -292,19 +287,19 @@ def check(robot: DeltaRobot, dynamics: DeltaDynamics, motion: Motion, period: fl
         raise MotionRefused('singularity', f'the path between the points: {exc}') from None
     except WorkspaceError as exc:
         raise MotionRefused('workspace', f'the path between the points leaves the workspace: {exc}') from None
-    _joint_limits(robot, ref.q, 'the motion', t)
+    check_joint_limits(robot, ref.q, 'the motion', t)
+    effort = dynamics.rne(ref.q, ref.qd, ref.qdd, payload)
     for kind, values, limit, unit in (('velocity_limit', ref.qd, limits.velocity, 'rad/s'),
                                       ('acceleration_limit', ref.qdd, limits.acceleration, 'rad/s^2'),
-                                      ('effort_limit', dynamics.rne(ref.q, ref.qd, ref.qdd, payload),
-                                       limits.effort, 'N m')):
+                                      ('effort_limit', effort, limits.effort, 'N m')):
         over = np.abs(values) > limit * (1 + 1e-9)
         if over.any():
             k, j = map(int, np.argwhere(over)[0])
             peak = float(np.max(np.abs(values)))
             raise MotionRefused(kind, f'the motion needs {peak:.4g} {unit} on {robot.joint_names[j]} (first at '
                                       f't = {t[k] - motion.t0:.3f} s into it); the limit is {limit:.4g} {unit}')
-    return ref
+    return ref, effort
 
 
 __all__ = ['JOINT', 'TASK', 'REFUSALS', 'MotionRefused', 'Waypoints', 'waypoints', 'Motion', 'interpolate',
-           'Timeline', 'to_reference', 'Limits', 'check', 'check_points']
+           'Timeline', 'to_reference', 'Limits', 'check', 'check_points', 'check_joint_limits']

@@ -42,7 +42,7 @@ import math
 import numpy as np
 
 from delta_description.dynamics import DeltaDynamics
-from delta_description.kinematics import SingularityError, WorkspaceError, fkine, ikine
+from delta_description.kinematics import SingularityError, WorkspaceError, ikine
 from delta_description.robot import DeltaRobot
 from delta_description.trajectories import Reference
 
@@ -246,7 +246,6 @@ class CyclePlan:
     """The timed leg pick -> place (its reversal is the way back) and the cycle built from it."""
     cycle: PickPlace
     leg: TimedPath
-    path_points: np.ndarray          # the task-space path of the leg, m
 
     @property
     def leg_time(self) -> float:
@@ -314,11 +313,6 @@ def time_path_through(robot: DeltaRobot, dynamics: DeltaDynamics, points, blend:
     except WorkspaceError as exc:
         kind = 'singularity' if isinstance(exc, SingularityError) else 'workspace'
         raise MotionRefused(kind, f'the path between the points: {exc}') from None
-    bad = (q < robot.joint_lower) | (q > robot.joint_upper)
-    if bad.any():
-        n, j = map(int, np.argwhere(bad)[0])
-        raise MotionRefused('joint_limit', f'the path between the points takes {robot.joint_names[j]} to '
-                                           f'{q[n, j]:.4f} rad, outside [{robot.joint_lower}, {robot.joint_upper}] rad')
     return time_optimal(dynamics, s, q, Limits.of(robot, effort_fraction), payload)
 
 
@@ -337,9 +331,7 @@ def plan_cycle(robot: DeltaRobot, dynamics: DeltaDynamics, cycle: PickPlace,
                effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0) -> CyclePlan:
     """The time-optimal pick -> place leg of ``cycle`` (MotionRefused where the path leaves the
     workspace or no timing holds it)."""
-    leg = time_path_through(robot, dynamics, cycle.corners(), cycle.blend, effort_fraction, payload)
-    q = leg.sample(np.linspace(0, leg.duration, 200))[0]
-    return CyclePlan(cycle, leg, fkine(robot, q))
+    return CyclePlan(cycle, time_path_through(robot, dynamics, cycle.corners(), cycle.blend, effort_fraction, payload))
 
 
 def cycle_from_options(robot: DeltaRobot, pick=(), place=(), lift: float = 0.0, blend: float = 0.0,

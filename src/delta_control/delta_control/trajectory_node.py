@@ -224,13 +224,13 @@ class TrajectoryNode(ManagedNode):
             mo.check_points(self.robot, points)
             t0 = self._start_time(msg, points)
             motion = self._motion(points, t0)
-            ref = mo.check(self.robot, self.dynamics, motion, self.period)
+            _, effort = mo.check(self.robot, self.dynamics, motion, self.period)
         except mo.MotionRefused as exc:
             self._report(status, False, exc.kind, f'refused: {exc}')
             return
         self.timeline.splice(motion)
-        k0 = int(math.ceil(round(motion.t0 / self.period, 9)))
-        peak = float(np.max(np.abs(self.dynamics.rne(ref.q, ref.qd, ref.qdd)))) if len(ref) else 0.0
+        k0 = self._grid_index(motion.t0)
+        peak = float(np.max(np.abs(effort)))
         status.start.sec, status.start.nanosec = divmod(k0 * self.period_ns, 1_000_000_000)
         status.duration, status.peak_effort = motion.duration, peak
         self._report(status, True, 'accepted', f'accepted: {len(points.times)} point(s) from t = '
@@ -243,13 +243,16 @@ class TrajectoryNode(ManagedNode):
         """When the motion starts, s: its stamp (zero: now), but not before the first sample not
         yet sent (what was sent stays: in lockstep the controller may already have used it); an
         untimed Cartesian path starts when the motion under way is at rest."""
-        t0 = max(stamp_ns(msg.header.stamp), self.next_index * self.period_ns) * 1e-9
-        t0 = math.ceil(round(t0 / self.period, 9)) * self.period     # on the control grid
+        t0 = self._grid_index(max(stamp_ns(msg.header.stamp), self.next_index * self.period_ns) * 1e-9) * self.period
         if not points.timed:
             _, qd, _ = self.timeline.state(t0, mo.JOINT)
             if np.max(np.abs(qd)) > 1e-9:
-                t0 = max(t0, math.ceil(round(self.timeline.end / self.period, 9)) * self.period)
+                t0 = max(t0, self._grid_index(self.timeline.end) * self.period)
         return t0
+
+    def _grid_index(self, t: float) -> int:
+        """The first control-grid index at or after time t (s)."""
+        return int(math.ceil(round(t / self.period, 9)))
 
     def _motion(self, points: mo.Waypoints, t0: float) -> mo.Motion:
         if points.timed:
