@@ -21,18 +21,21 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
     ap.add_argument('--out', default='results')
     ap.add_argument('--laws', default='', help='comma-separated laws (default: every installed law)')
+    ap.add_argument('--effort-fraction', type=float, default=S.EFFORT_FRACTION,
+                    help='the planner plans with this fraction of the effort limit')
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     laws = [n for n in args.laws.split(',') if n] or None
     rows = []
-    for case in S.cases(laws):
+    for case in S.cases(laws, args.effort_fraction):
         rows.append(S.run_case(case))
         print(f'pick_place_study: {case.engine} {case.scenario} {case.law} speed {case.speed:g}: '
               f'{rows[-1]["max_place_error_mm"]:.3f} mm', file=sys.stderr)
     commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
     stamp = f'commit {commit or "unknown"}, {datetime.date.today().isoformat()}'
-    command = 'scripts/pick_place_study.py' + (f' --laws {args.laws}' if args.laws else '')
+    command = 'scripts/pick_place_study.py' + (f' --laws {args.laws}' if args.laws else '') + \
+        (f' --effort-fraction {args.effort_fraction:g}' if args.effort_fraction != S.EFFORT_FRACTION else '')
     text = S.report(rows, command, stamp)
     (out / 'pick_place.md').write_text(text)
     (out / 'pick_place.json').write_text(json.dumps(rows, indent=1, sort_keys=True))

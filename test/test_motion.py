@@ -335,3 +335,18 @@ def test_bringup_pick_place_runs_the_cycles_within_the_limits(tmp_path):
     assert m['peak_torque_nm'] < ROBOT.effort_limit
     assert abs(m['cycle_time_s'] - m['cycle_time_bound_s']) <= 0.05 * m['cycle_time_bound_s']
     assert m['full_effort_bound_s'] < m['cycle_time_bound_s']
+
+
+def test_the_pick_place_study_runs_a_case_and_names_the_fastest_law_within_tolerance():
+    from delta_experiments import pick_place_study as S
+    row = S.run_case(S.Case('pd', 0.5, 'nominal', 'pybullet'))
+    assert row['bound_s'] > 0 and len(S.cases()) == 2 * 2 * len(S.SPEEDS) * len(__import__(
+        'delta_control.law_api', fromlist=['x']).law_names())
+    assert row['peak_torque_nm'] < ROBOT.effort_limit and row['max_place_error_mm'] > 0
+    error = {('a', 0.5): 0.05, ('b', 0.5): 0.06, ('b', 0.75): 0.09}        # mm; 0.5 mm elsewhere
+    rows = [dict(row, law=law, speed=speed, engine=engine, scenario=scenario,
+                 max_place_error_mm=error.get((law, speed), 0.5))
+            for engine in S.ENGINES for scenario in S.SCENARIOS for law in 'ab' for speed in S.SPEEDS]
+    assert all(v['law'] == 'b' and v['speed'] == 0.75 for v in S.verdicts(rows).values())
+    text = S.report(rows, 'scripts/pick_place_study.py', 'commit x')
+    assert '**b** at speed 0.75' in text and text.count('## ') == 2 * 2 + 1
