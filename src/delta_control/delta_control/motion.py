@@ -213,18 +213,23 @@ def to_reference(robot: DeltaRobot, motion: Motion, t) -> Reference:
     t = np.atleast_1d(np.asarray(t, dtype=float))
     x, xd, xdd = motion.evaluate(t)
     if motion.space == JOINT:
-        q, qd, qdd = x, xd, xdd
-        p = fkine(robot, q)
-        J = jacob(robot, q, p)
-        pd = np.einsum('nij,nj->ni', J, qd)
-        pdd = np.einsum('nij,nj->ni', J, qdd) + np.einsum('nij,nj->ni', jacob_dot(robot, q, qd, p), qd)
-    else:
-        p, pd, pdd = x, xd, xdd
-        q = ikine(robot, p)
-        J = jacob(robot, q, p)
-        qd = np.linalg.solve(J, pd[:, :, None])[:, :, 0]
-        qdd = np.linalg.solve(J, (pdd - np.einsum('nij,nj->ni', jacob_dot(robot, q, qd, p), qd))[:, :, None])[:, :, 0]
+        return joint_reference(robot, 'external', t, x, xd, xdd)
+    p, pd, pdd = x, xd, xdd
+    q = ikine(robot, p)
+    J = jacob(robot, q, p)
+    qd = np.linalg.solve(J, pd[:, :, None])[:, :, 0]
+    qdd = np.linalg.solve(J, (pdd - np.einsum('nij,nj->ni', jacob_dot(robot, q, qd, p), qd))[:, :, None])[:, :, 0]
     return Reference('external', t, p, pd, pdd, q, qd, qdd)
+
+
+def joint_reference(robot: DeltaRobot, name: str, t, q, qd, qdd) -> Reference:
+    """A joint-space motion sampled at t with its task-space side: p = fkine(q), p_dot = J q_dot,
+    p_ddot = J q_ddot + J_dot q_dot."""
+    p = fkine(robot, q)
+    J = jacob(robot, q, p)
+    pd = np.einsum('nij,nj->ni', J, qd)
+    pdd = np.einsum('nij,nj->ni', J, qdd) + np.einsum('nij,nj->ni', jacob_dot(robot, q, qd, p), qd)
+    return Reference(name, np.atleast_1d(np.asarray(t, dtype=float)), p, pd, pdd, q, qd, qdd)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -302,4 +307,4 @@ def check(robot: DeltaRobot, dynamics: DeltaDynamics, motion: Motion, period: fl
 
 
 __all__ = ['JOINT', 'TASK', 'REFUSALS', 'MotionRefused', 'Waypoints', 'waypoints', 'Motion', 'interpolate',
-           'Timeline', 'to_reference', 'Limits', 'check', 'check_points', 'check_joint_limits']
+           'Timeline', 'to_reference', 'joint_reference', 'Limits', 'check', 'check_points', 'check_joint_limits']

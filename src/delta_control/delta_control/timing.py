@@ -46,7 +46,7 @@ from delta_description.kinematics import SingularityError, WorkspaceError, ikine
 from delta_description.robot import DeltaRobot
 from delta_description.trajectories import Reference
 
-from .motion import JOINT, Limits, Motion, MotionRefused, to_reference
+from .motion import JOINT, Limits, Motion, MotionRefused, joint_reference
 
 STANDARD_ACROSS, STANDARD_LIFT, STANDARD_DIAMETER = 0.305, 0.025, 1.130   # m, ABB IRB 360-1/1130
 # plan with this fraction of the effort limit, the rest for the feedback: with 0.9 FOSMC's
@@ -99,30 +99,29 @@ def _line(a, b, step):
     return a + np.linspace(0, 1, n + 1)[:-1, None] * (b - a)
 
 
-class ModelTorqueConstraint:
+def model_torque_constraint(dynamics: DeltaDynamics, tau_max: float, payload: float = 0.0):
     """TOPP-RA's canonical linear constraint :math:`|a u + b x + c| \\le \\tau_{max}` with a, b, c
-    from ``dynamics.rne`` (module docstring), vectorized over the grid."""
+    from ``dynamics.rne`` (module docstring), vectorized over the grid. (A class made here: toppra
+    is imported only when something is timed.)"""
+    from toppra.constraint import DiscretizationType, LinearConstraint
+    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
 
-    def __new__(cls, dynamics: DeltaDynamics, tau_max: float, payload: float = 0.0):
-        from toppra.constraint import DiscretizationType, LinearConstraint
-        from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+    class ModelTorqueConstraint(LinearConstraint):
+        def __init__(self):
+            super().__init__()
+            # interpolation: each interval's constant path acceleration is held to the limit at
+            # both of its ends, not only at its start (collocation overshoots in between)
+            self.set_discretization_type(DiscretizationType.Interpolation)
+            self.identical = True
+            self.dof = 3
 
-        class _Constraint(LinearConstraint):
-            def __init__(self):
-                super().__init__()
-                # interpolation: each interval's constant path acceleration is held to the limit
-                # at both of its ends, not only at its start (collocation overshoots in between)
-                self.set_discretization_type(DiscretizationType.Interpolation)
-                self.identical = True
-                self.dof = 3
+        def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+            a, b, c = path_torque_terms(dynamics, path, gridpoints, payload)
+            F = np.vstack([np.eye(3), -np.eye(3)])
+            g = np.full(6, tau_max)
+            return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints, identical=True)
 
-            def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
-                a, b, c = path_torque_terms(dynamics, path, gridpoints, payload)
-                F = np.vstack([np.eye(3), -np.eye(3)])
-                g = np.full(6, tau_max)
-                return canlinear_colloc_to_interpolate(a, b, c, F, g, None, None, gridpoints, identical=True)
-
-        return _Constraint()
+    return ModelTorqueConstraint()
 
 
 def path_torque_terms(dynamics: DeltaDynamics, path, s, payload: float = 0.0):
@@ -170,7 +169,7 @@ def time_optimal(dynamics: DeltaDynamics, s, q, limits: Limits, payload: float =
 
     toppra.setup_logging('CRITICAL')
     path = toppra.SplineInterpolator(np.asarray(s, dtype=float), np.asarray(q, dtype=float))
-    constraints = [ModelTorqueConstraint(dynamics, limits.effort, payload)]
+    constraints = [model_torque_constraint(dynamics, limits.effort, payload)]
     if math.isfinite(limits.velocity):
         constraints.append(constraint.JointVelocityConstraint(np.full((3, 2), [-limits.velocity, limits.velocity])))
     if math.isfinite(limits.acceleration):
@@ -287,8 +286,7 @@ class CyclePlan:
 
     def reference(self, robot: DeltaRobot, t, speed: float = 1.0, cycles: int | None = None) -> Reference:
         """:meth:`sample` in joint and task space."""
-        ref = to_reference(robot, _Sampled(*self.sample(t, speed, cycles)), t)
-        return dataclasses.replace(ref, name='pick_place')
+        return joint_reference(robot, 'pick_place', t, *self.sample(t, speed, cycles))
 
 
 class TimedPathMotion(Motion):
@@ -314,17 +312,6 @@ def time_path_through(robot: DeltaRobot, dynamics: DeltaDynamics, points, blend:
         kind = 'singularity' if isinstance(exc, SingularityError) else 'workspace'
         raise MotionRefused(kind, f'the path between the points: {exc}') from None
     return time_optimal(dynamics, s, q, Limits.of(robot, effort_fraction), payload)
-
-
-class _Sampled:
-    """An already sampled joint motion, in the shape to_reference reads."""
-    space = 'joint'
-
-    def __init__(self, q, qd, qdd):
-        self._x = (q, qd, qdd)
-
-    def evaluate(self, t):
-        return self._x
 
 
 def plan_cycle(robot: DeltaRobot, dynamics: DeltaDynamics, cycle: PickPlace,
