@@ -240,10 +240,11 @@ class TrajectoryNode(ManagedNode):
             self._publish_until(self.clock_ns)
 
     def _start_time(self, msg, points: mo.Waypoints) -> float:
-        """When the motion starts, s: its stamp (zero: now), but not before the first sample not
-        yet sent (what was sent stays: in lockstep the controller may already have used it); an
-        untimed Cartesian path starts when the motion under way is at rest."""
-        t0 = self._grid_index(max(stamp_ns(msg.header.stamp), self.next_index * self.period_ns) * 1e-9) * self.period
+        """When the motion starts, s: its stamp (zero: now), but not before the newest /clock nor
+        the first sample not yet sent (what was sent stays: in lockstep the controller may already
+        have used it); an untimed Cartesian path starts when the motion under way is at rest."""
+        earliest = max(self.next_index * self.period_ns, self.clock_ns or 0)
+        t0 = self._grid_index(max(stamp_ns(msg.header.stamp), earliest) * 1e-9) * self.period
         if not points.timed:
             _, qd, _ = self.timeline.state(t0, mo.JOINT)
             if np.max(np.abs(qd)) > 1e-9:
