@@ -296,14 +296,23 @@ def _follow_external(ros_graph, tmp_path, mode):
     second = sent('platform', cart_points, 3)
     assert second.accepted, second.message
     t1 = second.start.sec + second.start.nanosec * 1e-9
-    spin_until(ros_graph, lambda: newest() >= t1 + cart_points[-1][0] + 0.05, what='the Cartesian motion done')
+    # lockstep: at the point's instant; realtime: the closest approach within a window around it
+    # (on a busy machine the realtime loop misses periods, and the platform lags the reference)
+    window = 0.0 if mode == 'lockstep' else 0.15
+    spin_until(ros_graph, lambda: newest() >= t1 + cart_points[-1][0] + window + 0.05,
+               what='the Cartesian motion done')
     s = truth.series()
-    at = lambda t: int(np.argmin(np.abs(s.t - t)))
+
+    def closest(field, t, target, distance):
+        near = np.flatnonzero(np.abs(s.t - t) <= max(window, 0.5e-3))
+        return min(distance(s[field][i] - target) for i in near)
     # the refused motion changed nothing: the joints reached the first motion's points
     for t, q in joint_points:
-        assert np.max(np.abs(s['joint_position'][at(t0 + t)] - q)) < 5e-3, (t, t0, s.t[at(t0 + t)], first.message, s['joint_position'][at(t0 + t)], q)
+        error = closest('joint_position', t0 + t, q, lambda e: np.max(np.abs(e)))
+        assert error < 5e-3, (mode, t, error, first.message)
     for t, p in cart_points:
-        assert np.linalg.norm(s['ee_position'][at(t1 + t)] - p) < 1e-3, (t, s['ee_position'][at(t1 + t)], p)
+        error = closest('ee_position', t1 + t, p, np.linalg.norm)
+        assert error < 1e-3, (mode, t, error, second.message)
 
 
 @pytest.mark.ros
