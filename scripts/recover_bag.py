@@ -7,7 +7,8 @@ A recorder killed by SIGKILL (or a power loss) leaves its folder without
 metadata.yaml; delta_recorder puts what it recorded on disk every second, so
 the folder still holds all but the last second. This reads every complete
 MCAP record (or committed sqlite3 row) and writes them into NEW_BAG, which
-every tool of the stack then reads. BAG_FOLDER is not changed.
+every tool of the stack then reads. A record whose bytes were damaged (it does
+not parse) is skipped and said so. BAG_FOLDER is not changed.
 """
 import argparse
 import sys
@@ -23,13 +24,22 @@ def main(argv=None) -> int:
     ap.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     args = ap.parse_args(argv)
     try:
-        counts = recover_bag(args.bag, args.out, args.storage)
+        recovery = recover_bag(args.bag, args.out, args.storage)
     except (BagError, OSError) as exc:
         print(f'recover_bag: {exc}', file=sys.stderr)
         return exit_codes.BAD_INPUT
+    counts = recovery.counts
+    if recovery.damaged:     # flipped or overwritten bytes, not a kill: say where, keep the rest
+        where, offset, why = recovery.damaged[0]
+        at = f' at byte {offset}' if offset >= 0 else ''       # -1: found by what the others lack
+        print(f'recover_bag: skipped {len(recovery.damaged)} damaged record(s); the first in {where}{at}: {why}',
+              file=sys.stderr)
     total = sum(counts.values())
+    if not total:           # a storage file holding no complete message (killed before its first flush)
+        print(f'recover_bag: {args.bag} holds no complete message ({args.out} is an empty bag)', file=sys.stderr)
+        return exit_codes.BAD_INPUT
     print(f'recover_bag: {total} messages into {args.out}: ' + ', '.join(f'{t} {n}' for t, n in counts.items()))
-    return 0 if total else 2
+    return exit_codes.OK
 
 
 if __name__ == '__main__':

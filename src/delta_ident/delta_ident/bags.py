@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import pathlib
+import re
 
 import numpy as np
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
@@ -47,7 +48,7 @@ class BagWriter:
     def checkpoint(self) -> None:
         """Put everything written so far on disk, so that a killed recorder loses at most what
         came after (MCAP: close the pending chunk and flush; sqlite3: commit). The bag still
-        lacks metadata.yaml until :meth:`close`; :func:`recover_bag` rebuilds a bag from it.
+        lacks metadata.yaml until :meth:`BagWriter.close`; :func:`recover_bag` rebuilds a bag from it.
         (Reaches into rosbags' storage writers, whose version requirements.txt pins.)"""
         storage = getattr(self._writer, 'storage', None)
         try:
@@ -195,56 +196,103 @@ def _u64(b, o):
     return int.from_bytes(b[o:o + 8], 'little'), o + 8
 
 
-def _string(b, o):
+class _DamagedRecord(Exception):
+    """A record whose length is intact but whose content does not parse (flipped or overwritten bytes)."""
+
+
+# what a recorded name can be: a ROS topic and a message type; anything else in a record is damage
+_TOPIC_NAME = re.compile(r'/[A-Za-z0-9_~{}/]*')
+_TYPE_NAME = re.compile(r'[A-Za-z][A-Za-z0-9_]*/(msg|srv|action)/[A-Za-z][A-Za-z0-9_]*')
+
+
+def _string(b, o, end, pattern):
     n, o = _u32(b, o)
-    return bytes(b[o:o + n]).decode(), o + n
+    if o + n > end:
+        raise _DamagedRecord('a string runs past its record')
+    try:
+        text = bytes(b[o:o + n]).decode()
+    except UnicodeDecodeError as exc:
+        raise _DamagedRecord(f'a name is not UTF-8 ({exc.reason})') from None
+    if pattern is not None and not pattern.fullmatch(text):
+        raise _DamagedRecord(f'{text!r} is not a valid name')
+    return text, o + n
 
 
 def _mcap_records(data, start, end, found):
     """Walk MCAP records in data[start:end]; stop at the first incomplete one (a truncated file).
-    found: {'schemas': {id: name}, 'channels': {id: (topic, schema id)}, 'messages': [...]}."""
+    A record whose length fits but whose content does not parse is skipped and listed in
+    found['damaged'] (the stack's recorder writes no chunk CRCs, so parsing is the only check).
+    found: {'schemas': {id: name}, 'channels': {id: (topic, schema id)}, 'messages': [...],
+    'damaged': [(byte offset, reason)]}."""
     o = start
     while o + 9 <= end:
         op = data[o]
         length, body = _u64(data, o + 1)
         if body + length > end:
             return False                   # truncated here
-        if op == 0x03:                     # Schema: id, name, encoding, data
-            sid, q = _u16(data, body)
-            name, q = _string(data, q)
-            found['schemas'][sid] = name
-        elif op == 0x04:                   # Channel: id, schema id, topic, encoding, metadata
-            cid, q = _u16(data, body)
-            sid, q = _u16(data, q)
-            topic, q = _string(data, q)
-            found['channels'][cid] = (topic, sid)
-        elif op == 0x05:                   # Message: channel, sequence, log time, publish time, data
-            cid, q = _u16(data, body)
-            log_time, _ = _u64(data, q + 4)
-            found['messages'].append((cid, log_time, bytes(data[q + 20:body + length])))
-        elif op == 0x06:                   # Chunk: start, end, size, crc, compression, records
-            q = body + 28
-            compression, q = _string(data, q)
-            size, q = _u64(data, q)
-            if compression:
-                raise BagError(f'chunk compression {compression!r} is not supported by recovery')
-            if not _mcap_records(data, q, q + size, found):
+        try:
+            if not _mcap_record(data, op, body, body + length, found):
                 return False
+        except _DamagedRecord as exc:
+            found['damaged'].append((o, str(exc)))
         o = body + length
     return True
+
+
+def _mcap_record(data, op, body, end, found) -> bool:
+    """Read one record's content into ``found``; False when a chunk inside it is truncated."""
+    if op == 0x03:                         # Schema: id, name, encoding, data
+        sid, q = _u16(data, body)
+        found['schemas'][sid], _ = _string(data, q, end, _TYPE_NAME)
+    elif op == 0x04:                       # Channel: id, schema id, topic, encoding, metadata
+        cid, q = _u16(data, body)
+        sid, q = _u16(data, q)
+        topic, _ = _string(data, q, end, _TOPIC_NAME)
+        found['channels'][cid] = (topic, sid)
+    elif op == 0x05:                       # Message: channel, sequence, log time, publish time, data
+        if end - body < 22:
+            raise _DamagedRecord('a message record shorter than its header')
+        cid, q = _u16(data, body)
+        log_time, _ = _u64(data, q + 4)
+        found['messages'].append((cid, log_time, bytes(data[q + 20:end])))
+    elif op == 0x06:                       # Chunk: start, end, size, crc, compression, records
+        compression, q = _string(data, body + 28, end, None)
+        size, q = _u64(data, q)
+        if compression in ('lz4', 'zstd'):
+            raise BagError(f'chunk compression {compression!r} is not supported by recovery')
+        if compression:
+            raise _DamagedRecord(f'a chunk with the unknown compression {compression!r}')
+        if q + size > end:
+            raise _DamagedRecord('a chunk whose records run past its end')
+        return _mcap_records(data, q, q + size, found)
+    return True
+
+
+@dataclasses.dataclass
+class Salvaged:
+    """What a storage folder holds: {topic: msgtype}, [(topic, recv ns, CDR)] in file order, and
+    [(file, byte offset or -1, reason)] for every record that was skipped as damaged (-1: a channel
+    dropped because its schema record is missing)."""
+    msgtypes: dict[str, str]
+    records: list[tuple[str, int, bytes]]
+    damaged: list[tuple[str, int, str]]
 
 
 def _salvage_mcap(path: pathlib.Path):
     data = memoryview(path.read_bytes())
     if bytes(data[:8]) != MCAP_MAGIC:
         raise BagError(f'{path}: not an MCAP file')
-    found = {'schemas': {}, 'channels': {}, 'messages': []}
+    found = {'schemas': {}, 'channels': {}, 'messages': [], 'damaged': []}
     _mcap_records(data, 8, len(data), found)
-    types = {cid: found['schemas'].get(sid, '') for cid, (_, sid) in found['channels'].items()}
-    topics = {cid: topic for cid, (topic, _) in found['channels'].items()}
-    msgtypes = {topics[cid]: types[cid] for cid in topics}
+    damaged = [(str(path), o, why) for o, why in found['damaged']]
+    topics, msgtypes = {}, {}
+    for cid, (topic, sid) in found['channels'].items():
+        if sid in found['schemas']:
+            topics[cid], msgtypes[topic] = topic, found['schemas'][sid]
+        else:                              # a message type lost with its schema record: untyped data
+            damaged.append((str(path), -1, f'channel {topic}: its schema record is missing or damaged'))
     records = [(topics[cid], t, d) for cid, t, d in found['messages'] if cid in topics]
-    return msgtypes, records
+    return msgtypes, records, damaged
 
 
 def _salvage_sqlite3(path: pathlib.Path):
@@ -259,27 +307,35 @@ def _salvage_sqlite3(path: pathlib.Path):
     except sqlite3.Error as exc:
         raise BagError(f'{path}: cannot read the database ({exc})') from exc
     msgtypes = {name: kind for name, kind in topics.values()}
-    return msgtypes, [(topics[i][0], t, bytes(d)) for i, t, d in rows if i in topics]
+    return msgtypes, [(topics[i][0], t, bytes(d)) for i, t, d in rows if i in topics], []
 
 
-def salvage(folder) -> tuple[dict[str, str], list[tuple[str, int, bytes]]]:
-    """What a bag folder without metadata.yaml still holds: ({topic: msgtype}, [(topic, recv ns, CDR)]),
-    the messages in file order (MCAP: every complete record; sqlite3: every committed row)."""
+def salvage(folder) -> Salvaged:
+    """What a bag folder without metadata.yaml still holds, the messages in file order (MCAP: every
+    complete record; sqlite3: every committed row)."""
     folder = pathlib.Path(folder)
     files = _storage_files(folder) if folder.is_dir() else []
     if not files:
         raise BagError(f'{folder}: no .mcap or .db3 file to recover from')
-    msgtypes, records = {}, []
+    out = Salvaged({}, [], [])
     for f in files:
-        kinds, recs = _salvage_mcap(f) if f.suffix == '.mcap' else _salvage_sqlite3(f)
-        msgtypes.update(kinds)
-        records.extend(recs)
-    return msgtypes, records
+        kinds, recs, damaged = _salvage_mcap(f) if f.suffix == '.mcap' else _salvage_sqlite3(f)
+        out.msgtypes.update(kinds)
+        out.records.extend(recs)
+        out.damaged.extend(damaged)
+    return out
 
 
-def recover_bag(folder, out, storage: str = 'mcap') -> dict[str, int]:
-    """Write a complete bag at ``out`` from what ``folder`` holds; return the messages per topic."""
-    msgtypes, records = salvage(folder)
+@dataclasses.dataclass
+class Recovery:
+    counts: dict[str, int]                  # messages written, per topic
+    damaged: list[tuple[str, int, str]]     # records skipped: (file, byte offset, reason)
+
+
+def recover_bag(folder, out, storage: str = 'mcap') -> Recovery:
+    """Write a complete bag at ``out`` from what ``folder`` holds."""
+    salvaged = salvage(folder)
+    msgtypes, records = salvaged.msgtypes, salvaged.records
     writer = BagWriter(pathlib.Path(out), storage)
     counts = {}
     try:
@@ -291,4 +347,4 @@ def recover_bag(folder, out, storage: str = 'mcap') -> dict[str, int]:
             counts[topic] += 1
     finally:
         writer.close()
-    return counts
+    return Recovery(counts, salvaged.damaged)

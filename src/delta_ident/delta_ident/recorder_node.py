@@ -1,7 +1,8 @@
 """ROS 2 node ``delta_recorder``: records the stack's topics into a rosbag2 bag (rosbags).
 
 Every topic of ``delta_description.names.TOPIC_TYPES`` (joint states,
-commands, reference, controller state, ground truth, clock) is subscribed
+commands, reference, controller state, ground truth, clock, the motions sent
+and their status) is subscribed
 raw and its CDR bytes go into the bag unchanged, with the message definitions
 (the custom ones from delta_msgs' .msg files) stored alongside. Storage: MCAP
 (default, Jazzy's default) or sqlite3. Timestamps: receive time on this
