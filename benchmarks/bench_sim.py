@@ -14,7 +14,8 @@ from _timing import median_seconds  # noqa: E402
 
 from delta_sim.offline import run_offline  # noqa: E402
 from delta_description import DeltaDynamics, ikine, load_robot  # noqa: E402
-from delta_sim.plant import DeltaPlant, PlantConfig, make_plant  # noqa: E402
+from delta_sim.engines import make_plant  # noqa: E402
+from delta_sim.plant import DeltaPlant, PlantConfig  # noqa: E402
 
 
 def run():

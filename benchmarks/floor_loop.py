@@ -7,7 +7,8 @@ std_msgs/Float64MultiArray that names the state it answers (data[0] = the tick).
 no control: what the middleware and the Python executor cost. The ticker counts the ticks at
 which the previous state is still unanswered (deadline misses, as the plant counts them) and
 the state-to-answer latency of every answered state, late ones included, and writes them as JSON
-(the plant's ``stats_file`` keys): both measured as the plant measures them.
+(the plant's ``stats_file`` keys, from the plant's own delta_sim.latency.LatencyStats): both
+measured as the plant measures them.
 
     floor_loop.py echo
     floor_loop.py ticker PERIOD_S DURATION_S STATS_JSON
@@ -16,7 +17,6 @@ import json
 import sys
 import time
 
-import numpy as np
 import rclpy
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
@@ -25,6 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from delta_description.names import EFFORT_COMMANDS, JOINT_STATES
 from delta_node_common.middleware import use_middleware_defaults
 from delta_node_common.qos import stack_qos
+from delta_sim.latency import LatencyStats
 
 
 class Echo(Node):
@@ -51,8 +52,7 @@ class Ticker(Node):
         self.tick = 0
         self.sent_at = {}               # tick -> publication time, until answered (as the plant keeps them)
         self.answered = True
-        self.misses = 0
-        self.latencies = []
+        self.stats = LatencyStats()
         self.started = False
         self.timer = None
 
@@ -62,8 +62,7 @@ class Ticker(Node):
     def on_tick(self):
         if self.tick >= self.ticks_wanted:
             raise SystemExit(0)
-        if not self.answered:
-            self.misses += 1
+        self.stats.tick(previous_unanswered=not self.answered)
         self.tick += 1
         self.msg.header.stamp.sec, self.msg.header.stamp.nanosec = divmod(self.tick, 1_000_000_000)
         self.answered = False
@@ -79,7 +78,7 @@ class Ticker(Node):
         tick = int(msg.data[0])
         sent = self.sent_at.pop(tick, None)
         if sent is not None:
-            self.latencies.append(time.perf_counter() - sent)
+            self.stats.record(time.perf_counter() - sent, tick * self.period)
             if tick == self.tick:
                 self.answered = True
 
@@ -106,9 +105,8 @@ def main(argv):
             executor.spin_once(timeout_sec=0.1)
     except SystemExit:
         pass
-    lat = np.array(node.latencies) if node.latencies else np.array([np.nan])
-    stats = {'ticks': node.tick, 'deadline_misses': node.misses, 'latency_p50_s': float(np.percentile(lat, 50)),
-             'latency_p99_s': float(np.percentile(lat, 99)), 'answers': len(node.latencies)}
+    stats = node.stats.summary()
+    stats['answers'] = int(node.stats.hist.sum())
     with open(out, 'w') as fh:
         json.dump(stats, fh)
     node.destroy_node()

@@ -7,7 +7,7 @@ Reports the resident memory of each process at start, after a warm-up (--warmup 
 time: every publisher's history of QOS_DEPTH samples for late joiners is full by then, a
 bounded cache by design) and at the end (goal: growth < 10 MB), a timeline per minute,
 deadline misses and the state-to-command latency p99 per 10 s of sim time. (Real-time
-at 1 kHz is beyond this machine's Python graph, see README; the default is 500 Hz.)
+at 1 kHz is beyond this machine's Python graph, docs/performance.md; the default is 500 Hz.)
 """
 import argparse
 import json

@@ -26,6 +26,9 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, str(pathlib.Path(__file__).parent))
+from realtime_matrix import load  # noqa: E402
+
 PACKAGES = ('delta_description', 'delta_node_common', 'delta_control', 'delta_sim', 'delta_ident', 'delta_viz',
             'delta_bringup', 'delta_experiments')
 HERE = pathlib.Path(__file__).resolve().parents[1]
@@ -62,13 +65,9 @@ def main(argv=None) -> int:
     ap.add_argument('--load', action='store_true', help='keep one CPU busy with another process meanwhile')
     args = ap.parse_args(argv)
     sides = {'this': (HERE, args.this_args.split()), 'other': (args.other.resolve(), args.other_args.split())}
-    load = subprocess.Popen([sys.executable, '-c', 'while True:\n    pass\n']) if args.load else None
     ratios: dict[str, list[float]] = {}
-    try:
+    with load('busy' if args.load else 'quiet'):
         pairs = [run_pair(sides, k, args) for k in range(args.pairs)]
-    finally:
-        if load is not None:
-            load.kill()
     for this, other in pairs:
         for key in this:
             ratios.setdefault(key, []).append(this[key] / other[key] if other[key] else float('nan'))

@@ -1,5 +1,6 @@
-"""Real-time scheduling of the loop threads (delta_node_common.realtime): FIFO where permitted,
-one line and the ordinary policy where not, and the nodes applying it in realtime mode."""
+"""Real-time scheduling of a node's process (delta_node_common.realtime): every thread under FIFO
+where permitted (the loop's and those that existed before, as the middleware's), one line and
+the ordinary policy where not."""
 import os
 import shutil
 import subprocess
@@ -9,9 +10,14 @@ import pytest
 
 from delta_node_common.realtime import enable_realtime, rt_throttle
 
-PROBE = ('import os; from delta_node_common.realtime import enable_realtime; '
+# a thread started first stands for the middleware's; the probe reports both threads' policies
+PROBE = ('import os, threading; from delta_node_common.realtime import enable_realtime; '
+         'ids = []; go = threading.Event(); '
+         'helper = threading.Thread(target=lambda: (ids.append(threading.get_native_id()), go.wait()), daemon=True); '
+         'helper.start()\nwhile not ids: pass\n'
          'applied, line = enable_realtime(20); '
-         'print(applied, os.sched_getscheduler(0) == os.SCHED_FIFO, os.sched_getparam(0).sched_priority); print(line)')
+         'fifo = [os.sched_getscheduler(t) == os.SCHED_FIFO for t in (0, ids[0])]; '
+         'print(applied, all(fifo), os.sched_getparam(0).sched_priority, any(fifo)); print(line); go.set()')
 
 
 def _permitted() -> bool:
@@ -29,16 +35,16 @@ def test_priority_zero_is_off_and_out_of_range_is_refused():
 
 
 def test_the_thread_goes_to_fifo_where_permitted():
-    """In a fresh process (the test process keeps its policy): FIFO at the priority, memory locked;
-    where not permitted, the one line says so and the policy stays SCHED_OTHER."""
+    """In a fresh process (the test process keeps its policy): both threads FIFO at the priority,
+    memory locked; where not permitted, the one line says so and both stay SCHED_OTHER."""
     out = subprocess.run([sys.executable, '-c', PROBE], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     result, line = out.stdout.strip().splitlines()[-2:]
     throttle = rt_throttle()
     if _permitted() and (throttle is None or throttle[0] >= 0):
-        assert result == 'True True 20' and 'SCHED_FIFO priority 20' in line
+        assert result == 'True True 20 True' and line.startswith('process under SCHED_FIFO priority 20: 2 threads')
     else:
-        assert result.startswith('False False') and 'SCHED_OTHER' in line
+        assert result.startswith('False False') and result.endswith('False') and 'SCHED_OTHER' in line
 
 
 @pytest.mark.skipif(shutil.which('setpriv') is None, reason='setpriv (util-linux) is not installed')

@@ -30,7 +30,7 @@ EVENTS = {TICK: 'tick', STATE_SENT: 'state sent', STATE_TAKEN: 'state taken', CO
 
 class PeriodTrace:
     """Up to ``capacity`` events (later ones are not kept), saved to ``path`` (.npy, rows
-    event, k, t_ns) by :meth:`save` or at exit."""
+    event, k, t_ns) by :meth:`PeriodTrace.save` or at exit."""
 
     def __init__(self, path, capacity: int = 2_000_000):
         self.path = pathlib.Path(path)

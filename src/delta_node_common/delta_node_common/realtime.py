@@ -1,29 +1,37 @@
-"""Real-time scheduling of a node's loop thread, where the system permits it (no ROS import).
+"""Real-time scheduling of a node's process, where the system permits it (no ROS import).
 
-What ros2_control's control loop does: the thread that runs the control loop goes to
-``SCHED_FIFO`` at a priority (50 by default) and the process's memory is locked
-(``mlockall``), so that another busy process cannot take the CPU from it between a state and
-its answer. Only the calling thread changes policy (call it from the loop's thread after the
-middleware's threads exist: they keep the ordinary policy); threads it creates later inherit
-FIFO, as Linux does.
+What ros2_control's control loop does: the control loop goes to ``SCHED_FIFO`` at a priority
+(50 by default) and the process's memory is locked (``mlockall``), so that another busy process
+cannot take the CPU from it between a state and its answer. Here every thread of the process
+gets the priority, the middleware's included: a Fast DDS thread receives each sample and wakes
+the loop, so a loop thread under FIFO with its middleware threads under the ordinary policy
+preempts its own data path and a busy process still delays it. Measured (docs/performance.md,
+``benchmarks/realtime_matrix.py``): the loop thread alone under FIFO missed more periods than no
+FIFO at all, quiet and busy; the whole process under FIFO missed fewer than the middleware's
+trivial loop. Threads created later inherit FIFO, as Linux does; the other nodes (trajectory,
+recorder, viewers) keep the ordinary policy.
 
 Not permitted (no root, no ``CAP_SYS_NICE``, an ``RLIMIT_RTPRIO`` below the priority): one
-line says so and the thread runs as before. A runaway FIFO loop cannot lock the machine:
+line says so and the process runs as before. A runaway FIFO loop cannot lock the machine:
 the kernel's real-time throttling (``/proc/sys/kernel/sched_rt_runtime_us``, 950,000 of every
 1,000,000 µs by default) leaves the other threads at least the rest of each second; with
 throttling disabled (-1) FIFO is refused. The stack's loops block in the middleware's wait
-between periods, so they use a few per cent of a CPU, and the plant's watchdog still runs
-in its own loop.
+between periods, so they use a fraction of a CPU, and the plant's watchdog still runs in its
+own loop.
 """
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
 import os
+import threading
 
 RT_RUNTIME = '/proc/sys/kernel/sched_rt_runtime_us'
 RT_PERIOD = '/proc/sys/kernel/sched_rt_period_us'
 MCL_CURRENT, MCL_FUTURE = 1, 2
+DEFAULT_PRIORITY = 50           # ros2_control's control thread
+PRIORITY_HELP = ('realtime: SCHED_FIFO priority of the process (its loop and its middleware threads) where '
+                 'permitted, memory locked (0: off; delta_node_common.realtime)')
 
 
 def rt_throttle() -> tuple[int, int] | None:
@@ -43,9 +51,18 @@ def lock_memory() -> str | None:
     return None
 
 
+def process_threads() -> list[int]:
+    """The ids of this process's threads (Linux: /proc/self/task)."""
+    try:
+        return sorted(int(t) for t in os.listdir('/proc/self/task'))
+    except OSError:
+        return [threading.get_native_id()]
+
+
 def enable_realtime(priority: int, lock: bool = True) -> tuple[bool, str]:
-    """Put the calling thread under SCHED_FIFO at ``priority`` (1-99; 0: leave it as it is) and lock
-    the process's memory. Returns (applied, one line saying what was done or why not)."""
+    """Put every thread of this process under SCHED_FIFO at ``priority`` (1-99; 0: leave them as
+    they are), the calling thread first, and lock the process's memory. Returns (applied, one line
+    saying what was done or why not)."""
     if priority == 0:
         return False, 'real-time scheduling off (rt_priority 0)'
     if not 1 <= priority <= 99:
@@ -54,14 +71,22 @@ def enable_realtime(priority: int, lock: bool = True) -> tuple[bool, str]:
     if throttle is not None and throttle[0] < 0:
         return False, ('SCHED_FIFO refused: the kernel\'s real-time throttling is off (sched_rt_runtime_us = -1), '
                        'so a runaway loop could take a CPU for good; running as SCHED_OTHER')
+    param = os.sched_param(priority)
     try:
-        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        os.sched_setscheduler(0, os.SCHED_FIFO, param)
     except PermissionError:
         return False, (f'SCHED_FIFO priority {priority} not permitted (needs root, CAP_SYS_NICE or an rtprio limit '
                        f'of at least {priority}): running as SCHED_OTHER')
     except OSError as exc:
         return False, f'SCHED_FIFO priority {priority} failed ({exc}): running as SCHED_OTHER'
+    others, left = [t for t in process_threads() if t != threading.get_native_id()], []
+    for tid in others:
+        try:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, param)
+        except OSError:         # a thread that ended meanwhile, or refused: named in the line
+            left.append(tid)
     memory = lock_memory() if lock else 'memory not locked (not asked)'
     share = f'; the kernel throttles real-time threads to {throttle[0]} of every {throttle[1]} us' if throttle else ''
-    return True, f'loop thread under SCHED_FIFO priority {priority}' + (f', {memory}' if memory else ', memory locked') \
-        + share
+    threads = f'{len(others) + 1 - len(left)} threads' + (f' ({len(left)} left as they were)' if left else '')
+    return True, f'process under SCHED_FIFO priority {priority}: {threads}' \
+        + (f', {memory}' if memory else ', memory locked') + share
