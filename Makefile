@@ -3,6 +3,7 @@
 #   make run    set the environment up if needed, then run the main job
 #   make test   set the environment up if needed, then run every test
 #   make bench  set the environment up if needed, then run the benchmarks
+#   make docs   set the environment up if needed, then build the documentation site
 #   make test-stress  the suite 3x from a fresh 0700 clone with one CPU kept busy (before you stop)
 #   make env    only create/update .venv (idempotent; quick when nothing changed)
 #
@@ -35,13 +36,15 @@ STAMP_REQ := $(VENV)/.stamp-requirements
 STAMP_MSGS := $(VENV)/.stamp-delta-msgs
 STAMP_PKGS := $(VENV)/.stamp-python-packages
 
-.PHONY: help env run test test-stress bench faults clean distclean
+.PHONY: help env run test test-stress bench faults fuzz docs clean distclean
 
 help:
 	@echo "make run    - set up if needed, run the main job (bringup: fosmc, trajectory 1, nominal)"
 	@echo "make test   - set up if needed, run every test"
 	@echo "make bench  - set up if needed, run the benchmarks and print one table"
 	@echo "make faults - set up if needed, run the fault-injection suite and print the fault report"
+	@echo "make fuzz   - set up if needed, fuzz every input, parameter and bag reader, kill the recorder 100 times; results/fuzz.md, results/crash.md"
+	@echo "make docs   - set up if needed, build the documentation site into $(DOCS_OUT) (warnings are errors)"
 	@echo "make test-stress - the suite 3 times from a fresh private clone with one CPU kept busy"
 	@echo "make env    - create or update .venv only"
 
@@ -98,10 +101,20 @@ test-stress:
 	$(PYTHON_SYSTEM) scripts/stress_test.py
 
 bench: env
-	$(PY) scripts/bench.py
+	$(PY) scripts/bench.py --out results/bench.md
 
 faults: env
 	$(PY) scripts/faults.py --out results/faults.md
+
+# the documentation site: the sources are docs/ and results/ (docs/conf.py); test/test_docs.py
+# builds it the same way in make test
+DOCS_OUT := $(BUILD)/docs/html
+docs: env
+	$(PY) -m sphinx -W --keep-going -q -b html -c docs . $(DOCS_OUT)
+	@echo "docs: open $(abspath $(DOCS_OUT))/index.html"
+
+fuzz: env
+	$(PY) scripts/fuzz.py --out results/fuzz.md --crash-out results/crash.md
 
 clean:
 	rm -rf $(BUILD) .pytest_cache

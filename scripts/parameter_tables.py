@@ -1,17 +1,21 @@
 #!/usr/bin/env python3
-"""The README's parameter tables, generated from the nodes' own tables (delta_node_common.parameters).
+"""The ROS interface's generated tables (docs/ros-interface.md): every node's parameters, from the
+nodes' own tables (delta_node_common.parameters), and every topic with its type and QoS, from
+delta_description.names and delta_node_common.qos.
 
     scripts/parameter_tables.py           print them
-    scripts/parameter_tables.py --write   put them into README.md (between the marker comments)
+    scripts/parameter_tables.py --write   put them into docs/ros-interface.md (between the marker comments)
 
-test/test_parameters.py fails when README.md and the nodes' tables differ.
+test/test_parameters.py fails when the page and the code differ; the documentation site is built
+from the page.
 """
 from __future__ import annotations
 
 import pathlib
 import sys
 
-README = pathlib.Path(__file__).resolve().parents[1] / 'README.md'
+PAGE = pathlib.Path(__file__).resolve().parents[1] / 'docs' / 'ros-interface.md'
+TOPICS = 'topics'
 
 
 def tables() -> dict[str, str]:
@@ -32,32 +36,55 @@ def tables() -> dict[str, str]:
             MARKERS_NODE: markdown_table(MARKERS), VIEW_NODE: markdown_table(VIEW)}
 
 
-def markers(node: str) -> tuple[str, str]:
-    return f'<!-- parameters of {node}: begin -->', f'<!-- parameters of {node}: end -->'
+def topic_table() -> str:
+    """Every topic of the stack: its type, and the QoS its publishers offer (the recorder and the
+    bag player use the same: delta_node_common.qos.recorded_qos)."""
+    from rclpy.qos import DurabilityPolicy
+    from delta_description.names import MOTION_INPUTS, TOPIC_TYPES
+    from delta_node_common.qos import recorded_qos
+    from delta_sim.plant_node import DESCRIPTION_QOS
+    rows = ['| topic | type | reliability | history (keep last) | durability |', '|---|---|---|---|---|']
+    for topic, type_name in TOPIC_TYPES.items():
+        qos = DESCRIPTION_QOS if type_name == 'std_msgs/msg/String' else recorded_qos(topic)
+        durability = 'transient local' if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else 'volatile'
+        if topic in MOTION_INPUTS:
+            durability += ' (taken from a publisher of either)'
+        rows.append(f'| `{topic}` | `{type_name}` | reliable | {qos.depth:,} | {durability} |')
+    return '\n'.join(rows)
 
 
-def in_readme(text: str, node: str) -> str | None:
-    begin, end = markers(node)
+def generated() -> dict[str, str]:
+    """{marker name: table}: the topics, then each node's parameters."""
+    return {TOPICS: topic_table(), **tables()}
+
+
+def markers(name: str) -> tuple[str, str]:
+    what = 'the topics' if name == TOPICS else f'parameters of {name}'
+    return f'<!-- {what}: begin -->', f'<!-- {what}: end -->'
+
+
+def in_page(text: str, name: str) -> str | None:
+    begin, end = markers(name)
     if begin not in text or end not in text:
         return None
     return text.split(begin)[1].split(end)[0].strip()
 
 
 def main(argv) -> int:
-    generated = tables()
+    tables_ = generated()
     if '--write' not in argv:
-        for node, table in generated.items():
-            print(f'### {node}\n\n{table}\n')
+        for name, table in tables_.items():
+            print(f'### {name}\n\n{table}\n')
         return 0
-    text = README.read_text()
-    for node, table in generated.items():
-        begin, end = markers(node)
+    text = PAGE.read_text()
+    for name, table in tables_.items():
+        begin, end = markers(name)
         if begin not in text:
-            sys.exit(f'parameter_tables: README.md has no "{begin}" marker')
+            sys.exit(f'parameter_tables: {PAGE} has no "{begin}" marker')
         head, rest = text.split(begin)
         text = head + begin + '\n' + table + '\n' + end + rest.split(end, 1)[1]
-    README.write_text(text)
-    print(f'parameter_tables: wrote {len(generated)} tables into {README}')
+    PAGE.write_text(text)
+    print(f'parameter_tables: wrote {len(tables_)} tables into {PAGE}')
     return 0
 
 
