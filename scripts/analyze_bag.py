@@ -18,7 +18,7 @@ import numpy as np
 
 from delta_description import exit_codes
 
-from delta_bringup.bringup import aligned, metrics_from_series
+from delta_bringup.collector import aligned, metrics_from_series
 from delta_control.metrics import format_table
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, stamp_ns
 from delta_description.names import CONTROLLER_STATE, GROUND_TRUTH, REFERENCE

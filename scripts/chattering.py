@@ -14,7 +14,8 @@ import sys
 import numpy as np
 
 from delta_sim.offline import run_offline
-from delta_control.gains import DEFAULT_GAINS, SWITCHING
+from delta_control.gains import SWITCHING
+from delta_control.law_api import default_gains
 from delta_control.law_api import law_names
 
 
@@ -25,10 +26,10 @@ def main(argv=None) -> int:
     print('| law | switching | scenario | torque total variation (N m/s) | joint RMSE norm (rad) |')
     print('|---|---|---|---|---|')
     for law in law_names():
-        switched = 'switching' in DEFAULT_GAINS[law]
+        switched = 'switching' in default_gains()[law]
         for sw in (SWITCHING if switched else ('–',)):
             for scenario in ('nominal', 'noise'):
-                gains = {law: dict(DEFAULT_GAINS[law], switching=sw)} if switched else None
+                gains = {law: dict(default_gains()[law], switching=sw)} if switched else None
                 r = run_offline(law, '1', scenario, args.duration, gains=gains)
                 tv = np.sum(np.abs(np.diff(r.tau, axis=0))) / args.duration
                 e = r.q - r.reference.q[:len(r.t)]

@@ -45,7 +45,9 @@ def main(argv=None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     ps.write(out / 'paper_model.yaml')
     ph.write(out / 'identified_model.yaml')
-    (out / 'report.md').write_text(report + '\n')
+    title = (f'# Identification: estimated on {est.name}, validated on {", ".join(d.name for d in val) or "nothing"}\n\n'
+             f'`scripts/identify.py {" ".join(sys.argv[1:])}`\n\n')
+    (out / 'report.md').write_text(title + report + '\n')
     print(report)
     print(f'\n{ps.pso.summary()}\nwrote {out / "paper_model.yaml"}, {out / "identified_model.yaml"}, '
           f'{out / "report.md"}', file=sys.stderr)

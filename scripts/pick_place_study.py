@@ -8,13 +8,12 @@ on pybullet and MuJoCo.
 Writes OUT/pick_place.md (tables and verdict), OUT/pick_place.json and OUT/pick_place.png.
 """
 import argparse
-import datetime
 import json
 import pathlib
-import subprocess
 import sys
 
 from delta_experiments import pick_place_study as S
+from delta_experiments import provenance
 
 
 def main(argv=None) -> int:
@@ -32,8 +31,7 @@ def main(argv=None) -> int:
         rows.append(S.run_case(case))
         print(f'pick_place_study: {case.engine} {case.scenario} {case.law} speed {case.speed:g}: '
               f'{rows[-1]["max_place_error_mm"]:.3f} mm', file=sys.stderr)
-    commit = subprocess.run(['git', 'rev-parse', '--short', 'HEAD'], capture_output=True, text=True).stdout.strip()
-    stamp = f'commit {commit or "unknown"}, {datetime.date.today().isoformat()}'
+    stamp = provenance.stamp()
     command = 'scripts/pick_place_study.py' + (f' --laws {args.laws}' if args.laws else '') + \
         (f' --effort-fraction {args.effort_fraction:g}' if args.effort_fraction != S.EFFORT_FRACTION else '')
     text = S.report(rows, command, stamp)

@@ -13,7 +13,8 @@ from delta_control.models import make_model
 from delta_description import DeltaDynamics, load_robot
 from delta_description.names import ENGINES
 from delta_sim import validation as V
-from delta_sim.plant import PlantConfig, make_plant
+from delta_sim.engines import make_plant
+from delta_sim.plant import PlantConfig
 
 
 def loop_tracked_run(plant, law, trajectory: str, duration: float = 10.0):

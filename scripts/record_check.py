@@ -74,8 +74,8 @@ def main(argv=None) -> int:
             load.kill()
     say(f'record_check: {args.runs - failed} of {args.runs} recordings complete')
     if args.out:
-        commit = subprocess.run(['git', '-C', str(REPO), 'rev-parse', '--short', 'HEAD'], capture_output=True,
-                                text=True).stdout.strip()
+        from delta_experiments.provenance import commit as provenance_commit
+        commit = provenance_commit(REPO)
         command = 'scripts/record_check.py ' + ' '.join(argv if argv is not None else sys.argv[1:])
         args.out.write_text(f'# Recorded runs checked message by message\n\n`{command}` on commit {commit}, '
                             f'{time.strftime("%Y-%m-%d")}: each run is `bringup.py --duration {args.duration} '

@@ -19,7 +19,7 @@ import numpy as np
 
 from delta_experiments import experiments as E
 from delta_sim.offline import run_offline
-from delta_control.gains import DEFAULT_GAINS
+from delta_control.law_api import PAPER_LAWS, default_gains
 from delta_description import load_robot
 from delta_ident import identify as I
 from delta_ident.executors import make_executor
@@ -54,14 +54,14 @@ def main(argv=None) -> int:
     (out / 'models').mkdir(parents=True, exist_ok=True)
     t0 = time.monotonic()
     models = identified_models(out / 'models', args.duration)
-    kp = DEFAULT_GAINS['fosmc']['kp']
+    kp = default_gains()['fosmc']['kp']
     alpha_cases = [E.Case('fosmc', t, 'nominal', 0, args.duration,
-                          E.freeze_gains({'fosmc': dict(DEFAULT_GAINS['fosmc'], alpha=a)}))
+                          E.freeze_gains({'fosmc': dict(default_gains()['fosmc'], alpha=a)}))
                    for t in E.TRAJECTORIES for a in ALPHAS]
     alpha_cases += [E.Case('smc', t, 'nominal', 0, args.duration,
-                           E.freeze_gains({'smc': dict(DEFAULT_GAINS['smc'], lam=kp)})) for t in E.TRAJECTORIES]
+                           E.freeze_gains({'smc': dict(default_gains()['smc'], lam=kp)})) for t in E.TRAJECTORIES]
     model_cases = [E.Case(c, t, 'nominal', 0, args.duration, (), m, str(models.get(m, '')))
-                   for m in ('nominal', 'identified', 'paper') for c in ('pd', 'smc', 'fosmc') for t in E.TRAJECTORIES]
+                   for m in ('nominal', 'identified', 'paper') for c in PAPER_LAWS for t in E.TRAJECTORIES]
     with make_executor('process', args.workers, args.scheduler) as (ex, n):
         print(f'studies: {len(alpha_cases) + len(model_cases)} runs on {n} worker(s)', file=sys.stderr)
         alpha_res = E.run_matrix(alpha_cases, ex)

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A screenshot of the live view (bringup.py --view) after a run, for the README.
+"""A screenshot of the live view (bringup.py --view) after a run, for the documentation (getting started).
 
     scripts/view_screenshot.py OUT.png [--duration S] [--controller fosmc] [--trajectory 1]
 

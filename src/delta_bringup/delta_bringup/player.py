@@ -49,7 +49,7 @@ def recorded_urdf(messages) -> str | None:
 
 
 class Player:
-    """Publishers for the bag's topics on ``node``; :meth:`play` sends the messages in time."""
+    """Publishers for the bag's topics on ``node``; :meth:`Player.play` sends the messages in time."""
 
     def __init__(self, node, types: dict[str, str], clock: bool = False):
         self.node = node

@@ -6,7 +6,9 @@ No rclpy import here (graph discovery lives in :mod:`.graph`). Used by
 Isolation: every :class:`ProcessGroup` runs its children with its own
 ``ROS_DOMAIN_ID`` and on this host only (the loopback Fast DDS profile of
 :mod:`delta_node_common.middleware`) unless told otherwise. Domain ids are reserved with a lock file per id so that parallel
-runs on one machine never share a domain. Children get their own session, so
+runs on one machine never share a domain; the children of a group hold the lock with
+their reserver (the file is inherited), so a domain stays taken until the last process on it
+has gone, also after its reserver was killed. Children get their own session, so
 that a stop reaches everything they spawned (the ROS wheels re-exec Python once
 at start-up); only processes this group started are ever signalled.
 """
@@ -40,6 +42,8 @@ def _die_with_parent() -> None:
     import ctypes
     ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 DOMAIN_RANGE = range(1, 102)  # 0 is everybody's default; 101 is the last valid id
+# domain id -> the open lock file of a reservation held by this process (given to the children)
+_reserved: dict[int, object] = {}
 
 
 @contextlib.contextmanager
@@ -61,10 +65,12 @@ def reserve_domain_id(preferred: int | None = None) -> Iterator[int]:
         except OSError:
             fh.close()
             continue
+        _reserved[domain] = fh
         try:
             yield domain
         finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+            # closing, not LOCK_UN: an unlock would also free the children's share of the lock
+            del _reserved[domain]
             fh.close()
         return
     raise RuntimeError(f'no free ROS_DOMAIN_ID among {candidates[0]}..{candidates[-1]} '
@@ -107,20 +113,22 @@ class CpuPlan:
 
 
 def cpu_plan(mode: str, allowed=None) -> CpuPlan:
-    """The CPU placement ``mode`` (:data:`CPU_PLACEMENTS`) on the ``allowed`` CPUs (default: ours).
+    """The CPU placement ``mode`` (``CPU_PLACEMENTS``) on the ``allowed`` CPUs (default: ours).
 
     * 'loop' (lockstep's default): plant and controller on the last CPU, the rest on the others.
       The lockstep loop is a strict alternation plant -> controller -> plant: on one CPU each hop
       is a plain context switch; spread over two, every hop wakes a thread on the other (virtual)
       CPU and the processes migrate with cold caches.
-    * 'split' (realtime's default): the plant alone on the last CPU, the controller on the first,
+    * 'split': the plant alone on the last CPU, the controller on the first,
       the rest on all but the last. In realtime the plant's work after a state went out (ground
       truth, loop check) then runs beside the controller's answer instead of before it, and no
       other process takes the plant's CPU (or its caches) between its ticks.
-    * 'none': no pinning.
+    * 'none' (realtime's default): no pinning. With the loop's processes under SCHED_FIFO the
+      scheduler runs them on whichever CPU is free; pinned, they wait for their own CPU when another
+      process (or the other half of the loop, in 'loop') holds it.
 
-    Measured by ``make bench`` (benchmarks/bench_graph.py, bench_realtime.py); with one CPU
-    allowed nothing is pinned.
+    Measured by ``make bench`` (benchmarks/bench_graph.py) and benchmarks/realtime_matrix.py
+    (results/realtime.md); with one CPU allowed nothing is pinned.
     """
     if mode not in CPU_PLACEMENTS:
         raise ValueError(f'cpu placement must be one of {", ".join(map(repr, CPU_PLACEMENTS))}, got {mode!r}')
@@ -180,7 +188,7 @@ class ChildProcess:
 
 
 class ProcessGroup:
-    """Children started with one environment; :meth:`stop_all` ends every one of them."""
+    """Children started with one environment; :meth:`ProcessGroup.stop_all` ends every one of them."""
 
     def __init__(self, domain_id: int, log_dir: str | os.PathLike, localhost_only: bool = True):
         self.domain_id = domain_id
@@ -203,9 +211,13 @@ class ProcessGroup:
             _die_with_parent()
             if cpus:
                 os.sched_setaffinity(0, cpus)
+        # the child shares this process's lock on the domain (reserve_domain_id): the domain is not
+        # handed to another run while the child lives, also if this process dies first
+        lock = _reserved.get(self.domain_id)
         try:
             popen = subprocess.Popen(list(argv), stdout=log, stderr=subprocess.STDOUT, env=env,
                                      stdin=subprocess.DEVNULL, start_new_session=True,
+                                     pass_fds=(lock.fileno(),) if lock else (),
                                      preexec_fn=before_exec if sys.platform.startswith('linux') else None)
         finally:
             log.close()

@@ -7,7 +7,7 @@ Subscribes to ``/joint_states`` (sensor_msgs/JointState) and ``/delta/reference`
 (delta_msgs/ControllerState).
 
 Parameters (``ros2 param set /delta_controller controller_type smc``):
-``controller_type`` in {pd, smc, fosmc}, switchable while running (bumpless:
+``controller_type``: any installed law (pd, smc, fosmc, sta, plug-ins: delta_control.law_api), switchable while running (bumpless:
 the fractional memory is shared by all laws); gains ``pd.kp``, ``pd.kd``,
 ``smc.lam``, ``smc.ks``, ``smc.eta``, ``smc.switching``, ``smc.boundary``,
 ``fosmc.kp``, ``fosmc.alpha``, ``fosmc.ks``, ``fosmc.eta``,
@@ -57,6 +57,7 @@ from delta_node_common.parameters import Param, declare
 from delta_description import load_robot
 from delta_description.names import CONTROLLER_NODE, CONTROLLER_STATE, EFFORT_COMMANDS, JOINT_STATES, REFERENCE
 from delta_node_common.qos import stack_qos
+from delta_node_common.realtime import DEFAULT_PRIORITY, PRIORITY_HELP
 from delta_node_common.period_trace import COMMAND_SENT, STATE_TAKEN, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
 from delta_description.chunks import REFERENCE_LAYOUT, ChunkError, decode, stamp_ns
@@ -75,7 +76,7 @@ WATCH_EVERY_PERIODS = 10     # realtime: how often the joint-state timeout is ch
 MODES = ('lockstep', 'realtime')
 
 # the controller's parameters, written once (delta_node_common.parameters); the gains' come
-# from the gains table (gains.GAINS) as <law>.<gain>
+# from each installed law's gains table (law_api) as <law>.<gain>
 CONFIG_PARAMETERS = (
     Param('mode', 'lockstep', 'lockstep (answer each state by stamp) or realtime', choices=MODES),
     Param('period', 1e-3, 'control period', 's', low=1e-5, high=1.0),
@@ -85,8 +86,7 @@ CONFIG_PARAMETERS = (
     Param('fractional_operator', 'oustaloup', 'Caputo operator: oustaloup (O(1)) or gl (full memory)',
           choices=tuple(sorted(OPERATORS))),
     Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
-    Param('rt_priority', 50, 'realtime: SCHED_FIFO priority of the loop thread where permitted, memory locked '
-          '(0: off; delta_node_common.realtime)', low=0, high=99),
+    Param('rt_priority', DEFAULT_PRIORITY, PRIORITY_HELP, low=0, high=99),
 )
 
 
@@ -364,9 +364,16 @@ class ControllerNode(ManagedNode):
             # not a slow law (and its torque is as good as ever)
             cpu_s = time.thread_time() - started_cpu
             if cpu_s > self.period:
-                # a law slower than the period: its torque is late and the next one may be too
-                out = self._law_failed(f'law {self.core.controller_type} took {cpu_s * 1e3:.2f} ms of CPU, longer '
-                                       f'than the period {self.period * 1e3:.2f} ms', answer)
+                slow = (f'law {self.core.controller_type} took {cpu_s * 1e3:.2f} ms of CPU, longer than the period '
+                        f'{self.period * 1e3:.2f} ms')
+                if self.mode == 'realtime':
+                    # its torque is late and the next one may be too
+                    out = self._law_failed(slow, answer)
+                else:
+                    # lockstep waits for it: the torque is on time, and the run stays the same run on a
+                    # loaded machine (a garbage collection or a stolen CPU also counts as thread time)
+                    self._say.warn(f'law {self.core.controller_type} slow', f'{slow}: too slow for realtime',
+                                   every_s=5.0)
         # the diagnostics' window, in plain floats (this is the 1 kHz path)
         self._ticks += 1
         self._tick_seconds += tick_s

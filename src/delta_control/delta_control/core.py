@@ -7,18 +7,15 @@ counts and drops them); nothing returns NaN.
 """
 from __future__ import annotations
 
-import copy
 import math
 
 import numpy as np
 
 from delta_description import DeltaRobot, WorkspaceError
 
-from . import kernel
-from . import gains as gains_module
 from .gains import GainError
-from .law_api import DEFAULT_LAW
-from .laws import LawOutput, TrackingMemory, make_law
+from .law_api import DEFAULT_LAW, default_gains
+from .laws import LawOutput, TrackingMemory, make_law, warm_up
 from .models import JointSpaceModel, make_model
 
 
@@ -43,23 +40,23 @@ class LawFailed(BadSample):
 
 
 class ControllerCore:
-    """Active law + every installed law's gains + the shared :class:`TrackingMemory` + each law's
+    """Active law + every installed law's gains + the shared :class:`~delta_control.laws.TrackingMemory` + each law's
     own state.
 
     Switching the type keeps the memory (bumpless: the new law starts from the current state,
     fractional memory included); the new law's own state (if it has one) starts at rest. The
     memory's order is that of the law that declares one (``memory_order_gain``: FOSMC's alpha;
-    :meth:`TrackingMemory.set_alpha` when it changes).
+    :meth:`~delta_control.laws.TrackingMemory.set_alpha` when it changes).
     """
 
     def __init__(self, robot: DeltaRobot, period: float = 1e-3, controller_type: str = DEFAULT_LAW,
                  gains: dict | None = None, model: JointSpaceModel | None = None,
                  operator: str = 'oustaloup'):
-        kernel.warm_up()
+        warm_up()
         self.robot = robot
         self.period = float(period)
         self.model = model if model is not None else make_model(robot)
-        self.gains = copy.deepcopy(gains_module.DEFAULT_GAINS)
+        self.gains = default_gains()
         for kind, values in (gains or {}).items():
             if kind not in self.gains:
                 raise GainError(f'unknown controller type {kind!r} in gains; valid: {", ".join(self.gains)}')

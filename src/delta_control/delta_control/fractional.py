@@ -23,7 +23,7 @@ Both return the pair :math:`(D^\alpha e, D^{\alpha+1} e)`, where
 derivative of the sliding surface contains; it is the backward difference of
 the fractional term itself, so that the discrete :math:`\dot s` is consistent
 with the discrete s. Inputs and outputs are arrays of shape (n,) (one value
-per joint). The state lives in the object; :meth:`reset` clears it.
+per joint). The state lives in the object; its ``reset`` clears it.
 """
 from __future__ import annotations
 
@@ -169,7 +169,7 @@ class Oustaloup:
         self._steps = np.zeros(1, dtype=np.int64)             # updates so far
 
     def modal_state(self) -> tuple:
-        """The arrays and constants :func:`delta_control.kernel.tick` updates in place:
+        """The arrays and constants :func:`delta_control.kernel.fosmc_tick` (every law's compiled tick) updates in place:
         (states, e(0), last output, steps, poles, residues, c0, gain, period)."""
         return (self._x, self._e0, self._last, self._steps, self._p_flat, self._r, self._c0, self._gain,
                 self.period)

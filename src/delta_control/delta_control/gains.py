@@ -1,12 +1,12 @@
-"""What a gain is (:class:`Gain`), and every installed law's gains table.
+"""What a gain is (:class:`~delta_control.gains.Gain`), and every installed law's gains table.
 
 Each law declares its table (``gains``, a tuple of :class:`Gain`) in its own class; the
-built-in laws' are in :mod:`.laws`. Every other place reads them from here (``GAINS``,
-``DEFAULT_GAINS``: {law: table}, {law: {gain: default}} of every installed law, from
-:mod:`.law_api`): the laws' constructors and checks, the controller core's defaults, the
+built-in laws' are in :mod:`.laws`. Every other place reads them through
+:func:`delta_control.law_api.default_gains` ({law: {gain: default}} of every installed law) or
+each law's class (:func:`delta_control.law_api.law_class`): the laws' constructors and checks, the controller core's defaults, the
 controller node's ROS parameters (``<law>.<gain>``, e.g. ``fosmc.alpha``, with their
 ranges), gains files (``gains: {<law>: {<gain>: value}}``), PSO tuning's search bounds
-(``search``) and the README's parameter table.
+(``search``) and the documented parameter table (docs/ros-interface.md).
 
 One name per gain everywhere. ``kp`` is the paper's name in both PD and FOSMC,
 but not the same quantity: PD's K_p multiplies e in the acceleration (1/s^2),
@@ -73,30 +73,3 @@ KS = Gain('ks', 1.0, 'N m s/rad', 'surface feedback K_s', search=(0.0, 10.0))
 ETA = Gain('eta', 0.2, 'N m', 'switching gain eta', search=(0.0, 2.0))
 SWITCHING_GAIN = Gain('switching', 'sat', '', 'switching function sw(s)', low=None, choices=SWITCHING)
 BOUNDARY = Gain('boundary', 0.02, 'rad/s', 'boundary layer phi of sat and tanh', open_low=True)
-
-
-def __getattr__(name: str):
-    # GAINS and DEFAULT_GAINS are read from the installed laws when first asked for (the laws
-    # import this module for Gain: a table built at import would be a cycle)
-    from . import law_api
-    if name == 'GAINS':
-        return {law: cls.gains for law, cls in law_api.laws().items()}
-    if name == 'DEFAULT_GAINS':
-        return {law: {g.name: g.default for g in cls.gains} for law, cls in law_api.laws().items()}
-    raise AttributeError(f'module {__name__!r} has no attribute {name!r}')
-
-
-def gain(law: str, name: str) -> Gain:
-    """The table entry of one gain; GainError for an unknown law or gain."""
-    from .law_api import law_class
-    table = law_class(law).gains
-    for g in table:
-        if g.name == name:
-            return g
-    raise GainError(f'{law}: unknown gain {name!r}; valid: {", ".join(g.name for g in table)}')
-
-
-def check_gains(law: str, gains: dict) -> dict:
-    """{name: value as the law uses it} for ``gains`` (a subset of the law's); GainError on any
-    unknown name or value not allowed."""
-    return {name: gain(law, name).check(value, law) for name, value in gains.items()}

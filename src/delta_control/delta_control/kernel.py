@@ -6,7 +6,7 @@ offline runner, gain tuning and the 1 kHz controller node spend most of their
 time there. Compiled, the tick costs a few microseconds.
 
 What: this module compiles sources written once elsewhere: the model
-(``delta_description.dynamics.terms_core``), the Oustaloup filter and the laws
+(``delta_description.terms.terms_core``), the Oustaloup filter and the laws
 (``delta_control.tick_core``), and fuses them into one call; test_kernel.py
 checks it against the same sources run as Python to 1e-12 for every law,
 switching function, saturation and error case. Laws use the fused tick when
@@ -25,7 +25,7 @@ import numba
 import numpy as np
 from numba.extending import register_jitable
 
-from delta_description.dynamics import terms_core
+from delta_description.terms import terms_core
 
 from . import tick_core
 from .tick_core import MEM_DFRAC, MEM_FRAC, OUT_ROWS, S, SATURATED, SWITCH_IDS, TAU  # noqa: F401 - used by the laws
@@ -218,30 +218,10 @@ def sta_period(k, q0, q1, q2, w0, w1, w2, p0, p1, p2, v0, v1, v2, noise, ref_q, 
 
 
 def model_arrays(dynamics) -> tuple[np.ndarray, np.ndarray]:
-    """(geometry, params) of a DeltaDynamics for :func:`tick`."""
+    """(geometry, params) of a DeltaDynamics for the compiled ticks (:func:`fosmc_tick` and the others)."""
     robot, P = dynamics.robot, dynamics.params
     (u0x, u0y, _), (u1x, u1y, _), (u2x, u2y, _) = dynamics._u
     geometry = np.array([robot.upper_arm_length, robot.lower_arm_length, robot.c, u0x, u0y, u1x, u1y, u2x, u2y])
     params = np.array([P.arm_inertia, P.platform_mass, P.gravity_moment, P.platform_mass * P.gravity,
                        P.viscous, P.coulomb])
     return geometry, params
-
-
-_warm: set = set()
-
-
-def warm_up(compiled_tick=None) -> None:
-    """Load (or, after a change, compile) a law's compiled tick now (default: FOSMC's), not in a first
-    control period (a controller node would otherwise miss its first deadlines by the compilation time)."""
-    compiled_tick = compiled_tick or fosmc_tick
-    if compiled_tick in _warm:
-        return
-    from delta_description import DeltaDynamics, load_robot
-    from .fractional import Oustaloup
-    geometry, params = model_arrays(DeltaDynamics(load_robot()))
-    op = Oustaloup(0.5, 1e-3, 3)
-    q = np.array([0.3, 0.3, 0.3])
-    z = np.zeros(3)
-    compiled_tick(geometry, params, np.ones((3, 3)), 1, 0.02, 10.0, q, z, q, z, z, *op.modal_state(),
-                  np.zeros((1, 3)), np.empty((OUT_ROWS, 3)))
-    _warm.add(compiled_tick)

@@ -5,7 +5,7 @@ A law is a class in any installed Python package, a subclass of
 ``delta_control.laws`` (``<name> = <module>:<Class>``). Everything that lists laws
 reads this registry: the controller node (``controller_type`` and the ``<law>.<gain>``
 parameters with their ranges), the controller core, the offline runner, bringup's
-``--controller``, gains files, the README's parameter tables, experiments and their
+``--controller``, gains files, the documented parameter tables, experiments and their
 figures, PSO tuning, the replay tools and the live view. The built-in laws (pd, smc,
 fosmc, sta) are registered by delta_control's own ``setup.cfg``; a law in another package
 needs no change here (``examples/delta_law_example``; docs/control.md, "Your own law").
@@ -23,9 +23,9 @@ What a law declares (class attributes; :class:`delta_control.laws.ComputedTorque
 * ``law_output``: its torque as a *law function* with the signature below, run as Python;
 * ``compiled_tick`` / ``compiled_period`` (optional): the same law function fused with the
   model and the memory into one compiled call per tick, and into the offline runner's
-  compiled period (:func:`delta_control.kernel.fused_tick`, ``fused_period``).
+  compiled period (as :func:`delta_control.kernel.fosmc_tick` and :func:`delta_control.kernel.fosmc_period` do).
 
-The law function's signature (:data:`LAW_SIGNATURE`)::
+The law function's signature (``LAW_SIGNATURE``)::
 
     law_output(gains, switching, boundary, effort_limit, period, M, C, GF,
                q, qd, q_d, qd_d, qdd_d, frac, dfrac, state, out) -> None
@@ -43,12 +43,16 @@ from __future__ import annotations
 import functools
 from importlib import metadata
 
+from .gains import GainError
+
 LAW_GROUP = 'delta_control.laws'
 DEFAULT_LAW = 'fosmc'           # the paper's law: what bringup, the node and the offline runner start with
 LAW_SIGNATURE = ('gains', 'switching', 'boundary', 'effort_limit', 'period', 'M', 'C', 'GF', 'q', 'qd', 'q_d',
                  'qd_d', 'qdd_d', 'frac', 'dfrac', 'state', 'out')
-# the order laws are listed in when nothing else decides: the paper's, then the rest by name
-PREFERRED_ORDER = ('pd', 'smc', 'fosmc', 'sta')
+# the paper's three laws (its study compares them), and the order laws are listed in when nothing
+# else decides: the paper's, then the rest by name
+PAPER_LAWS = ('pd', 'smc', 'fosmc')
+PREFERRED_ORDER = PAPER_LAWS + ('sta',)
 # figure colours of laws that do not declare one (matplotlib's tab palette, by position)
 PALETTE = ('tab:green', 'tab:blue', 'tab:red', 'tab:purple', 'tab:orange', 'tab:brown', 'tab:pink', 'tab:olive')
 
@@ -80,7 +84,7 @@ def _load() -> tuple[dict, tuple]:
 
 
 def laws() -> dict:
-    """{name: law class} of every installed law, in :data:`PREFERRED_ORDER` then by name."""
+    """{name: law class} of every installed law, in ``PREFERRED_ORDER`` then by name."""
     return dict(_load()[0])
 
 
@@ -88,11 +92,15 @@ def law_names() -> tuple[str, ...]:
     return tuple(_load()[0])
 
 
+def default_gains() -> dict[str, dict]:
+    """{law: {gain: default}} of every installed law (a fresh dict: callers may change it)."""
+    return {law: {g.name: g.default for g in cls.gains} for law, cls in laws().items()}
+
+
 def law_class(name: str):
     """The class of law ``name``; ValueError naming the installed ones if there is none."""
     found = _load()[0].get(name)
     if found is None:
-        from .gains import GainError
         raise GainError(f'unknown controller type {name!r}; valid: {", ".join(law_names())}')
     return found
 
@@ -103,7 +111,7 @@ def load_errors() -> tuple[str, ...]:
 
 
 def colour(name: str) -> str:
-    """The law's figure colour: its ``colour`` attribute, else one of :data:`PALETTE` by position."""
+    """The law's figure colour: its ``colour`` attribute, else one of ``PALETTE`` by position."""
     cls = _load()[0].get(name)
     declared = getattr(cls, 'colour', '') if cls is not None else ''
     if declared:

@@ -1,5 +1,6 @@
 r"""The built-in computed-torque control laws: PD, SMC, fractional-order SMC (FOSMC) and
-super-twisting SMC (STA, :class:`STALaw`), and the law interface they share (:class:`ComputedTorqueLaw`).
+super-twisting SMC (STA, :class:`~delta_control.laws.STALaw`), and the law interface they share
+(:class:`~delta_control.laws.ComputedTorqueLaw`).
 
 Notation (all joint vectors shape (3,), SI): :math:`e = \theta - \theta_d` (rad),
 :math:`\dot e = \dot\theta - \dot\theta_d` (rad/s); M, C, G from the law's model
@@ -42,12 +43,31 @@ import math
 
 import numpy as np
 
-from delta_description.dynamics import raise_terms_error
+from delta_description.terms import raise_terms_error
 
 from . import kernel, tick_core
 from .fractional import Oustaloup, make_operator
 from .gains import BOUNDARY, ETA, KS, SWITCHING_GAIN, Gain, GainError
 from .models import JointSpaceModel, LumpedModel
+
+
+_warm: set = set()
+
+
+def warm_up(compiled_tick=None) -> None:
+    """Load (or, after a change, compile) a law's compiled tick now (default: FOSMC's), not in a first
+    control period (a controller node would otherwise miss its first deadlines by the compilation time)."""
+    compiled_tick = compiled_tick or kernel.fosmc_tick
+    if compiled_tick in _warm:
+        return
+    from delta_description import DeltaDynamics, load_robot
+    geometry, params = kernel.model_arrays(DeltaDynamics(load_robot()))
+    op = Oustaloup(0.5, 1e-3, 3)
+    q = np.array([0.3, 0.3, 0.3])
+    z = np.zeros(3)
+    compiled_tick(geometry, params, np.ones((3, 3)), 1, 0.02, 10.0, q, z, q, z, z, *op.modal_state(),
+                  np.zeros((1, 3)), np.empty((kernel.OUT_ROWS, 3)))
+    _warm.add(compiled_tick)
 
 @dataclasses.dataclass(frozen=True)
 class LawOutput:
@@ -62,11 +82,11 @@ class LawOutput:
 
 class TrackingMemory:
     """The state a law carries between ticks: the fractional operator of e. Only this class
-    changes it (:meth:`update`, or :meth:`compiled_tick` for the fused compiled tick).
+    changes it (:meth:`TrackingMemory.update`, or :meth:`TrackingMemory.compiled_tick` for the fused compiled tick).
 
     ``alpha`` and ``operator`` ('oustaloup' O(1), or 'gl' full memory) fix the
-    operator; :meth:`update` must be called once per tick with the current
-    error (every law does). :meth:`reset` forgets everything (start of a run).
+    operator; :meth:`TrackingMemory.update` must be called once per tick with the current
+    error (every law does). :meth:`TrackingMemory.reset` forgets everything (start of a run).
     """
 
     def __init__(self, period: float, alpha: float = 0.5, operator: str = 'oustaloup'):
@@ -119,7 +139,7 @@ class ComputedTorqueLaw:
 
     Subclasses declare ``name``, ``gains`` (their gains table), ``law_output`` (their torque as a
     law function, run as Python) and optionally ``compiled_tick`` / ``compiled_period``,
-    ``state_rows``, ``memory_order_gain``, ``colour``; and :meth:`gain_rows`, the (k, 3) rows of
+    ``state_rows``, ``memory_order_gain``, ``colour``; and :meth:`ComputedTorqueLaw.gain_rows`, the (k, 3) rows of
     gains the law function reads. Laws hold only constants: new gains, new law. Built with
     keyword gains (the table's defaults for the missing ones; unknown names and values outside
     the table's ranges are refused, GainError).
@@ -131,7 +151,7 @@ class ComputedTorqueLaw:
     memory_order_gain = None        # its gain that sets the shared fractional memory's order
     colour = ''                     # figure colour ('' : law_api.PALETTE by position)
     law_output = None               # the law function (tick_core), run as Python
-    compiled_tick = None            # the same fused with model and memory, compiled (kernel.fused_tick)
+    compiled_tick = None            # the same fused with model and memory, compiled (as kernel.fosmc_tick)
     compiled_period = None          # ... and the offline runner's period (kernel.fused_period)
 
     def __init__(self, model: JointSpaceModel, effort_limit: float, **gains):
@@ -157,7 +177,7 @@ class ComputedTorqueLaw:
         if self.compiled_tick is not None and isinstance(model, LumpedModel):
             geometry, params = kernel.model_arrays(model.dynamics)
             self._kernel_args = (geometry, params, *self._law_args)
-            kernel.warm_up(type(self).compiled_tick)
+            warm_up(type(self).compiled_tick)
 
     def __getattr__(self, name: str):
         # a gain by its table name (law.kp, law.eta): the values the law was built with
@@ -181,10 +201,10 @@ class ComputedTorqueLaw:
 
     def step(self, memory: TrackingMemory, q, qd, q_d, qd_d, qdd_d, state=None) -> LawOutput:
         """One control tick. Inputs are (3,) arrays; the memory (and the law's ``state``, from
-        :meth:`new_state`) are updated in place.
+        :meth:`ComputedTorqueLaw.new_state`) are updated in place.
 
         Runs the law's compiled tick for the lumped model with an Oustaloup memory, else
-        :meth:`step_reference`; the two agree to 1e-11 (test_kernel.py).
+        :meth:`ComputedTorqueLaw.step_reference`; the two agree to 1e-11 (test_kernel.py).
         """
         if state is None:
             state = self.new_state()
@@ -193,7 +213,7 @@ class ComputedTorqueLaw:
         return self.step_reference(memory, q, qd, q_d, qd_d, qdd_d, state)
 
     def runs_compiled(self, memory: TrackingMemory) -> bool:
-        """True when :meth:`step` runs the fused compiled tick: a compiled law, the lumped model, an Oustaloup memory."""
+        """True when :meth:`ComputedTorqueLaw.step` runs the fused compiled tick: a compiled law, the lumped model, an Oustaloup memory."""
         return self._kernel_args is not None and isinstance(memory.op, Oustaloup)
 
     def runs_compiled_offline(self, memory: TrackingMemory) -> bool:
@@ -203,7 +223,7 @@ class ComputedTorqueLaw:
     def tick_arguments(self, memory: TrackingMemory) -> tuple:
         """The compiled tick's arguments around the sample, for a caller that fuses the tick into its
         own compiled loop (the offline runner): (model and law constants, memory arrays). Only
-        when :meth:`runs_compiled`; GainError if the memory does not suit the law."""
+        when :meth:`ComputedTorqueLaw.runs_compiled`; GainError if the memory does not suit the law."""
         if not self.runs_compiled(memory):
             raise ValueError(f'law {self.name} does not run compiled with this model and memory')
         self._check_memory(memory)
@@ -321,23 +341,21 @@ class STALaw(ComputedTorqueLaw):
     r"""Super-twisting sliding-mode control (Levant's second-order sliding mode), computed torque.
 
     Surface :math:`s = \dot e + \lambda e` (rad/s). With the plant
-    :math:`M\ddot	heta + C\dot	heta + G + 	au_d = 	au` and
+    :math:`M\ddot\theta + C\dot\theta + G + \tau_d = \tau` and
 
-    .. math:: 	au = M(\ddot	heta_d - \lambda\dot e + u) + C\dot	heta + G, \qquad
+    .. math:: \tau = M(\ddot\theta_d - \lambda\dot e + u) + C\dot\theta + G, \qquad
               u = -k_1 |s|^{1/2}\,\mathrm{sign}(s) + z, \qquad \dot z = -k_2\,\mathrm{sign}(s),
 
-    the surface obeys :math:`\dot s = u - M^{-1}	au_d` per joint (the model's M, C, G exact):
-    the super-twisting algorithm with the matched perturbation :math:`
-ho = -M^{-1}	au_d`.
-    If :math:`|\dot
-ho| \le L`, gains such as :math:`k_1 = 1.5\sqrt L`, :math:`k_2 = 1.1 L`
+    the surface obeys :math:`\dot s = u - M^{-1}\tau_d` per joint (the model's M, C, G exact):
+    the super-twisting algorithm with the matched perturbation :math:`\rho = -M^{-1}\tau_d`.
+    If :math:`|\dot\rho| \le L`, gains such as :math:`k_1 = 1.5\sqrt L`, :math:`k_2 = 1.1 L`
     (Levant 2003; Moreno and Osorio 2012 give a Lyapunov proof) reach :math:`s = \dot s = 0`
-    in finite time, and z converges to :math:`M^{-1}	au_d`: the integral term learns the
+    in finite time, and z converges to :math:`M^{-1}\tau_d`: the integral term learns the
     disturbance, so the control is continuous (no chattering from a discontinuous sign, unlike
     SMC's ``sign`` switching) and needs no boundary layer. Then :math:`\dot e = -\lambda e`.
     Discrete time: z is integrated with explicit Euler at the control period,
     :math:`z_{k+1} = z_k - h k_2 \mathrm{sign}(s_k)`; its state (one row) is reset when the law
-    becomes active. Signs as every law here: :math:`e = 	heta - 	heta_d`.
+    becomes active. Signs as every law here: :math:`e = \theta - \theta_d`.
 
     lam (1/s), k1 (rad^(1/2) s^(-3/2)), k2 (rad/s^3).
     """

@@ -40,10 +40,11 @@ JOINT, TASK = 'joint', 'task'
 REFUSALS = ('inactive', 'empty', 'joint_names', 'size', 'non_finite', 'times', 'start', 'end_velocity', 'workspace',
             'singularity', 'joint_limit', 'velocity_limit', 'acceleration_limit', 'effort_limit')
 START_TOLERANCE = 1e-3     # rad or m: a first point at time 0 must be this close to the reference
+MAX_DURATION_S = 60.0      # s: the longest motion in one message (checked on the control grid: 60,000 samples)
 
 
 class MotionRefused(ValueError):
-    """A motion that cannot be followed; ``kind`` is one of :data:`REFUSALS`."""
+    """A motion that cannot be followed; ``kind`` is one of ``REFUSALS``."""
 
     def __init__(self, kind: str, message: str):
         assert kind in REFUSALS, kind
@@ -63,7 +64,7 @@ class Waypoints:
 
     @property
     def timed(self) -> bool:
-        """False when every time is zero: the path is to be timed by the planner (delta_control.timing)."""
+        """Whether the points carry times (not all zero); untimed paths are timed by the planner (delta_control.timing)."""
         return bool(np.any(self.times != 0.0))
 
 
@@ -91,6 +92,9 @@ def waypoints(times, positions, velocities=None, accelerations=None, space: str 
             raise MotionRefused('non_finite', f'point {bad}: {name} is not finite')
     if np.any(t < 0):
         raise MotionRefused('times', 'time_from_start must not be negative')
+    if t[-1] > MAX_DURATION_S:
+        raise MotionRefused('times', f'the motion lasts {t[-1]:g} s: at most {MAX_DURATION_S:g} s in one message '
+                                     '(send a longer one in parts, each starting where the last ends)')
     timed = np.any(t != 0.0)
     if timed and np.any(np.diff(t) <= 0):
         i = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 1
@@ -189,6 +193,12 @@ class Timeline:
         """``motion`` from its start on; what was planned after it is dropped."""
         self.motions = [m for m in self.motions if m.t0 < motion.t0] + [motion]
 
+    def forget_before(self, t: float) -> None:
+        """Drop the motions that are over by time ``t`` (s): the one under way at ``t`` and the later
+        ones stay, so that a node taking motions for days keeps a few."""
+        under_way = max(int(np.searchsorted([m.t0 for m in self.motions], t, side='right')) - 1, 0)
+        del self.motions[:under_way]
+
     @property
     def end(self) -> float:
         return self.motions[-1].t_end
@@ -284,6 +294,9 @@ def check(robot: DeltaRobot, dynamics: DeltaDynamics, motion: Motion, period: fl
     velocity, acceleration, or the effort of the inverse dynamics ``dynamics.rne``); the sampled
     reference and that effort (N m, (N, 3)) when it is feasible."""
     limits = limits or Limits.of(robot)
+    if motion.duration > MAX_DURATION_S:      # e.g. a planned path through many points
+        raise MotionRefused('times', f'the motion lasts {motion.duration:g} s: at most {MAX_DURATION_S:g} s '
+                                     'in one message (send a longer one in parts)')
     n = max(int(np.ceil(motion.duration / period)), 0)
     t = motion.t0 + np.arange(n + 1) * period
     try:

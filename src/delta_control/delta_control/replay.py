@@ -30,7 +30,7 @@ class Replay:
         return self.replayed - self.recorded
 
     def table(self) -> str:
-        """Per joint: max |difference|, RMS difference, RMS recorded torque (N m), as Markdown."""
+        """Per joint: ``max |difference|``, RMS difference, RMS recorded torque (N m), as Markdown."""
         d = self.difference
         rows = ['| joint | max abs difference (N m) | RMS difference (N m) | RMS recorded (N m) |', '|---|---|---|---|']
         for j in range(3):

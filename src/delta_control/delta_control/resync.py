@@ -35,8 +35,8 @@ def hermite(s: float) -> tuple[tuple[float, float, float], tuple[float, float, f
 
 
 class ReferenceResync:
-    """The offset of the module docstring: :meth:`start` at the first tick after re-activation,
-    :meth:`apply` at every tick (a no-op when no blend is under way). Times in ns, angles in rad."""
+    """The offset of the module docstring: :meth:`ReferenceResync.start` at the first tick after re-activation,
+    :meth:`ReferenceResync.apply` at every tick (a no-op when no blend is under way). Times in ns, angles in rad."""
 
     def __init__(self, duration_s: float = 0.5):
         self.duration_s = float(duration_s)

@@ -1,12 +1,12 @@
 """Each control law and the Oustaloup filter, written once, in the form numba compiles.
 
 Plain loops over floats and float arrays, no numpy calls but ``np.empty``: the same source runs
-as Python (the laws' reference path, :meth:`laws.ComputedTorqueLaw.step_reference`, and the
+as Python (the laws' reference path, :meth:`delta_control.laws.ComputedTorqueLaw.step_reference`, and the
 tests) and compiled (:mod:`delta_control.kernel`, whose ``tick`` fuses model, filter and law),
-as ``delta_description.dynamics.terms_core`` does for the model. test_kernel.py checks the
+as ``delta_description.terms.terms_core`` does for the model. test_kernel.py checks the
 compiled tick against this source run as Python.
 
-The built-in laws (module docstring of :mod:`delta_control.laws` for the derivations), per joint i:
+The built-in laws (module docstring of :mod:`delta_control.laws` for the derivations), per joint i::
 
     PD:          a = qdd_d - Kd edot - Kp e,          v = qd,             s = edot + (Kp/Kd) e
     SMC/FOSMC:   a = qdd_d - D^(a+1)e - K edot,       v = qd_d - D^a e - K e,   s = edot + D^a e + K e
@@ -145,8 +145,8 @@ def fosmc_output(gains, switching, boundary, effort_limit, period, M, C, GF, q, 
 def sta_output(gains, switching, boundary, effort_limit, period, M, C, GF, q, qd, q_d, qd_d, qdd_d, frac, dfrac, state,
                out):
     """Super-twisting SMC (a law function; derivation in delta_control.laws.STALaw). gains rows:
-    lambda, k1, k2; state row 0: the integral z (rad/s^2). s = edot + lambda e;
-    u = -k1 |s|^(1/2) sign(s) + z; z <- z - period k2 sign(s); tau = M (qdd_d - lambda edot + u) + C qd + G + F."""
+    lambda, k1, k2; state row 0: the integral z (rad/s^2). ``s = edot + lambda e;
+    u = -k1 |s|^(1/2) sign(s) + z; z <- z - period k2 sign(s); tau = M (qdd_d - lambda edot + u) + C qd + G + F``."""
     _errors(q, qd, q_d, qd_d, out)
     h = period
     a = np.empty(3)

@@ -305,7 +305,17 @@ def time_path_through(robot: DeltaRobot, dynamics: DeltaDynamics, points, blend:
                       effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0) -> TimedPath:
     """The fastest motion from rest to rest along the straight lines through task-space
     ``points`` (n, 3), corners blended by ``blend`` m; MotionRefused where it cannot be."""
-    s, p = blended_path(points, blend)
+    points = np.asarray(points, dtype=float).reshape(-1, 3)
+    # a point where the path already is adds nothing (a client repeating the start, say)
+    keep = np.concatenate([[True], np.linalg.norm(np.diff(points, axis=0), axis=1) > PATH_STEP * 1e-3])
+    points = points[keep]
+    if len(points) < 2:
+        raise MotionRefused('empty', 'the path goes nowhere: every point is where the platform already is '
+                                     '(a path needs at least 2 points)')
+    try:
+        s, p = blended_path(points, blend)
+    except ValueError as exc:
+        raise MotionRefused('empty', f'the path between the points: {exc}') from None
     try:
         q = ikine(robot, p)
     except WorkspaceError as exc:

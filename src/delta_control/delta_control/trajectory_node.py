@@ -40,6 +40,7 @@ from delta_description.kinematics import ikine
 from delta_description.names import (CARTESIAN_TRAJECTORY, CLOCK, JOINT_TRAJECTORY, MOTION_STATUS, PLATFORM_JOINT,
                                      REFERENCE, TRAJECTORY_NODE)
 from delta_node_common.qos import stack_qos
+from delta_node_common.throttle import ThrottledLogger
 from delta_description.trajectories import (DEFAULT_DURATION, EXTERNAL, MOTION_SOURCES, PICK_PLACE, TRAJECTORY_CHOICES,
                                             resolve_name, sample)
 from delta_description.chunks import REFERENCE_LAYOUT, encode, stamp_ns
@@ -92,6 +93,7 @@ def _lookahead_covers_a_period(params) -> str | None:
 class TrajectoryNode(ManagedNode):
     def __init__(self):
         super().__init__(TRAJECTORY_NODE)
+        self._say = ThrottledLogger(self.get_logger())
         values = declare(self, PARAMETERS)
         reason = _lookahead_covers_a_period([Parameter(n, value=v) for n, v in values.items()])
         if reason:
@@ -122,6 +124,7 @@ class TrajectoryNode(ManagedNode):
             self.pub_status = self.publisher(MotionStatus, MOTION_STATUS, stack_qos(topic=MOTION_STATUS))
             self.subscription(JointTrajectory, JOINT_TRAJECTORY, self._on_joint_trajectory, 10)
             self.subscription(MultiDOFJointTrajectory, CARTESIAN_TRAJECTORY, self._on_cartesian_trajectory, 10)
+            self._warm_up_motions()
         # only the newest clock matters (depth 1): a backlog of 1 kHz clock messages on a busy
         # machine would make this node fall behind the time it must stay ahead of
         self.subscription(Clock, CLOCK, self._on_clock, 1)
@@ -228,6 +231,7 @@ class TrajectoryNode(ManagedNode):
         except mo.MotionRefused as exc:
             self._report(status, False, exc.kind, f'refused: {exc}')
             return
+        self.timeline.forget_before(self.next_index * self.period)     # what was streamed stays streamed
         self.timeline.splice(motion)
         k0 = self._grid_index(motion.t0)
         peak = float(np.max(np.abs(effort)))
@@ -238,6 +242,18 @@ class TrajectoryNode(ManagedNode):
                                                f'peak effort {peak:.2f} N m')
         if self.clock_ns is not None:
             self._publish_until(self.clock_ns)
+
+    def _warm_up_motions(self) -> None:
+        """Check and time one motion of each kind now, at configure, and throw them away: the first
+        call imports and compiles (interpolation, the inverse dynamics, TOPP-RA) for longer than the
+        lookahead, so a user's first motion would reach the stream after its own start."""
+        here = self.timeline.state(0.0, mo.TASK)[0]
+        q = self.timeline.state(0.0, mo.JOINT)[0]
+        for points in (mo.waypoints([0.5], [q]), mo.waypoints([0.0], [here + [0.01, 0.0, 0.0]], space=mo.TASK)):
+            try:
+                mo.check(self.robot, self.dynamics, self._motion(points, 0.0), self.period)
+            except mo.MotionRefused:
+                pass                    # the work is done either way; nothing is spliced
 
     def _start_time(self, msg, points: mo.Waypoints) -> float:
         """When the motion starts, s: its stamp (zero: now), but not before the newest /clock nor
@@ -271,11 +287,14 @@ class TrajectoryNode(ManagedNode):
 
     def _report(self, status: MotionStatus, accepted: bool, kind: str, message: str) -> None:
         status.accepted, status.kind, status.message = accepted, kind, message
-        line = f'motion #{status.sequence} on {status.source}: {message}'
-        if accepted:            # one call site per severity (rclpy's logger insists)
-            self.get_logger().info(line)
+        # every verdict goes to the status topic; the log says each kind at most once a second
+        # (a client sending bad motions in a loop does not flood it)
+        verdict = 'accepted' if accepted else f'refused ({kind})'
+        line = f'motion #{status.sequence} on {status.source} {verdict}: {message}'
+        if accepted:
+            self._say.info(verdict, line)
         else:
-            self.get_logger().warn(line)
+            self._say.warn(verdict, line)
         self.pub_status.publish(status)
 
 

@@ -1,4 +1,4 @@
-"""Exit statuses of every node and script of the stack, one meaning each (listed in the README).
+"""Exit statuses of every node and script of the stack, one meaning each (listed in docs/ros-interface.md).
 
 No ROS import: the nodes, bringup and the offline scripts all read them from here.
 """

@@ -44,28 +44,8 @@ import math
 import numpy as np
 
 from .robot import DeltaRobot
-
-# A pose is called singular when a chain's |K|/rho exceeds this (arm and rod
-# within ~0.6 deg of collinear) or when |det A| / (b^3) falls below it.
-SINGULAR_TOL = 1e-4
-
-
-class WorkspaceError(ValueError):
-    """A point or pose outside the workspace (or singular), naming it.
-
-    ``point`` is the platform position (m) or joint vector (rad) that failed,
-    ``chain`` the 1-based chain index (None when no single chain is at fault).
-    """
-
-    def __init__(self, message: str, point=None, chain: int | None = None):
-        super().__init__(message)
-        self.point = None if point is None else np.array(point, dtype=float)
-        self.chain = chain
-
-
-class SingularityError(WorkspaceError):
-    """The pose is at (or too near) a serial or parallel singularity."""
-
+from .terms import (SINGULAR_TOL, TERMS_ELBOWS_ON_A_LINE, TERMS_NO_CLOSURE, TERMS_OK, SingularityError,  # noqa: F401
+                    WorkspaceError, raise_terms_error, terms_core)
 
 def as_batch(x, name: str = 'x', width: int = 3) -> tuple[np.ndarray, bool]:
     """Return ``(array of shape (N, width), was_single)``; raise on bad shape or NaN."""
@@ -86,7 +66,7 @@ def _unbatch(arr: np.ndarray, single: bool) -> np.ndarray:
 
 
 # -- one pose: the scalar path ------------------------------------------------
-# A single pose (shape (3,)) goes through plain-float code (dynamics.terms_core, the source the
+# A single pose (shape (3,)) goes through plain-float code (terms.terms_core, the source the
 # controller's compiled tick runs) instead of the numpy batch machinery, which costs ~100x more
 # for one sample. Same results to 1e-12 (tests), same exceptions.
 
@@ -123,7 +103,6 @@ def scalar_constants(robot: DeltaRobot) -> tuple:
 
 def _pose_terms(robot: DeltaRobot, q, qd=None):
     """terms_core for one pose with the kinematic outputs only: (status, chain, p, pd, J, Jdot)."""
-    from .dynamics import terms_core
     q0, q1, q2 = pose_floats(q, 'q')
     w0, w1, w2 = (0.0, 0.0, 0.0) if qd is None else pose_floats(qd, 'qd')
     out = terms_core(*scalar_constants(robot), 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, q0, q1, q2, w0, w1, w2)
@@ -131,7 +110,6 @@ def _pose_terms(robot: DeltaRobot, q, qd=None):
 
 
 def _raise_terms(status, chain, q):
-    from .dynamics import raise_terms_error
     raise_terms_error(status, chain, q)
 
 
@@ -206,7 +184,7 @@ def ikine(robot: DeltaRobot, p) -> np.ndarray:
     """Joint angles theta (rad) that put the platform centre at p (m), elbow-out branch.
 
     p: shape (3,) or (N, 3). Returns the same shape. Raises
-    :class:`WorkspaceError` (naming the point and the chain) when p is out of
+    :class:`~delta_description.terms.WorkspaceError` (naming the point and the chain) when p is out of
     reach of a chain or too close to its boundary, and when the solution leaves
     the joint limits.
     """
@@ -247,11 +225,10 @@ def fkine(robot: DeltaRobot, q) -> np.ndarray:
     """Platform centre position p (m) for joint angles theta (rad), lower branch.
 
     Intersection of the three spheres of radius b around the folded elbows
-    C_i. q: shape (3,) or (N, 3). Raises :class:`WorkspaceError` when the
+    C_i. q: shape (3,) or (N, 3). Raises :class:`~delta_description.terms.WorkspaceError` when the
     spheres do not meet (the arms cannot close) or the centres are collinear.
     """
     if one_pose(q):
-        from .dynamics import TERMS_ELBOWS_ON_A_LINE, TERMS_NO_CLOSURE, TERMS_OK
         (status, chain, p, *_), qf = _pose_terms(robot, q)
         if status in (TERMS_ELBOWS_ON_A_LINE, TERMS_NO_CLOSURE):     # as the batch path below
             _raise_terms(status, chain, qf)
@@ -346,7 +323,7 @@ def jacob(robot: DeltaRobot, q, p=None) -> np.ndarray:
     """Jacobian J (m/rad) with p_dot = J theta_dot; shape (3, 3) or (N, 3, 3).
 
     p may be given (the fkine of q) to save the forward kinematics.
-    Raises :class:`SingularityError` at serial or parallel singularities.
+    Raises :class:`~delta_description.terms.SingularityError` at serial or parallel singularities.
     """
     if one_pose(q):
         (status, chain, _, _, J, _), qf = _pose_terms(robot, q)

@@ -51,8 +51,13 @@ TOPIC_TYPES = {
     CLOCK: 'rosgraph_msgs/msg/Clock',
     ROBOT_DESCRIPTION: 'std_msgs/msg/String',
     MARKERS: 'visualization_msgs/msg/MarkerArray',
+    JOINT_TRAJECTORY: 'trajectory_msgs/msg/JointTrajectory',
+    CARTESIAN_TRAJECTORY: 'trajectory_msgs/msg/MultiDOFJointTrajectory',
+    MOTION_STATUS: 'delta_msgs/msg/MotionStatus',
 }
+# The topics a user publishes into the stack (the motions): whatever their publisher's QoS
+MOTION_INPUTS = (JOINT_TRAJECTORY, CARTESIAN_TRAJECTORY)
 
 SCENARIOS = ('nominal', 'disturbance', 'payload', 'noise')
-ENGINES = ('pybullet', 'mujoco')          # the plant's physics engines (delta_sim.plant.make_plant)
+ENGINES = ('pybullet', 'mujoco')          # the plant's physics engines (delta_sim.engines.make_plant)
 INTEGRATORS = ('Euler', 'implicitfast', 'RK4')   # MuJoCo's (pybullet has one: semi-implicit Euler)

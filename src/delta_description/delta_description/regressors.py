@@ -13,12 +13,12 @@ Keeping the paper's columns :math:`[\ddot\theta_i, -x\sin\theta_i,
 -y\sin\theta_i, z\cos\theta_i, \cos\theta_i, \sin\theta_i]` gives, in our sign
 convention (theta > 0 below horizontal, z up),
 
-=====  =======================  =====  =======================
-X1     I_a (shared)             X5     -g_m (shared)
-X2     -2 a lambda_1 cos phi_1  X6     -2 a lambda_1 c
-X3     -2 a lambda_1 sin phi_1  X7..X10  chain 2, as X2, X3, X4, X6
-X4     2 a lambda_1             X11..X14 chain 3
-=====  =======================  =====  =======================
+=====  =======================  ========  ==============================
+X1     I_a (shared)             X5        -g_m (shared)
+X2     -2 a lambda_1 cos phi_1  X6        -2 a lambda_1 c
+X3     -2 a lambda_1 sin phi_1  X7..X10   chain 2, as X2, X3, X4, X6
+X4     2 a lambda_1             X11..X14  chain 3
+=====  =======================  ========  ==============================
 
 Corrections to the paper: its y_28 = -y cos(theta_2) and y_312 = -y cos(theta_3)
 must be -y sin(theta_2) and -y sin(theta_3) (the same column as y_13); Eq. 14's
@@ -75,7 +75,7 @@ def paper_regressor(q, qdd, p) -> np.ndarray:
 def paper_parameters_from_multipliers(robot: DeltaRobot, params: LumpedParameters, lam) -> np.ndarray:
     """X (14,) or (N, 14) from the multipliers lambda (N/m, (3,) or (N, 3)).
 
-    With the instantaneous multipliers of :meth:`DeltaDynamics.lagrange_multipliers`,
+    With the instantaneous multipliers of :meth:`~delta_description.dynamics.DeltaDynamics.lagrange_multipliers`,
     ``paper_regressor(q, qdd, p) @ X`` equals the lumped inverse dynamics
     without friction.
     """

@@ -1,6 +1,6 @@
 """URDF of the Delta robot, generated from the robot file (never edited by hand).
 
-The closed chains are written as a tree rooted at the base:
+The closed chains are written as a tree rooted at the base::
 
     delta_base -> delta_joint_i (revolute, actuated) -> upper_arm_i
                -> elbow_i_x, elbow_i_y (revolute, passive: a universal joint)

@@ -538,7 +538,7 @@ def fault_recorder_cannot_write() -> FaultResult:
             recovered = recover_bag(tmp / 'full', tmp / 'full_recovered')
             gt = chunk_series(read_bag(tmp / 'full_recovered'), GROUND_TRUTH, TRUTH_LAYOUT)
             prefix_ok = gt.t_ns[0] == 0 and gt.gaps() == 0
-            kept = f'{sum(recovered.values())} messages recovered, ground truth a gap-free prefix: {prefix_ok}'
+            kept = f'{sum(recovered.counts.values())} messages recovered, ground truth a gap-free prefix: {prefix_ok}'
         except (BagError, OSError, KeyError) as exc:
             prefix_ok, kept = False, f'recovery failed: {exc}'
         readonly = tmp / 'readonly'

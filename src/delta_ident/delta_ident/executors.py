@@ -17,6 +17,7 @@ class SerialExecutor(cf.Executor):
     """Runs each call at submit time, in this process (debugging, tests)."""
 
     def submit(self, fn, /, *args, **kwargs):
+        """Call ``fn(*args, **kwargs)`` now; a done future with its result or its exception."""
         future = cf.Future()
         try:
             future.set_result(fn(*args, **kwargs))

@@ -41,6 +41,7 @@ from .bags import BagError, read_bag, require_topics
 from .pso import PSOResult, pso
 
 EDGE = 0.25   # s trimmed at both ends (filter transients)
+MIN_SAMPLES = 100   # joint states needed for a fit, before and after the trim
 
 
 @dataclasses.dataclass
@@ -65,8 +66,13 @@ def lowpass(x: np.ndarray, dt: float, cutoff_hz: float, order: int = 4) -> np.nd
 def regression_data(robot: DeltaRobot, t, q, qd, effort, name: str = 'run', cutoff_hz: float = 20.0) -> RegressionData:
     """Build the regression data from joint-state samples (see the module docstring)."""
     t, q, qd, effort = (np.asarray(a, dtype=float) for a in (t, q, qd, effort))
-    if len(t) < 100:
-        raise ValueError(f'{name}: need at least 100 joint-state samples, got {len(t)}')
+    if len(t) < MIN_SAMPLES:
+        raise ValueError(f'{name}: need at least {MIN_SAMPLES} joint-state samples, got {len(t)}')
+    bad = ~(np.isfinite(t) & np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(qd), axis=1)
+            & np.all(np.isfinite(effort), axis=1))
+    if bad.any():
+        raise ValueError(f'{name}: {int(bad.sum())} of {len(t)} joint states hold a non-finite number '
+                         f'(the first at t = {t[np.argmax(bad)]:.4g} s): the filter needs every sample')
     dt = float(np.median(np.diff(t)))
     if not dt > 0 or np.max(np.abs(np.diff(t) - dt)) > 1e-6 * max(dt, 1e-9) + 1e-12:
         raise ValueError(f'{name}: joint states are not evenly sampled (needed for the zero-phase filter)')
@@ -77,6 +83,9 @@ def regression_data(robot: DeltaRobot, t, q, qd, effort, name: str = 'run', cuto
     qf, qdf, qdd, ts = qf[:-1], qdf[:-1], qdd[:-1], t[:-1]
     keep = (ts >= ts[0] + EDGE) & (ts <= ts[-1] - EDGE)
     qf, qdf, qdd, ts, tau = qf[keep], qdf[keep], qdd[keep], ts[keep], tau[keep]
+    if len(ts) < MIN_SAMPLES:
+        raise ValueError(f'{name}: {len(ts)} joint-state samples left after dropping {EDGE} s at each end (the '
+                         f'filter\'s edges) of {len(t)}; need at least {MIN_SAMPLES}: record a longer run')
     return RegressionData(name, ts, qf, qdf, qdd, fkine(robot, qf), tau)
 
 

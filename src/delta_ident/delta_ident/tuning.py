@@ -24,7 +24,7 @@ import math
 import numpy as np
 import yaml
 
-from delta_control.gains import DEFAULT_GAINS
+from delta_control.law_api import default_gains
 
 from .executors import make_executor
 from .pso import PSOResult, pso
@@ -71,7 +71,7 @@ class GainCost:
 
     def gains(self, x) -> dict:
         names = list(search_space(self.controller))
-        return dict(DEFAULT_GAINS[self.controller], **{n: float(v) for n, v in zip(names, x)})
+        return dict(default_gains()[self.controller], **{n: float(v) for n, v in zip(names, x)})
 
     def __call__(self, x) -> float:
         from delta_sim.offline import run_offline
@@ -102,7 +102,7 @@ def tune(controller: str, particles: int = 12, iterations: int = 10, seed: int =
     lower = np.array([b[0] for b in space.values()])
     upper = np.array([b[1] for b in space.values()])
     cost = GainCost(controller, trajectory, TUNING_SCENARIOS, duration, engine)
-    start = np.array([DEFAULT_GAINS[controller][n] for n in space])       # the paper's / our defaults
+    start = np.array([default_gains()[controller][n] for n in space])       # the paper's / our defaults
     with make_executor(executor_kind, workers, scheduler) as (ex, n):
         res = pso(cost, lower, upper, particles=particles, iterations=iterations, seed=seed, executor=ex,
                   workers=n, progress=progress, initial=start[None], patience=max(3, iterations // 3),

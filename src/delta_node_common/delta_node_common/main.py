@@ -77,7 +77,7 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
             node.bring_up()     # started alone: unconfigured -> inactive -> active by itself
         priority = getattr(node, 'rt_priority', 0)
         if priority:
-            # this thread runs the loop; the middleware's threads exist already and keep their policy
+            # this thread runs the loop and the middleware's threads exist already: all get the priority
             applied, line = enable_realtime(priority)
             (node.get_logger().info if applied else node.get_logger().warn)(line)
         # everything built so far lives for the whole run: keep it out of the cyclic GC's scans,

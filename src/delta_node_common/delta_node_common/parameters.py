@@ -8,7 +8,7 @@ set while running (``ros2 param set``): the node registers the table's check
 before it declares, and rclpy runs the same check on both. A bad start-up value
 ends the node at once with one line naming the parameter and what is allowed
 (:class:`ParameterError`); a bad run-time value is refused with that reason and
-the old value stays. The README's parameter tables are generated from the same
+the old value stays. The documented parameter tables (docs/ros-interface.md) are generated from the same
 tables (:func:`markdown_table`; a test compares).
 
 The table itself (:class:`Param`) has no ROS import.

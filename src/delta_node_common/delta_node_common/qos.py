@@ -2,7 +2,7 @@
 :mod:`delta_description.names` (which stays plain strings)."""
 from __future__ import annotations
 
-from delta_description.names import CLOCK, GROUND_TRUTH, MARKERS, REFERENCE
+from delta_description.names import CLOCK, GROUND_TRUTH, MARKERS, MOTION_INPUTS, REFERENCE
 
 # History depth of every topic of the stack (reliable, keep-last). Deep, so that a
 # slower observer (bringup, the recorder) loses nothing while the lockstep loop runs
@@ -46,5 +46,6 @@ def stack_qos(latched: bool = True, topic: str | None = None):
 
 def recorded_qos(topic: str):
     """The QoS the recorder takes ``topic`` with and the bag player gives it back: the stack's,
-    transient-local except ``/clock`` (volatile, as the plant publishes it)."""
-    return stack_qos(latched=topic != CLOCK, topic=topic)
+    transient-local except ``/clock`` (volatile, as the plant publishes it) and the motions users
+    send (volatile: it matches a reliable publisher of either durability, as ``ros2 topic pub``'s)."""
+    return stack_qos(latched=topic != CLOCK and topic not in MOTION_INPUTS, topic=topic)

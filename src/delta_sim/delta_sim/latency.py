@@ -9,6 +9,7 @@ import numpy as np
 
 HISTOGRAM_BINS = 200_001      # 1 µs each
 WINDOW_S = 10.0               # sim time per p99 window
+REPORT_BIN_US = 10            # the histogram in the summary: 10 µs bins (cyclictest prints 1 µs)
 
 
 class LatencyStats:
@@ -29,7 +30,8 @@ class LatencyStats:
 
     def record(self, latency_s: float, sim_time_s: float) -> None:
         """One answer, ``latency_s`` after its state went out, at plant time ``sim_time_s``."""
-        self.hist[min(int(latency_s * 1e6), self.hist.size - 1)] += 1
+        # (+1e-6 µs: a whole number of µs stays in its own bin against the product's rounding)
+        self.hist[min(int(latency_s * 1e6 + 1e-6), self.hist.size - 1)] += 1
         self.max = max(self.max, latency_s)
         if sim_time_s >= self._window_start + WINDOW_S:
             if self._window:
@@ -51,7 +53,14 @@ class LatencyStats:
             windows[f'{self._window_start:.0f}'] = float(np.percentile(self._window, 99))
         return {'p99_by_10s_of_sim_time': windows, 'ticks': self.ticks, 'deadline_misses': self.deadline_misses,
                 'latency_p50_s': self.percentile(50), 'latency_p99_s': self.percentile(99),
-                'latency_max_s': self.max}
+                'latency_max_s': self.max, 'latency_histogram': self.histogram()}
+
+    def histogram(self, bin_us: int = REPORT_BIN_US) -> dict:
+        """The latencies in ``bin_us`` bins, the occupied ones only: {'bin_us': w, 'counts': {lower edge in
+        µs (text, a JSON key): count}} (the last 1-µs bin, 0.2 s and over, counts in its own bin)."""
+        n = -(-self.hist.size // bin_us) * bin_us
+        binned = np.pad(self.hist, (0, n - self.hist.size)).reshape(-1, bin_us).sum(axis=1)
+        return {'bin_us': bin_us, 'counts': {str(int(i) * bin_us): int(binned[i]) for i in np.flatnonzero(binned)}}
 
 
 class AnswerMatcher:

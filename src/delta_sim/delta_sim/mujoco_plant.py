@@ -26,7 +26,7 @@ SOLVER_ITERATIONS = 100
 
 
 class MujocoDeltaPlant(ClosedChainPlant):
-    """The Delta robot in MuJoCo, one period per :meth:`step` (``config.substeps`` mj_steps)."""
+    """The Delta robot in MuJoCo, one period per :meth:`~delta_sim.plant.ClosedChainPlant.step` (``config.substeps`` mj_steps)."""
 
     engine = 'mujoco'
 

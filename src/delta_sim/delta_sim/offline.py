@@ -18,7 +18,8 @@ from delta_control.metrics import Metrics, tracking_metrics
 from delta_description import DeltaRobot, load_robot
 from delta_description.trajectories import Reference, resolve_name, sample_grid
 from delta_sim import offline_kernel
-from delta_sim.plant import ClosedChainPlant, make_plant
+from delta_sim.engines import make_plant
+from delta_sim.plant import ClosedChainPlant
 from delta_sim.scenarios import Sensor, scenario as make_scenario
 
 

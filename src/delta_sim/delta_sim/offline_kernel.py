@@ -3,7 +3,7 @@
 Why: in the offline loop everything but the physics engine is per-period Python (the sensor, five
 input checks, the tick's wrapper, the record's row writes): about as much time as a pybullet step.
 Each law's ``compiled_period`` (delta_control.kernel.fused_period with the law's own law function)
-runs those in one compiled call per period; the plant's own :meth:`advance` (torque path,
+runs those in one compiled call per period; the plant's own :meth:`~delta_sim.plant.ClosedChainPlant.advance` (torque path,
 substeps, divergence check) and the engine stay what they are. This module names the record's
 rows and the period's statuses for the runner (written once, in delta_control.kernel).
 

@@ -77,7 +77,7 @@ class PlantDiverged(RuntimeError):
 class PlantConfig:
     """Plant settings (SI). Scenario extras are off by default.
 
-    engine: 'pybullet' (default) or 'mujoco' (:data:`ENGINES`, :func:`make_plant`);
+    engine: 'pybullet' (default) or 'mujoco' (``delta_description.names.ENGINES``, :func:`delta_sim.engines.make_plant`);
     period: control period (s); substeps: physics steps per period;
     solver: pybullet's constraint solver, 'dantzig' (default), 'pgs' or 'si';
     integrator: MuJoCo's, 'Euler' (default, semi-implicit as pybullet), 'implicitfast' or 'RK4';
@@ -156,9 +156,9 @@ class ClosedChainPlant:
     friction, per physics substep), the reset to a closed state, divergence detection.
 
     ``q``, ``qd`` (rad, rad/s) are the true actuated joint states after the last step; ``t`` the
-    sim time (s). Create, :meth:`reset`, then step. An engine implements ``_build``,
-    ``_set_state``, ``_substep``, :meth:`loop_closure_error`, :meth:`platform_state`,
-    :meth:`platform_motion`, :meth:`close`.
+    sim time (s). Create, :meth:`ClosedChainPlant.reset`, then step. An engine implements ``_build``,
+    ``_set_state``, ``_substep``, ``loop_closure_error``, ``platform_state``,
+    ``platform_motion``, ``close``.
     """
 
     engine = ''
@@ -206,7 +206,7 @@ class ClosedChainPlant:
         return np.array(q), np.array(qd)
 
     def advance(self, t0: float, t1: float, t2: float) -> tuple[list, list]:
-        """:meth:`step` for a torque already known to be three finite floats (N m); returns the
+        """:meth:`ClosedChainPlant.step` for a torque already known to be three finite floats (N m); returns the
         true (q, qd) after the period as lists. The fused offline loop steps through this."""
         cfg, robot = self.config, self.robot
         # plain floats: this runs 1000 times per simulated second
@@ -249,7 +249,7 @@ class ClosedChainPlant:
 
         Ideal brakes: an arm that was moving stops within the period (the whole mechanism is put
         at rest at its current closed pose); the joint disturbance is taken by the brakes, so the
-        recorded disturbance is zero. :meth:`step` continues from the held state.
+        recorded disturbance is zero. :meth:`ClosedChainPlant.step` continues from the held state.
         """
         if self._qd_list != [0.0, 0.0, 0.0]:
             q, rest = np.array(self._q_list), np.zeros(3)
@@ -276,7 +276,7 @@ class ClosedChainPlant:
 
 
 class DeltaPlant(ClosedChainPlant):
-    """The Delta robot in pybullet (the module docstring), one period per :meth:`step`."""
+    """The Delta robot in pybullet (the module docstring), one period per :meth:`ClosedChainPlant.step`."""
 
     engine = 'pybullet'
 
@@ -399,12 +399,3 @@ def _world_point(body, link, local, client):
         st = pybullet.getLinkState(body, link, computeForwardKinematics=True, physicsClientId=client)
         pos, orn = st[0], st[1]
     return pybullet.multiplyTransforms(pos, orn, local, [0, 0, 0, 1])[0]
-
-
-def make_plant(robot: DeltaRobot, config: PlantConfig | None = None) -> ClosedChainPlant:
-    """The plant of ``config.engine`` (default pybullet)."""
-    config = config or PlantConfig()
-    if config.engine == 'mujoco':
-        from .mujoco_plant import MujocoDeltaPlant      # here: pybullet-only users need no MuJoCo
-        return MujocoDeltaPlant(robot, config)
-    return DeltaPlant(robot, config)

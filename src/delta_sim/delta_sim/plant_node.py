@@ -21,7 +21,7 @@ Modes (parameter ``mode``, read-only):
   command (until the first one arrives the robot is held at its start pose,
   as by brakes, and the start state is repeated); if none arrived during the last ``watchdog_periods``
   periods (counted in plant ticks) the torque is zero, after ``brake_periods`` the brakes
-  go on (:meth:`ClosedChainPlant.hold`) until the next valid command, and a (throttled)
+  go on (:meth:`~delta_sim.plant.ClosedChainPlant.hold`) until the next valid command, and a (throttled)
   warning says so.
 
 A lifecycle node (delta_node_common.managed; docs/lifecycle.md): configure builds the
@@ -29,11 +29,12 @@ engine and publishes ``/robot_description`` (the URDF, transient-local, once),
 activate starts the loop, deactivate stops it (nothing is integrated: the platform
 stays where it is). The safe stop is its own, in every state: ``/delta/stop`` and
 ``/delta/reset`` (std_srvs/Trigger) and ``/delta/stop_button`` (std_msgs/Bool) latch
-and release the brakes whatever the commands are. Health on ``/diagnostics`` at 1 Hz.
+and release the brakes whatever the commands are. Health on ``/diagnostics`` at 1 Hz (a
+second publisher on the commands is a warning: a command has no stamp to tell whose it is).
 
 A command with NaN/inf or the wrong length is dropped and counted (throttled
 warning); the last valid command (or zero) applies. A diverging simulation
-stops the node with an error and exit status 3.
+stops the node with an error and exit status 5 (exit_codes.DIVERGED).
 
 Realtime statistics (``stats_file``): ticks, deadline misses (the previous
 state still unanswered at a tick) and the state-to-answer latency: from the
@@ -74,13 +75,15 @@ from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, E
 from delta_description.kinematics import ikine
 from delta_description.urdf import urdf
 from delta_node_common.qos import header_stamp_ns, stack_qos
+from delta_node_common.realtime import DEFAULT_PRIORITY, PRIORITY_HELP
 from delta_node_common.period_trace import COMMAND_TAKEN, STATE_SENT, TICK, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
 
 from .latency import AnswerMatcher, LatencyStats
-from .plant import PlantDiverged, make_plant
+from .engines import make_plant
+from .plant import PlantDiverged
 from .scenarios import Sensor, scenario as make_scenario
 
 EXIT_DIVERGED = exit_codes.DIVERGED
@@ -112,8 +115,7 @@ PARAMETERS = (
     Param('limit_effort', True, "saturate commands at the robot file's effort limit"),
     Param('max_loop_error', 1e-3, 'stop as diverged above this loop-closure error', 'm', low=0.0, open_low=True),
     Param('stats_file', '', 'realtime: write deadline and latency statistics (JSON) here at exit'),
-    Param('rt_priority', 50, 'realtime: SCHED_FIFO priority of the loop thread where permitted, memory locked '
-          '(0: off; delta_node_common.realtime)', low=0, high=99),
+    Param('rt_priority', DEFAULT_PRIORITY, PRIORITY_HELP, low=0, high=99),
     Param('watchdog_periods', 3, 'realtime: zero torque after this many periods without a valid command',
           'periods', settable=True, low=1, high=100_000),
     Param('brake_periods', 20, 'realtime: brakes on after this many periods without a valid command, never '
@@ -199,7 +201,8 @@ class PlantNode(ManagedNode):
         self.pub_state = self.publisher(JointState, JOINT_STATES, stack_qos())
         self.pub_clock = self.publisher(Clock, CLOCK, stack_qos(latched=False))
         self.pub_truth = self.publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(topic=GROUND_TRUTH))
-        self.subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos(latched=False))
+        self.sub_command = self.subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command,
+                                             stack_qos(latched=False))
         if self._measure:
             self.subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen, stack_qos(latched=False),
                               raw=True)
@@ -303,8 +306,16 @@ class PlantNode(ManagedNode):
             p50, p99 = np.percentile(recent, [50, 99]) if recent else (math.nan, math.nan)
             values.update({'deadline misses': self.stats.deadline_misses, 'missed fraction': missed,
                            'latency p50 (s)': float(p50), 'latency p99 (s)': float(p99)})
+        # a command carries no stamp: with two commanders the plant takes whichever comes first
+        # (lockstep: as the answer to the state outstanding), so a second one is said, not guessed at
+        commanders = self.count_publishers(EFFORT_COMMANDS)
+        values['command publishers'] = commanders
+        if commanders > 1:
+            self._say.warn('commanders', f'{commanders} publishers on {EFFORT_COMMANDS}: the plant applies whichever '
+                                         'command comes first (a second controller on this ROS domain?)', every_s=10.0)
         loop_limit = self.get_parameter('diagnostics.loop_error_warn').value * self.plant.config.max_loop_error
-        return worst((ERROR, f'safe stop latched ({self.stop_reason})') if self.stop_latched else (OK, ''),
+        return worst((WARN, f'{commanders} command publishers') if commanders > 1 else (OK, ''),
+                     (ERROR, f'safe stop latched ({self.stop_reason})') if self.stop_latched else (OK, ''),
                      (WARN, f'watchdog tripped {window["trips"]:.0f} time(s)') if window.get('trips') else (OK, ''),
                      (WARN, f'dropped {window["dropped"]:.0f} command(s)') if window.get('dropped') else (OK, ''),
                      (WARN, f'{100 * missed:.1f} % of periods missed') if self._measure and missed > limit
@@ -408,8 +419,10 @@ class PlantNode(ManagedNode):
         if self._truth.n and self.waiting_since is not None and time.monotonic() - self.waiting_since > TRUTH_FLUSH_S:
             self._publish_truth()       # the loop is idle (the run is over or a node is slow): show what we have
         if not self.started:
-            # start when someone listens to the state and someone commands
-            if self.count_subscribers(JOINT_STATES) and self.count_publishers(EFFORT_COMMANDS):
+            # start when the state has a reader and the commands a writer matched to this node's own
+            # endpoints, not merely seen in the graph: a commander answers each state once, so an
+            # answer sent before its writer matched the plant's reader is lost and the run waits
+            if self.pub_state.get_subscription_count() and self.sub_command.get_publisher_count():
                 self.started = True
                 self._publish_state()
             return

@@ -1,11 +1,11 @@
 """The robustness scenarios of the paper (Section VI) as plant and sensor settings.
 
-==============  ==============================================================
-``nominal``     nothing injected
-``disturbance`` Eq. 36: d(t) = 1.5e5 exp(-2t) sin(500t) N m on all joints, 5 <= t <= 6 s
-``payload``     0.5 kg on the platform (the controllers' model does not know it)
-``noise``       uniform +-0.5 deg on the joint positions the controller sees
-==============  ==============================================================
+===============  =========================================================================
+``nominal``      nothing injected
+``disturbance``  Eq. 36: d(t) = 1.5e5 exp(-2t) sin(500t) N m on all joints, 5 <= t <= 6 s
+``payload``      0.5 kg on the platform (the controllers' model does not know it)
+``noise``        uniform +-0.5 deg on the joint positions the controller sees
+===============  =========================================================================
 
 Sensor model: the controller sees ``measure(q, qd)``. Position noise is
 uniform, seeded (numpy PCG64), independent per joint and sample. Velocity

@@ -60,7 +60,7 @@ HOLD_POINTS = ([0.0, 0.0, -0.285], [0.05, 0.03, -0.30], [-0.06, -0.05, -0.27])
 
 
 def static_gravity_errors(plant: ClosedChainPlant, model: DeltaDynamics, periods: int = 1) -> list[float]:
-    """max |tau_hold - G| / max |G| at the test poses (holding torque probed over ``periods``)."""
+    """``max |tau_hold - G| / max |G|`` at the test poses (holding torque probed over ``periods``)."""
     out = []
     for p in HOLD_POINTS:
         q = ikine(plant.robot, p)

@@ -38,7 +38,7 @@ def wait_for_text(page, text: str, timeout_ms: float = 120_000) -> None:
 
 def robot_pixels(png: bytes):
     """(h, w) bool array: the pixels of a screenshot in the colours of the upper arms or the platform
-    (:data:`delta_description.markers.STYLE`; the grid, the rods and the background have neither)."""
+    (``delta_description.markers.STYLE``; the grid, the rods and the background have neither)."""
     import io
 
     import numpy as np

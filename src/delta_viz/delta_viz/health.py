@@ -45,8 +45,8 @@ def _markdown(text: str) -> str:
 
 
 class Health:
-    """Latest status per name: :meth:`update` with a batch of statuses, :meth:`worst` and
-    :meth:`text` for the page. ``clock`` (s, monotonic) is injectable for tests."""
+    """Latest status per name: :meth:`Health.update` with a batch of statuses, :meth:`Health.worst` and
+    :meth:`Health.text` for the page. ``clock`` (s, monotonic) is injectable for tests."""
 
     def __init__(self, clock: Callable[[], float] = time.monotonic, stale_after_s: float = STALE_AFTER_S):
         self.clock = clock

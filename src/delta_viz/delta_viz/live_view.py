@@ -80,8 +80,8 @@ class History:
 
 
 class LiveView:
-    """The page: call :meth:`show_pose`, :meth:`add_travelled`, :meth:`add_sample`, :meth:`set_reference_path`,
-    :meth:`set_controller`, :meth:`set_status`, :meth:`set_health` from any thread; :meth:`refresh` pushes the plots; :meth:`close` ends it."""
+    """The page: call :meth:`LiveView.show_pose`, :meth:`LiveView.add_travelled`, :meth:`LiveView.add_sample`, :meth:`LiveView.set_reference_path`,
+    :meth:`LiveView.set_controller`, :meth:`LiveView.set_status`, :meth:`LiveView.set_health` from any thread; :meth:`LiveView.refresh` pushes the plots; :meth:`LiveView.close` ends it."""
 
     def __init__(self, robot: DeltaRobot, host: str = LOOPBACK, port: int = DEFAULT_PORT,
                  window_s: float = 5.0, plot_points: int = 500, path_points: int = 2000):
@@ -150,7 +150,7 @@ class LiveView:
                 self.paths['travelled'].points = _polyline(np.array(self.travelled))
 
     def add_travelled(self, points) -> None:
-        """Append points (n, 3), m, to the path travelled (drawn at the next :meth:`show_pose`)."""
+        """Append points (n, 3), m, to the path travelled (drawn at the next :meth:`LiveView.show_pose`)."""
         with self.lock:
             self.travelled.extend(np.asarray(points, dtype=float).reshape(-1, 3))
 
