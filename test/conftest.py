@@ -17,6 +17,35 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 TEST_NODES = pathlib.Path(__file__).resolve().parent / 'nodes'
 
 
+# Two realtime stacks under SCHED_FIFO on a 2-CPU machine overload it: their loops and the middleware
+# threads take both CPUs, and the rest (the trajectory node, the test's own observer) waits. A
+# realtime test holds this lock, so the two xdist workers never run two of them at once.
+REALTIME_SLOT = pathlib.Path(os.environ.get('TMPDIR', '/tmp')) / 'delta_realtime_slot.lock'
+
+
+@pytest.fixture(autouse=True)
+def realtime_slot(request):
+    if request.node.get_closest_marker('realtime') is None:
+        yield
+        return
+    import fcntl
+    with open(REALTIME_SLOT, 'a') as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)          # blocks until the other worker's realtime test is done
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
+@pytest.fixture
+def host_stalls():
+    """A probe per CPU for the whole test (delta_node_common.host_stalls): what a realtime test
+    cannot blame on the stack, a CPU the host took away. ``.stalls`` stops the probes and lists them."""
+    from delta_node_common.host_stalls import HostStallProbes
+    with HostStallProbes() as probes:
+        yield probes
+
+
 class RosGraph:
     """What a ROS test gets: the domain, the process group and a local node."""
 

@@ -1,6 +1,8 @@
 """Helpers for tests that talk to running nodes."""
 import time
 
+import numpy as np
+
 # Every wait in the tests is for a condition (a message, a match, a node's own signal); the
 # timeout only bounds a hang, so it is generous enough for a heavily loaded machine.
 from delta_bringup.graph import HANG_TIMEOUT_S as HANG_TIMEOUT  # noqa: E402
@@ -37,6 +39,23 @@ class ChunkInbox:
         return join(self.parts)
 
 
+class Diagnosed:
+    """Every DiagnosticStatus seen on /diagnostics (a plain rclpy subscriber), by name."""
+
+    def __init__(self, ros_graph):
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.latest = {}
+        ros_graph.node.create_subscription(DiagnosticArray, '/diagnostics', self._take, 50)
+
+    def _take(self, msg):
+        for status in msg.status:
+            self.latest[status.name] = (status.level[0] if isinstance(status.level, bytes) else status.level,
+                                        status.message, {kv.key: kv.value for kv in status.values})
+
+    def of(self, node):
+        return next((v for k, v in self.latest.items() if k.startswith(node + ':')), None)
+
+
 def truth_inbox(ros_graph):
     """A ChunkInbox of the plant's ground truth."""
     from delta_description.chunks import TRUTH_LAYOUT
@@ -62,3 +81,38 @@ def spin_until(ros_graph, condition, timeout=HANG_TIMEOUT, what='condition'):
 
 def stamp_s(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def watchdog_episodes(series, shortest_s: float = 0.01) -> list[tuple[float, float]]:
+    """(first, last) times of each run of at least ``shortest_s`` in which the plant's watchdog
+    applied zero torque, no command having come in time: applied effort exactly zero on every
+    joint while the joints move (the brakes stop them; a law's torque is never exactly zero on all
+    three). Shorter runs are the ordinary misses of realtime and move the platform by less than
+    half a millimetre."""
+    zero = np.all(series['applied_effort'] == 0.0, axis=1) & np.any(series['joint_velocity'] != 0.0, axis=1)
+    idx = np.flatnonzero(zero)
+    if idx.size == 0:
+        return []
+    breaks = np.flatnonzero(np.diff(idx) > 1)
+    starts, ends = np.r_[idx[0], idx[breaks + 1]], np.r_[idx[breaks], idx[-1]]
+    return [(float(series.t[a]), float(series.t[b])) for a, b in zip(starts, ends)
+            if series.t[b] - series.t[a] >= shortest_s]
+
+
+def after_an_outage(t: float, outages, recovery_s: float = 0.5) -> bool:
+    """Whether time ``t`` lies in an outage of ``watchdog_episodes`` or the ``recovery_s`` after it."""
+    return any(a <= t <= b + recovery_s for a, b in outages)
+
+
+def explained_by_host_stalls(episodes, host_stalls) -> str | None:
+    """None when every watchdog episode can be the host's: each needs a CPU taken away for at least
+    as long as the controller went unanswered (delta_node_common.host_stalls); else what is not."""
+    stalls = sorted((s.duration_ns * 1e-9 for s in host_stalls.stalls), reverse=True)
+    lengths = sorted((b - a for a, b in episodes), reverse=True)
+    # the longest episodes against the longest stalls; 3 periods of the watchdog's patience, 5 ms of slack
+    unexplained = [f'{length * 1e3:.0f} ms' for i, length in enumerate(lengths)
+                   if i >= len(stalls) or length > stalls[i] + 0.005]
+    if unexplained:
+        return (f'the plant went without commands for {", ".join(unexplained)} that no host stall explains '
+                f'(host stalls: {", ".join(f"{s * 1e3:.0f} ms" for s in stalls) or "none"})')
+    return None

@@ -45,9 +45,12 @@ def test_lockstep_ros_run_equals_offline_run(tmp_path, controller, scenario, eng
     ros = json.loads(out.read_text())
     assert (ros['controller'], ros['trajectory'], ros['scenario'], ros['engine']) == (controller, 'spiral3', scenario, engine)
     offline = run_offline(controller, '3', scenario, duration, engine=engine).metrics.as_dict()
+    # what the nodes warned of (a resend, a second commander, a dropped message) explains a difference
+    warned = [ln for log in sorted(tmp_path.glob('*.log')) for ln in log.read_text().splitlines()
+              if '[WARN]' in ln or '[ERROR]' in ln]
     compared = 0
     for key, value in flat(offline):
-        assert ros_value(ros, key) == pytest.approx(value, rel=1e-6, abs=1e-15), key
+        assert ros_value(ros, key) == pytest.approx(value, rel=1e-6, abs=1e-15), (key, warned[-20:])
         compared += 1
     assert compared > 15
 
@@ -171,6 +174,7 @@ def test_analyze_bag_refuses_a_broken_bag(tmp_path):
     assert res.returncode == exit_codes.BAD_INPUT and 'metadata.yaml' in res.stderr and 'Traceback' not in res.stderr
 
 
+@pytest.mark.realtime
 def test_a_realtime_run_completes_with_metrics(tmp_path):
     """Wall-clock paced at 500 Hz: the run ends on time and reports the tracking (a state the
     controller did not answer in time is a deadline miss, not a missing sample)."""

@@ -166,6 +166,22 @@ def test_domain_ids_are_exclusive():
         assert a != b and 1 <= a <= 101 and 1 <= b <= 101
 
 
+def test_a_domain_stays_reserved_while_a_child_on_it_lives(tmp_path):
+    """The reserver gone (a killed bringup) and its node still up: no other run gets the domain."""
+    from delta_bringup.processes import ProcessGroup, reserve_domain_id
+    with reserve_domain_id() as domain:
+        group = ProcessGroup(domain, tmp_path)
+        group.start('holder', ['sleep', '600'])
+    try:
+        with pytest.raises(RuntimeError, match='no free ROS_DOMAIN_ID'):
+            with reserve_domain_id(domain):
+                pass
+    finally:
+        group.stop_all(timeout=5.0)
+    with reserve_domain_id(domain) as again:
+        assert again == domain
+
+
 def test_package_manifests_are_valid_for_catkin_pkg():
     from catkin_pkg.package import parse_package
     names = []
@@ -202,3 +218,11 @@ def test_a_stop_request_rewrapped_by_pybind11_is_a_clean_stop_and_nothing_else(s
     else:
         assert res.returncode == 1
         assert 'delta_probe: RuntimeError: Unable to convert call argument' in res.stderr.strip().splitlines()[-1]
+
+
+def test_a_report_names_the_commit_it_was_measured_on(tmp_path):
+    from delta_experiments import provenance
+    head = subprocess.run(['git', '-C', str(REPO), 'rev-parse', '--short', 'HEAD'], capture_output=True,
+                          text=True).stdout.strip()
+    assert provenance.commit(REPO) == head and provenance.stamp(REPO).startswith(f'commit {head}, 20')
+    assert provenance.commit(tmp_path) == 'unknown'           # not a checkout: said, not guessed

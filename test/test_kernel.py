@@ -9,7 +9,7 @@ import pytest
 from delta_control.laws import GainError, LawOutput, TrackingMemory, make_law
 from delta_control.models import make_model
 from delta_description import load_robot
-from delta_description.dynamics import raise_terms_error
+from delta_description.terms import raise_terms_error
 from delta_description.kinematics import SingularityError, WorkspaceError
 from delta_description.trajectories import sample_grid
 

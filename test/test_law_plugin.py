@@ -157,10 +157,12 @@ class Shape(_Python):
 
 
 def test_a_faulty_law_never_reaches_the_joints_and_the_node_keeps_serving(ros_graph, tmp_path):
-    """Laws that raise, return NaN, return the wrong shape or take five periods: each tick's command
-    is the safe output (the model's gravity torque at the measured pose), one line names the law and
-    why, and controller_type is switched from one to the next and back to fosmc through the node's
-    parameter service while it happens."""
+    """Laws that raise, return NaN or return the wrong shape: each tick's command is the safe output
+    (the model's gravity torque at the measured pose), one line names the law and why, and
+    controller_type is switched from one to the next and back to fosmc through the node's parameter
+    service while it happens. A law that takes five periods of CPU keeps its torque in lockstep (the
+    plant waits; a lockstep run must not depend on the load) with one line saying it is too slow
+    for realtime."""
     import numpy as np
     from test_controller_node import REF, ROBOT, ControllerRig, states_for
 
@@ -189,13 +191,17 @@ def test_a_faulty_law_never_reaches_the_joints_and_the_node_keeps_serving(ros_gr
     log = lambda: ros_graph.group.children[-1].log_tail(200)
     for k, (law, said) in enumerate((('raises', 'RuntimeError: deliberately broken'),
                                      ('nan', 'non-finite torque'), ('shape', 'shape (2,)'),
-                                     ('slow', 'longer than the period'))):
+                                     ('slow', 'too slow for realtime'))):
         if k:
             assert rig.set(controller_type=law)[0].successful
         q, qd = states_for(k)
         rig.send_state(k, q, qd)
         spin_until(ros_graph, lambda k=k: len(rig.commands.messages) == k + 1, what=f'the answer under {law}')
-        np.testing.assert_allclose(rig.commands.messages[k].data, gravity(q), atol=1e-9)
+        torque = np.array(rig.commands.messages[k].data)
+        if law == 'slow':
+            assert np.all(np.isfinite(torque)) and np.abs(torque - gravity(q)).max() > 1e-3   # its own torque
+        else:
+            np.testing.assert_allclose(torque, gravity(q), atol=1e-9)
         spin_until(ros_graph, lambda law=law, said=said: any(f'law {law}' in ln and said in ln
                                                              for ln in log().splitlines()),
                    what=f'the line naming {law}')
@@ -206,3 +212,44 @@ def test_a_faulty_law_never_reaches_the_joints_and_the_node_keeps_serving(ros_gr
     assert np.all(np.isfinite(rig.commands.messages[4].data))
     assert np.abs(np.array(rig.commands.messages[4].data) - gravity(q)).max() > 1e-3   # a law's torque again
     assert rig.get('controller_type') == 'fosmc'
+
+
+@pytest.mark.realtime
+def test_a_law_slower_than_the_period_gives_the_safe_output_in_realtime(ros_graph, tmp_path):
+    """In realtime a tick that takes more CPU than the period is late: its command is the safe output
+    (the gravity torque at the measured pose) and one line names the law and why."""
+    import numpy as np
+    from test_controller_node import REF, ROBOT, ControllerRig, states_for
+
+    from delta_control.models import make_model
+    from rosutil import spin_until
+    dist = tmp_path / 'faulty_laws-0.1.dist-info'
+    dist.mkdir()
+    (dist / 'METADATA').write_text('Metadata-Version: 2.1\nName: faulty-laws\nVersion: 0.1\n')
+    (dist / 'entry_points.txt').write_text('[delta_control.laws]\nslow = faulty_laws:Slow\n')
+    (tmp_path / 'faulty_laws.py').write_text(FAULTY_LAWS)
+    old = ros_graph.group.start_module
+    ros_graph.group.start_module = lambda name, module, args=(): ros_graph.group.start(
+        name, [sys.executable, '-m', module, *args], extra_env={'PYTHONPATH': str(tmp_path)})
+    try:
+        rig = ControllerRig(ros_graph, '--ros-args', '-p', 'controller_type:=slow', '-p', 'mode:=realtime')
+    finally:
+        ros_graph.group.start_module = old
+    rig.send_reference(0, len(REF) - 1)
+    q, qd = states_for(0)
+    # realtime answers the newest state and drops one that comes before the first reference (the two
+    # topics do not keep each other's order): the same state with a newer stamp until one is answered
+    sent = [0]
+
+    def answered():
+        if not rig.commands.messages and sent[0] < len(REF) - 2:
+            sent[0] += 1
+            rig.send_state(sent[0], q, qd)
+        return len(rig.commands.messages) >= 1
+    rig.send_state(0, q, qd)
+    spin_until(ros_graph, answered, what='the answer under the slow law')
+    gravity = np.clip(make_model(ROBOT).mcg(np.asarray(q), np.zeros(3))[2], -ROBOT.effort_limit, ROBOT.effort_limit)
+    np.testing.assert_allclose(rig.commands.messages[0].data, gravity, atol=1e-9)
+    log = lambda: ros_graph.group.children[-1].log_tail(200)
+    spin_until(ros_graph, lambda: any('law slow' in ln and 'longer than the period' in ln for ln in log().splitlines()),
+               what='the line naming the slow law')

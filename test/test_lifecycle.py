@@ -58,26 +58,10 @@ def _get_state(ros_graph, node):
     return _call(ros_graph, client, GetState.Request()).current_state.label
 
 
-class Diagnosed:
-    """Every DiagnosticStatus seen on /diagnostics (a plain rclpy subscriber), by name."""
-
-    def __init__(self, ros_graph):
-        from diagnostic_msgs.msg import DiagnosticArray
-        self.latest = {}
-        ros_graph.node.create_subscription(DiagnosticArray, '/diagnostics', self._take, 50)
-
-    def _take(self, msg):
-        for status in msg.status:
-            self.latest[status.name] = (status.level[0] if isinstance(status.level, bytes) else status.level,
-                                        status.message, {kv.key: kv.value for kv in status.values})
-
-    def of(self, node):
-        return next((v for k, v in self.latest.items() if k.startswith(node + ':')), None)
-
-
+@pytest.mark.realtime
 @pytest.mark.ros
 @pytest.mark.slow
-def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph):
+def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph, host_stalls):
     """Realtime run; the controller is deactivated and re-activated through its lifecycle services,
     as ``ros2 lifecycle set /delta_controller deactivate`` does.
 
@@ -88,7 +72,10 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
     restart can have, since G(q) is what holds the arm once the brakes let go; without the
     re-sync the law would answer the distance the reference moved meanwhile with up to its
     saturation. Then tracking resumes: one second later the error is below 5 mrad or three times
-    the largest error of this run before the deactivation (realtime on a busy machine).
+    the largest error of this run before the deactivation (realtime on a busy machine), except in
+    the half second after the plant went 10 ms or more without a command while the host had taken
+    a CPU away for as long (on this VM, with both CPUs busy, the host takes one for 100 ms:
+    docs/performance.md); each such outage must have a host stall to explain it.
     """
     from delta_description import load_robot
     from delta_control.models import make_model
@@ -96,7 +83,8 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
     from delta_description.chunks import REFERENCE_LAYOUT
     from delta_node_common.qos import stack_qos
     from lifecycle_msgs.msg import Transition
-    from rosutil import ChunkInbox, Inbox, spin_until, truth_inbox
+    from rosutil import (ChunkInbox, Diagnosed, Inbox, after_an_outage, explained_by_host_stalls, spin_until,
+                         truth_inbox, watchdog_episodes)
     truth = truth_inbox(ros_graph)
     states = Inbox(ros_graph, ControllerState, '/delta/controller_state', stack_qos())
     reference = ChunkInbox(ros_graph, TrackingReferenceChunk, '/delta/reference', REFERENCE_LAYOUT)
@@ -116,12 +104,14 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
                what='three lifecycle nodes')
     for node in ('delta_plant', 'delta_controller', 'delta_trajectory'):
         assert _get_state(ros_graph, node) == 'active'       # autostart (default true)
-    # realtime: the plant's and the controller's loop threads under SCHED_FIFO 50 where permitted
+    # realtime: the plant's and the controller's processes under SCHED_FIFO 50 where permitted,
+    # every thread (the middleware's too)
     import os
     for child in ros_graph.group.children[:2]:
-        fifo = os.sched_getscheduler(child.pid) == os.SCHED_FIFO
+        policies = {os.sched_getscheduler(int(t)) for t in os.listdir(f'/proc/{child.pid}/task')}
         said = 'SCHED_FIFO priority 50' in child.log_tail(50)
-        assert said and (fifo == ('loop thread under SCHED_FIFO' in child.log_tail(50))), child.log_tail(50)
+        applied = 'process under SCHED_FIFO' in child.log_tail(50)
+        assert said and policies == ({os.SCHED_FIFO} if applied else {os.SCHED_OTHER}), child.log_tail(50)
 
     newest = lambda: max((p.t[-1] for p in truth.parts if len(p)), default=-1.0)
     spin_until(ros_graph, lambda: newest() >= 1.0, what='1 s of the run')
@@ -147,6 +137,20 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
         gap = int(np.argmax(np.diff(answered)))
         return answered[gap + 1] - answered[gap] > 0.3 and answered[-1] - answered[gap + 1] >= seconds
     spin_until(ros_graph, lambda: resumed_for(1.2), what='1.2 s of controller states after re-activation')
+
+    def judged_after(t_from):
+        """Errors of the states from t_from on (as far as the ground truth has come), outside the
+        half second after each outage."""
+        t_to = newest()
+        outages = [e for e in watchdog_episodes(truth.series()) if e[1] > t_from - 0.5]
+        return outages, [np.abs(m.error).max() for m in states.messages if t_from < stamp(m) <= t_to
+                         and not after_an_outage(stamp(m), outages)]
+    answered = np.array(sorted(stamp(m) for m in states.messages))
+    t_judged = answered[int(np.argmax(np.diff(answered))) + 1] + 1.0      # a second after re-activation
+    for seconds in (1.8, 2.4, 3.0, 3.6):        # an outage in the window: judge the states after it
+        if len(judged_after(t_judged)[1]) >= 200:
+            break
+        spin_until(ros_graph, lambda s=seconds: resumed_for(s), what=f'{seconds} s after re-activation')
     spin_until(ros_graph, lambda: diagnosed.of('delta_plant') and diagnosed.of('delta_controller')
                and diagnosed.of('delta_trajectory'), what='the three nodes on /diagnostics')
 
@@ -181,9 +185,17 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
     np.testing.assert_allclose(first.effort, M @ qdd_r + G, atol=1e-6)
     # tracking resumes: a second after re-activation the error is back to what this run had before
     # the deactivation (the same machine, as busy: realtime errors grow with missed periods)
-    before = [np.abs(m.error).max() for m in states.messages if 0.5 <= stamp(m) <= last_on]
-    later = [np.abs(m.error).max() for m in states.messages if stamp(m) > stamp(first) + 1.0]
-    assert before and later and max(later) < max(5e-3, 3 * max(before)), (max(later), max(before))
+    outages, later = judged_after(t_judged)
+    earlier = watchdog_episodes(s)             # outages before the deactivation do not set the bound either
+    before = [np.abs(m.error).max() for m in states.messages if 0.5 <= stamp(m) <= last_on
+              and not after_an_outage(stamp(m), earlier)]
+    warned = [ln for child in ros_graph.group.children for ln in child.log_tail(200).splitlines()
+              if '[WARN]' in ln or '[ERROR]' in ln]       # what explains a failure: outages, stale references
+    assert len(later) >= 200, (outages, warned[-12:])
+    bound = max(5e-3, 3 * max(before, default=0.0))
+    assert max(later) < bound, (max(later), bound, outages, warned[-12:])
+    unexplained = explained_by_host_stalls([e for e in outages if e[0] > first_again], host_stalls)
+    assert unexplained is None, unexplained
 
     level, _message, values = diagnosed.of('delta_controller')
     assert values['controller type'] == 'fosmc' and values['lifecycle state'] == 'active'
@@ -191,6 +203,7 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph)
     assert 'lookahead margin (s)' in diagnosed.of('delta_trajectory')[2]
 
 
+@pytest.mark.realtime
 @pytest.mark.ros
 @pytest.mark.slow
 def test_the_safe_stop_holds_against_full_torque_nan_and_a_dead_controller(ros_graph, tmp_path):
@@ -201,7 +214,7 @@ def test_the_safe_stop_holds_against_full_torque_nan_and_a_dead_controller(ros_g
     from std_msgs.msg import Bool, Float64MultiArray
     from std_srvs.srv import Trigger
     from delta_description import load_robot
-    from rosutil import spin_until, truth_inbox
+    from rosutil import Diagnosed, spin_until, truth_inbox
     limit = load_robot().effort_limit
     truth = truth_inbox(ros_graph)
     diagnosed = Diagnosed(ros_graph)
@@ -253,6 +266,11 @@ def test_the_safe_stop_holds_against_full_torque_nan_and_a_dead_controller(ros_g
     button.publish(Bool(data=True))
     spin_until(ros_graph, lambda: (diagnosed.of('delta_plant') or (0, '', {}))[2].get('safe stop') == 'latched'
                and 'stop_button' in diagnosed.of('delta_plant')[1], what='the button latches the stop')
+    # a second commander (a command has no stamp: the plant cannot tell whose it applies) is said
+    assert diagnosed.of('delta_plant')[2]['command publishers'] == '1'
+    node.create_publisher(Float64MultiArray, '/effort_controller/commands', 10)
+    spin_until(ros_graph, lambda: diagnosed.of('delta_plant')[2]['command publishers'] == '2',
+               what='two command publishers on /diagnostics')
 
 
 @pytest.mark.ros

@@ -36,8 +36,9 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
     from conftest import TEST_NODES
     from delta_node_common.qos import stack_qos
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from rosutil import Inbox, spin_until, truth_inbox
+    from rosutil import Diagnosed, Inbox, spin_until, truth_inbox
     truth = truth_inbox(ros_graph)
+    diagnosed = Diagnosed(ros_graph)
     markers = Inbox(ros_graph, MarkerArray, '/delta/markers', stack_qos(topic='/delta/markers'))
     description = Inbox(ros_graph, String, '/robot_description', QoSProfile(
         depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
@@ -58,15 +59,20 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
     gt = truth.series()
     frames = sorted(markers.messages, key=stamp)
     stamps = np.array([stamp(m) for m in frames])
-    # 30 Hz of sim time: frame k at the first 1 ms grid point at or after k/30 s, none twice. A slow
-    # observer may miss a frame (a viewer topic, keep-last 30), so: every stamp on that grid, and most
-    # consecutive frames received one grid step apart (not 15 Hz)
+    # 30 Hz of sim time: frame k at the first 1 ms grid point at or after k/30 s, none twice
     every_ns = round(1e9 / 30)
     stamps_ns = [m.markers[0].header.stamp.sec * 1_000_000_000 + m.markers[0].header.stamp.nanosec for m in frames]
     grid = [-(-k * every_ns // 1_000_000) * 1_000_000 for k in range(stamps_ns[-1] // every_ns + 2)]
     assert set(stamps_ns) <= set(grid) and len(set(stamps_ns)) == len(stamps_ns)
-    steps = np.diff([grid.index(t) for t in stamps_ns])
-    assert np.mean(steps == 1) >= 0.5, steps
+    # the rate from the node's own counts (a busy observer misses frames of a viewer topic,
+    # keep-last 30): as many frames as grid points up to its newest sample, its samples from t = 0
+    # one period apart, none lost on the way to it
+    def counts():
+        status = diagnosed.of('delta_markers')
+        return None if status is None else (int(status[2]['frames']), int(status[2]['samples']))
+    spin_until(ros_graph, lambda: counts() is not None and counts()[1] >= 500, what='the markers node\'s counts')
+    frames_drawn, samples = counts()
+    assert frames_drawn == (samples - 1) * 1_000_000 // every_ns + 1, (frames_drawn, samples)
     checked = 0
     for frame, t in zip(frames, stamps):
         if t > gt.t[-1] + 1e-9:

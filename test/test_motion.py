@@ -124,10 +124,11 @@ REFUSED = {
     'acceleration_limit': _joint_msg(NAMES, [(0.055, HOME_Q + 0.3)]),     # 8.2 rad/s, 595 rad/s^2
     'effort_limit': _joint_msg(NAMES, [(0.0688, HOME_Q + 0.3)]),          # 6.5 rad/s, 380 rad/s^2: 15.5 N m
     'workspace': _cartesian_msg(['platform'], [(1.0, HOME + [0.0, 0.0, -0.3])]),
+    # the three upper arms raised to -1.081 rad (inside the joint limits, -1.2 rad): each lower arm
+    # then extends its upper arm, a serial singularity. (In task space the inverse kinematics
+    # refuses the reach boundary as 'workspace' before it gets there.)
+    'singularity': _joint_msg(NAMES, [(5.0, [-1.081] * 3)]),
 }
-# 'singularity' (delta_control.motion.REFUSALS) has no case here: within the reference robot's joint
-# limits no pose is singular, and the inverse kinematics refuses the workspace boundary (a serial
-# singularity) as 'workspace' before it is reached
 
 
 @pytest.mark.parametrize('kind', sorted(REFUSED))
@@ -263,10 +264,10 @@ def _send(ros_graph, tmp_path, kind, points):
     subprocess.run([sys.executable, str(script), kind, *args], env=env, check=True, timeout=120)
 
 
-def _follow_external(ros_graph, tmp_path, mode):
+def _follow_external(ros_graph, tmp_path, mode, host_stalls=None):
     from delta_msgs.msg import MotionStatus
     from delta_node_common.qos import stack_qos
-    from rosutil import Inbox, spin_until, truth_inbox
+    from rosutil import Inbox, explained_by_host_stalls, spin_until, truth_inbox, watchdog_episodes
     truth = truth_inbox(ros_graph)
     status = Inbox(ros_graph, MotionStatus, '/delta/motion_status', stack_qos())
     home = ','.join(repr(v) for v in ROBOT.home_position)
@@ -279,40 +280,62 @@ def _follow_external(ros_graph, tmp_path, mode):
     newest = lambda: max((p.t[-1] for p in truth.parts if len(p)), default=-1.0)
     spin_until(ros_graph, lambda: newest() >= 0.1, what='the run under way')
 
-    def sent(kind, points, n):
+    def sent(kind, points):
+        n = len(status.messages) + 1
         _send(ros_graph, tmp_path, kind, points)
         spin_until(ros_graph, lambda: len(status.messages) >= n, what=f'motion status #{n}')
         return status.messages[n - 1]
 
+    def started(msg):
+        return msg.start.sec + msg.start.nanosec * 1e-9
+
     joint_points = [(0.6, HOME_Q + [0.15, -0.1, 0.05]), (1.2, HOME_Q + [0.05, 0.1, -0.1])]
-    first = sent('joint', joint_points, 1)
-    assert first.accepted, first.message
-    refused = sent('joint', [(0.01, HOME_Q + 0.5)], 2)                       # far too fast
-    assert not refused.accepted and refused.kind == 'velocity_limit', refused.message
-    t0 = first.start.sec + first.start.nanosec * 1e-9
-    end = t0 + joint_points[-1][0]
-    spin_until(ros_graph, lambda: newest() >= end + 0.05, what='the joint motion done')
     cart_points = [(0.5, HOME + [0.03, 0.02, -0.01]), (1.0, HOME + [-0.02, 0.0, 0.0])]
-    second = sent('platform', cart_points, 3)
-    assert second.accepted, second.message
-    t1 = second.start.sec + second.start.nanosec * 1e-9
     # lockstep: at the point's instant; realtime: the closest approach within a window around it
     # (on a busy machine the realtime loop misses periods, and the platform lags the reference)
     window = 0.0 if mode == 'lockstep' else 0.15
-    spin_until(ros_graph, lambda: newest() >= t1 + cart_points[-1][0] + window + 0.05,
-               what='the Cartesian motion done')
-    s = truth.series()
+    # realtime: a point is not judged in a round where the plant went 10 ms or more without a
+    # command in the 0.4 s before it, while the host had taken a CPU away for as long (each such
+    # outage must have a host stall to explain it; docs/performance.md); the two motions are then
+    # sent again, up to three more rounds, until every point has been judged once. Lockstep has no
+    # such outage and runs one round.
+    unjudged = {('joint', i) for i in range(2)} | {('platform', i) for i in range(2)}
+    outages = []
+    for round_ in range(4 if mode == 'realtime' else 1):
+        first = sent('joint', joint_points)
+        assert first.accepted, first.message
+        if round_ == 0:
+            refused = sent('joint', [(0.01, HOME_Q + 0.5)])                       # far too fast
+            assert not refused.accepted and refused.kind == 'velocity_limit', refused.message
+        t0 = started(first)
+        spin_until(ros_graph, lambda t0=t0: newest() >= t0 + joint_points[-1][0] + 0.05, what='the joint motion done')
+        second = sent('platform', cart_points)
+        assert second.accepted, second.message
+        t1 = started(second)
+        spin_until(ros_graph, lambda t1=t1: newest() >= t1 + cart_points[-1][0] + window + 0.05,
+                   what='the Cartesian motion done')
+        s = truth.series()
+        outages = watchdog_episodes(s) if mode == 'realtime' else []
 
-    def closest(field, t, target, distance):
-        near = np.flatnonzero(np.abs(s.t - t) <= max(window, 0.5e-3))
-        return min(distance(s[field][i] - target) for i in near)
-    # the refused motion changed nothing: the joints reached the first motion's points
-    for t, q in joint_points:
-        error = closest('joint_position', t0 + t, q, lambda e: np.max(np.abs(e)))
-        assert error < 5e-3, (mode, t, error, first.message)
-    for t, p in cart_points:
-        error = closest('ee_position', t1 + t, p, np.linalg.norm)
-        assert error < 1e-3, (mode, t, error, second.message)
+        def closest(field, t, target, distance, s=s):
+            near = np.flatnonzero(np.abs(s.t - t) <= max(window, 0.5e-3))
+            return min(distance(s[field][i] - target) for i in near)
+        # the refused motion changed nothing: the joints reached the first motion's points
+        for kind, field, start, points, distance, bound, said in (
+                ('joint', 'joint_position', t0, joint_points, lambda e: np.max(np.abs(e)), 5e-3, first.message),
+                ('platform', 'ee_position', t1, cart_points, np.linalg.norm, 1e-3, second.message)):
+            for i, (t, target) in enumerate(points):
+                if any(start + t - 0.4 - window <= b and a <= start + t + window for a, b in outages):
+                    continue
+                error = closest(field, start + t, target, distance)
+                assert error < bound, (f'{mode}: {field} {error:.4g} off at {start + t:.3f} s (bound {bound}); '
+                                       f'{said}; outages {[f"{a:.3f}-{b:.3f}" for a, b in outages]}')
+                unjudged.discard((kind, i))
+        if not unjudged:
+            break
+    assert not unjudged, f'host stalls hit {sorted(unjudged)} in every round: {outages}'
+    unexplained = explained_by_host_stalls(outages, host_stalls) if outages else None
+    assert unexplained is None, unexplained
 
 
 @pytest.mark.ros
@@ -321,10 +344,11 @@ def test_external_motions_are_followed_in_lockstep(ros_graph, tmp_path):
     _follow_external(ros_graph, tmp_path, 'lockstep')
 
 
+@pytest.mark.realtime
 @pytest.mark.ros
 @pytest.mark.slow
-def test_external_motions_are_followed_in_realtime(ros_graph, tmp_path):
-    _follow_external(ros_graph, tmp_path, 'realtime')
+def test_external_motions_are_followed_in_realtime(ros_graph, tmp_path, host_stalls):
+    _follow_external(ros_graph, tmp_path, 'realtime', host_stalls)
 
 
 BRINGUP = pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'bringup.py'
@@ -332,11 +356,15 @@ BRINGUP = pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'bringup.py'
 
 @pytest.mark.ros
 @pytest.mark.slow
-def test_bringup_pick_place_runs_the_cycles_within_the_limits(tmp_path):
+def test_bringup_pick_place_runs_the_cycles_within_the_limits_and_the_markers_draw_its_path(tmp_path):
     import json
-    out = tmp_path / 'metrics.json'
+
+    from delta_description.names import MARKERS
+    from delta_ident.bags import read_bag
+    out, bag = tmp_path / 'metrics.json', tmp_path / 'bag'
     proc = subprocess.run([sys.executable, str(BRINGUP), '--trajectory', 'pick_place', '--cycles', '5',
-                           '--metrics-json', str(out)], capture_output=True, text=True, timeout=600)
+                           '--markers', '--record', str(bag), '--metrics-json', str(out)],
+                          capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert 'cycles/min' in proc.stdout and 'time-optimal bound' in proc.stdout
     m = json.loads(out.read_text())
@@ -344,6 +372,18 @@ def test_bringup_pick_place_runs_the_cycles_within_the_limits(tmp_path):
     assert m['peak_torque_nm'] < ROBOT.effort_limit
     assert abs(m['cycle_time_s'] - m['cycle_time_bound_s']) <= 0.05 * m['cycle_time_bound_s']
     assert m['full_effort_bound_s'] < m['cycle_time_bound_s']
+    # the markers' reference path (the viewers draw the chunks of /delta/reference whatever made
+    # them) lies on the planned cycle and reaches both of its ends
+    cycle = standard_cycle(ROBOT)
+    plan = plan_cycle(ROBOT, DeltaDynamics(ROBOT), cycle)
+    planned = plan.reference(ROBOT, np.arange(0.0, plan.cycle_time(), 1e-4)).p
+    frame = {mk.ns: mk for mk in read_bag(bag, [MARKERS])[MARKERS].messages[-1].markers}
+    drawn = np.array([[pt.x, pt.y, pt.z] for pt in frame['reference'].points])
+    assert len(drawn) > 100
+    off_path = np.min(np.linalg.norm(drawn[:, None] - planned[None], axis=2), axis=1)
+    assert off_path.max() < 1e-4, off_path.max()          # the dense sample is 0.1 ms apart
+    for end in (cycle.pick, cycle.place):          # one point every 10 ms: near the arrival at rest
+        assert np.min(np.linalg.norm(drawn - end, axis=1)) < 5e-5, end
 
 
 def test_the_pick_place_study_runs_a_case_and_names_the_fastest_law_within_tolerance():
@@ -359,3 +399,25 @@ def test_the_pick_place_study_runs_a_case_and_names_the_fastest_law_within_toler
     assert all(v['law'] == 'b' and v['speed'] == 0.75 for v in S.verdicts(rows).values())
     text = S.report(rows, 'scripts/pick_place_study.py', 'commit x')
     assert '**b** at speed 0.75' in text and text.count('## ') == 2 * 2 + 1
+
+
+def test_a_motion_too_long_for_one_message_is_refused_and_a_timeline_forgets_what_is_over():
+    with pytest.raises(mo.MotionRefused, match='lasts 1e\\+06 s: at most 60 s') as refused:
+        _judge(_joint_msg(NAMES, [(1e6, HOME_Q)]))
+    assert refused.value.kind == 'times'
+    line = mo.Timeline(ROBOT, HOME_Q)
+    for k in range(1, 6):
+        line.splice(mo.interpolate(mo.waypoints([0.5], [HOME_Q + 0.01 * k]), float(k), line.state(float(k), mo.JOINT)))
+    before = line.sample(np.array([3.2, 4.7, 5.9]))
+    line.forget_before(3.2)
+    assert [m.t0 for m in line.motions] == [3.0, 4.0, 5.0]       # the one under way at 3.2 and the later ones
+    after = line.sample(np.array([3.2, 4.7, 5.9]))
+    np.testing.assert_array_equal(before.q, after.q)
+
+
+def test_an_untimed_path_to_where_the_platform_is_is_refused_not_raised():
+    """What make fuzz found: a Cartesian path with every time zero whose only point is the start
+    left blended_path with one point, and its ValueError reached the node's callback."""
+    with pytest.raises(mo.MotionRefused) as refused:
+        _judge(_cartesian_msg(['platform'], [(0.0, HOME)]))
+    assert refused.value.kind == 'empty' and 'at least 2 points' in str(refused.value)

@@ -158,6 +158,7 @@ def reach_from_second_host(host: SecondHost, window: float, *bringup_args: str) 
         proc.communicate(timeout=120)
 
 
+@pytest.mark.realtime
 @pytest.mark.ros
 @pytest.mark.slow
 def test_a_second_host_reaches_nothing_by_default_and_everything_with_network():

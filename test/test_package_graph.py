@@ -1,5 +1,6 @@
 """The workspace's package graph: every import declared in package.xml, nothing declared unused,
-dependencies pointing one way, and ROS imports only where they belong.
+dependencies pointing one way (between packages and between the modules of one), and ROS imports
+only where they belong.
 
 The walk reads every module of a package with ``ast`` (imports inside functions included), so a
 lazy import is a dependency too. Python libraries are named by their rosdep keys (``ROSDEP_KEYS``).
@@ -24,6 +25,7 @@ ROSDEP_KEYS = {
     'pybullet': 'python3-pybullet', 'distributed': 'python3-distributed', 'psutil': 'python3-psutil',
     'rosbags': 'python3-rosbags-pip', 'viser': 'python3-viser-pip', 'PIL': 'python3-pil',
     'playwright': 'python3-playwright-pip', 'mujoco': 'python3-mujoco-pip', 'toppra': 'python3-toppra-pip',
+    'hypothesis': 'python3-hypothesis',
 }
 # ROS packages imported by their own name
 ROS_PACKAGES = {'rclpy', 'rosidl_default_runtime', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs',
@@ -38,11 +40,13 @@ RUN_DEPENDS = ('depend', 'exec_depend')
 def dynamic_imports() -> dict[str, set[str]]:
     """Imports made by name at run time, which ast cannot see: the recorder imports the message
     package of every topic it records (``names.TOPIC_TYPES``); bringup runs each node's module
-    (``bringup.NODE_MODULES``)."""
+    (``bringup.NODE_MODULES``); the fuzzer runs every node's module (``fuzz.targets``)."""
     from delta_bringup.bringup import NODE_MODULES
     from delta_description.names import TOPIC_TYPES
+    from delta_experiments.fuzz import targets
     return {'delta_ident': {t.split('/')[0] for t in TOPIC_TYPES.values()},
-            'delta_bringup': {m.split('.')[0] for m in NODE_MODULES.values()}}
+            'delta_bringup': {m.split('.')[0] for m in NODE_MODULES.values()},
+            'delta_experiments': {t.module.split('.')[0] for t in targets('')}}
 
 
 def packages(src: pathlib.Path = SRC) -> dict[str, pathlib.Path]:
@@ -158,6 +162,63 @@ def test_a_planted_upward_or_ros_import_is_caught(tmp_path, planted, expected):
         dep = expected.split('imports ')[1]
         xml.write_text(xml.read_text().replace('<export>', f'<exec_depend>{dep}</exec_depend>\n  <export>'))
         assert any(p.startswith('dependency cycle') for p in problems(copy)), problems(copy)
+
+
+def module_imports(pkg_dir: pathlib.Path) -> dict[str, set[str]]:
+    """{module: the package's other modules it imports} for one package (imports inside functions
+    included: a lazy import still ties the two modules together)."""
+    pkg = pkg_dir.name
+    modules = {p.stem: p for p in (pkg_dir / pkg).glob('*.py') if p.stem != '__init__'}
+    graph = {}
+    for name, path in modules.items():
+        deps = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                if node.level == 1:
+                    deps |= {node.module.split('.')[0]} if node.module else {a.name for a in node.names}
+                elif node.module and node.module.startswith(pkg + '.'):
+                    deps.add(node.module.split('.')[1])
+                elif node.module == pkg:
+                    deps |= {a.name for a in node.names}
+            elif isinstance(node, ast.Import):
+                deps |= {a.name.split('.')[1] for a in node.names if a.name.startswith(pkg + '.')}
+        graph[name] = {d for d in deps if d in modules and d != name}
+    return graph
+
+
+def import_circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Every circle a depth-first walk meets, as [a, b, ..., a]."""
+    found, state = [], {}
+
+    def visit(node, stack):
+        state[node] = 'open'
+        stack.append(node)
+        for dep in sorted(graph[node]):
+            if state.get(dep) == 'open':
+                found.append(stack[stack.index(dep):] + [dep])
+            elif dep not in state:
+                visit(dep, stack)
+        stack.pop()
+        state[node] = 'done'
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [])
+    return found
+
+
+def test_modules_of_a_package_import_one_way():
+    circles = {name: import_circles(module_imports(d)) for name, d in packages().items()
+               if (d / name).is_dir()}
+    assert not any(circles.values()), {k: [' -> '.join(c) for c in v] for k, v in circles.items() if v}
+
+
+def test_a_planted_lazy_import_circle_is_caught(tmp_path):
+    copy = tmp_path / 'delta_sim'
+    shutil.copytree(SRC / 'delta_sim', copy, ignore=shutil.ignore_patterns('*.egg-info', '__pycache__'))
+    plant = copy / 'delta_sim' / 'plant.py'
+    plant.write_text(plant.read_text() + '\n\ndef _engine():\n    from .mujoco_plant import MujocoDeltaPlant\n'
+                     '    return MujocoDeltaPlant\n')
+    assert ['mujoco_plant', 'plant', 'mujoco_plant'] in import_circles(module_imports(copy))
 
 
 def test_ament_python_packages_install_executables_where_ros2_run_looks():

@@ -1,6 +1,6 @@
 """Parameters: one table per node; bad start-up values end the node at once with one line naming
 the parameter and its range, the same values set while running are refused and the old value stays,
-``describe`` shows the ranges, and the README's tables are the tables."""
+``describe`` shows the ranges, and the documented tables (docs/ros-interface.md) are the tables."""
 from __future__ import annotations
 
 import pathlib
@@ -112,19 +112,19 @@ def test_the_same_values_set_while_running_are_refused_and_describe_shows_ranges
     assert mode.read_only and 'lockstep, realtime' in mode.additional_constraints
 
 
-def test_the_readme_parameter_tables_are_the_nodes_tables():
+def test_the_documented_parameter_and_topic_tables_are_the_codes():
     """Regenerate with: .venv/bin/python scripts/parameter_tables.py --write"""
     sys.path.insert(0, str(REPO / 'scripts'))
     import parameter_tables
-    readme = (REPO / 'README.md').read_text()
-    for node, table in parameter_tables.tables().items():
-        assert parameter_tables.in_readme(readme, node) == table, \
-            f'README table of {node} differs from the node\'s: run scripts/parameter_tables.py --write'
+    page = parameter_tables.PAGE.read_text()
+    for name, table in parameter_tables.generated().items():
+        assert parameter_tables.in_page(page, name) == table, \
+            f'{parameter_tables.PAGE.name}: the table of {name} differs from the code: run scripts/parameter_tables.py --write'
 
 
-def test_every_exit_code_is_distinct_and_in_the_readme():
+def test_every_exit_code_is_distinct_and_documented():
     codes = [v for k, v in vars(exit_codes).items() if k.isupper() and isinstance(v, int)]
     assert len(codes) == len(set(codes)) and set(codes) == set(exit_codes.MEANINGS)
-    readme = (REPO / 'README.md').read_text()
+    readme = (REPO / 'docs' / 'ros-interface.md').read_text()
     for code, meaning in exit_codes.MEANINGS.items():
         assert f'| {code} | {meaning} |' in readme, (code, meaning)

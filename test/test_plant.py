@@ -6,7 +6,8 @@ import pytest
 from delta_control.laws import FOSMCLaw, TrackingMemory
 from delta_control.models import make_model
 from delta_description import DeltaDynamics, fkine, ikine, load_robot
-from delta_sim.plant import ENGINES, PlantConfig, PlantDiverged, make_plant, paper_disturbance
+from delta_sim.engines import make_plant
+from delta_sim.plant import ENGINES, PlantConfig, PlantDiverged, paper_disturbance
 from delta_sim import validation as V
 
 ROBOT = load_robot()
@@ -154,6 +155,11 @@ def test_latency_statistics_percentiles_misses_and_windows():
     assert abs(s['latency_p50_s'] - 500e-6) <= 1.5e-6 and abs(s['latency_p99_s'] - 990e-6) <= 1.5e-6
     assert s['latency_max_s'] == pytest.approx(999e-6) and set(s['p99_by_10s_of_sim_time']) == {'0', '10'}
     assert LatencyStats().percentile(50) != LatencyStats().percentile(50)        # NaN without answers
+    # the histogram: 10 us bins of 10 latencies each; one beyond the 0.2 s range in the last bin
+    h = s['latency_histogram']
+    assert h['bin_us'] == 10 and h['counts'] == {str(b): 10 for b in range(0, 1000, 10)}
+    stats.record(5.0, sim_time_s=30.0)
+    assert stats.histogram()['counts']['200000'] == 1 and sum(stats.histogram(1000)['counts'].values()) == 1001
 
 
 def test_an_answer_is_timed_to_the_command_that_carries_it():

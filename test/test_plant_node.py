@@ -15,6 +15,7 @@ pytestmark = pytest.mark.ros
 ROBOT = load_robot()
 
 
+@pytest.mark.realtime
 @pytest.mark.parametrize('mode', ['lockstep', 'realtime'])
 def test_gravity_commander_holds_the_robot(ros_graph, mode):
     truth = truth_inbox(ros_graph)

@@ -1,7 +1,7 @@
-"""The ROS 2 way of building and running: ``colcon build`` of a copy of the workspace (whole,
-``--symlink-install``, and ``--packages-up-to`` each package), every executable where
-``ros2 run`` looks for it, each node started from the install space and seen on the graph; and
-the project's venv as an ament prefix.
+"""The ROS 2 way of building and running: ``colcon build --symlink-install`` of a copy of the
+workspace, each package importing from the install spaces of what it declares alone, every
+executable where ``ros2 run`` looks for it, each node started from the install space and seen on
+the graph; and the project's venv as an ament prefix.
 
 The venv holds the workspace's packages in editable mode too; the processes started here drop
 the checkout's ``src/`` from ``sys.path`` so that only the install space under test can serve.
@@ -41,26 +41,23 @@ def python_packages() -> list[str]:
                   if ET.parse(x).getroot().findtext('export/build_type') == 'ament_python')
 
 
-def build_env(underlay: pathlib.Path | None = None) -> dict[str, str]:
+def build_env() -> dict[str, str]:
     env = dict(os.environ)
-    prefixes = ([str(underlay)] if underlay else []) + [str(VENV)]
-    env.update(PATH=f'{VENV / "bin"}:{env.get("PATH", "")}', AMENT_PREFIX_PATH=':'.join(prefixes),
-               CMAKE_PREFIX_PATH=':'.join(prefixes))
-    if underlay:
-        env['PYTHONPATH'] = str(underlay / 'lib' / 'python3.11' / 'site-packages')
+    env.pop('PYTHONPATH', None)         # a shell that sourced another install space must not serve imports
+    env.update(PATH=f'{VENV / "bin"}:{env.get("PATH", "")}', AMENT_PREFIX_PATH=str(VENV), CMAKE_PREFIX_PATH=str(VENV))
     return env
 
 
-def colcon_build(ws: pathlib.Path, *args: str, underlay: pathlib.Path | None = None) -> None:
+def colcon_build(ws: pathlib.Path, *args: str) -> None:
     cmd = [str(COLCON), 'build', '--base-paths', 'src', *args, '--event-handlers', 'console_direct-',
            '--cmake-args', f'-DPython3_EXECUTABLE={VENV / "bin" / "python"}', '-DBUILD_TESTING=OFF']
-    res = subprocess.run(cmd, cwd=ws, env=build_env(underlay), capture_output=True, text=True, timeout=600)
+    res = subprocess.run(cmd, cwd=ws, env=build_env(), capture_output=True, text=True, timeout=600)
     assert res.returncode == 0, f'{" ".join(cmd)} failed:\n{res.stdout[-3000:]}\n{res.stderr[-3000:]}'
 
 
-def sourced(ws: pathlib.Path, install: str, underlay: pathlib.Path | None = None) -> dict[str, str]:
+def sourced(ws: pathlib.Path, install: str) -> dict[str, str]:
     """The environment after ``source <install>/setup.bash``, as a ROS user would have it."""
-    res = subprocess.run(['bash', '-c', f'source {ws / install / "setup.bash"} && env -0'], env=build_env(underlay),
+    res = subprocess.run(['bash', '-c', f'source {ws / install / "setup.bash"} && env -0'], env=build_env(),
                          capture_output=True, check=True)
     env = dict(item.split('=', 1) for item in res.stdout.decode().split('\0') if '=' in item)
     return env
@@ -133,40 +130,40 @@ def test_each_node_starts_from_the_install_space_and_joins_the_graph(full_build,
         log.close()
 
 
-@pytest.fixture(scope='module')
-def partial_builds(full_build, tmp_path_factory):
-    """``colcon build --packages-up-to X`` for every Python package X, each in its own copy of the
-    workspace, over the interfaces built once as an underlay; run side by side (each build is
-    mostly one Python process). Returns X -> (workspace, failure text or None)."""
-    from concurrent.futures import ThreadPoolExecutor
-    underlay = full_build / 'install' / 'delta_msgs'
-
-    def build(package):
-        ws = copy_workspace(tmp_path_factory.mktemp(f'up_to_{package}'))
-        try:
-            colcon_build(ws, '--packages-up-to', package, '--packages-skip', 'delta_msgs', underlay=underlay)
-        except AssertionError as exc:
-            return ws, str(exc)
-        return ws, None
-    with ThreadPoolExecutor(max_workers=max(2, os.cpu_count() or 2)) as pool:
-        results = dict(zip(python_packages(), pool.map(build, python_packages())))
-    return underlay, results
+def declared_closure(package: str) -> list[str]:
+    """The package and every workspace package it declares, directly or through others."""
+    names = {x.parent.name for x in SRC.glob('*/package.xml')}
+    closure, todo = set(), [package]
+    while todo:
+        name = todo.pop()
+        if name not in closure:
+            closure.add(name)
+            root = ET.parse(SRC / name / 'package.xml').getroot()
+            todo += [e.text.strip() for tag in ('depend', 'exec_depend') for e in root.findall(tag)
+                     if e.text.strip() in names]
+    return sorted(closure)
 
 
 @pytest.mark.parametrize('package', python_packages())
-def test_packages_up_to_each_package_builds_and_imports_alone(partial_builds, package):
-    """Every module of X imports from the ``--packages-up-to X`` install space alone, so X
-    declares all it needs."""
-    underlay, results = partial_builds
-    ws, failure = results[package]
-    assert failure is None, failure
-    env = sourced(ws, 'install', underlay)
+def test_each_package_imports_from_the_install_spaces_of_what_it_declares(full_build, package):
+    """Every module of X imports with only X's declared workspace dependencies installed: the
+    install spaces of X and of what it declares (directly or through others), nothing else of the
+    workspace, so X declares all it needs. This is what ``colcon build --packages-up-to X``
+    installs: colcon's isolated layout gives each package its own prefix and environment script,
+    and building an ament_python package imports none of its dependencies, so the builds are the
+    same."""
+    closure = declared_closure(package)
+    # each package's own environment script, as install/setup.bash sources every package's
+    scripts = ' && '.join(f'source {full_build / "install" / name / "share" / name / "package.bash"}'
+                          for name in closure)
+    res = subprocess.run(['bash', '-c', f'{scripts} && env -0'], env=build_env(), capture_output=True, check=True)
+    env = dict(item.split('=', 1) for item in res.stdout.decode().split('\0') if '=' in item)
     modules = sorted('.'.join(p.relative_to(SRC / package).with_suffix('').parts)
                      for p in (SRC / package / package).rglob('*.py'))
     modules = [m.removesuffix('.__init__') for m in modules]
     res = isolated_python('import importlib\nfor m in sys.argv[1:]:\n    mod = importlib.import_module(m)\n'
-                          f'    assert mod.__file__.startswith({str(ws)!r}), (m, mod.__file__)\n', env, *modules)
-    assert res.returncode == 0, res.stderr[-3000:]
+                          f'    assert mod.__file__.startswith({str(full_build)!r}), (m, mod.__file__)\n', env, *modules)
+    assert res.returncode == 0, f'{package} (declaring {closure}): {res.stderr[-3000:]}'
 
 
 def test_the_venv_is_an_ament_prefix_with_every_package_and_executable():
