@@ -84,12 +84,15 @@ def stamp_s(msg):
 
 
 def watchdog_episodes(series, shortest_s: float = 0.01) -> list[tuple[float, float]]:
-    """(first, last) times of each run of at least ``shortest_s`` in which the plant's watchdog
-    applied zero torque, no command having come in time: applied effort exactly zero on every
-    joint while the joints move (the brakes stop them; a law's torque is never exactly zero on all
-    three). Shorter runs are the ordinary misses of realtime and move the platform by less than
-    half a millimetre."""
-    zero = np.all(series['applied_effort'] == 0.0, axis=1) & np.any(series['joint_velocity'] != 0.0, axis=1)
+    """(first, last) times of each run of at least ``shortest_s`` in which the plant applied no
+    command, none having come in time: the watchdog's zero torque and the brakes after it both
+    apply exactly zero effort on every joint (a law's torque is never exactly zero on all three).
+    Runs before the first commanded period are the start's brakes, not an outage. Shorter runs are
+    the ordinary misses of realtime and move the platform by less than half a millimetre."""
+    zero = np.all(series['applied_effort'] == 0.0, axis=1)
+    commanded = np.flatnonzero(~zero)
+    if commanded.size:
+        zero[:commanded[0]] = False
     idx = np.flatnonzero(zero)
     if idx.size == 0:
         return []

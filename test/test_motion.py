@@ -226,50 +226,94 @@ SENDER = '''
 import sys, rclpy
 from builtin_interfaces.msg import Duration
 from geometry_msgs.msg import Transform, Vector3
+from rclpy.duration import Duration as Wait
 from trajectory_msgs.msg import (JointTrajectory, JointTrajectoryPoint, MultiDOFJointTrajectory,
                                  MultiDOFJointTrajectoryPoint)
-kind, values = sys.argv[1], [float(v) for v in sys.argv[2:]]
 rclpy.init()
 node = rclpy.create_node('a_users_program')
-if kind == 'joint':
-    msg = JointTrajectory(joint_names=['delta_joint_1', 'delta_joint_2', 'delta_joint_3'])
-    for i in range(0, len(values), 4):
-        t, q = values[i], values[i + 1:i + 4]
-        msg.points.append(JointTrajectoryPoint(positions=q, time_from_start=Duration(sec=int(t), nanosec=int(t % 1 * 1e9))))
-    pub = node.create_publisher(JointTrajectory, '/delta/joint_trajectory', 10)
-else:
-    msg = MultiDOFJointTrajectory(joint_names=[kind])
-    for i in range(0, len(values), 4):
-        t, p = values[i], values[i + 1:i + 4]
-        msg.points.append(MultiDOFJointTrajectoryPoint(transforms=[Transform(translation=Vector3(x=p[0], y=p[1], z=p[2]))],
-                                                       time_from_start=Duration(sec=int(t), nanosec=int(t % 1 * 1e9))))
-    pub = node.create_publisher(MultiDOFJointTrajectory, '/delta/cartesian_trajectory', 10)
-while pub.get_subscription_count() < 1:          # as `ros2 topic pub -w 1` waits for a subscriber
-    rclpy.spin_once(node, timeout_sec=0.05)
-pub.publish(msg)
-from rclpy.duration import Duration as Wait
-while not pub.wait_for_all_acked(Wait(seconds=5.0)):     # reliable: the subscriber has it
-    pass
+joint_pub = node.create_publisher(JointTrajectory, '/delta/joint_trajectory', 10)
+cartesian_pub = node.create_publisher(MultiDOFJointTrajectory, '/delta/cartesian_trajectory', 10)
+print('ready', flush=True)
+for line in sys.stdin:                  # one motion per line: kind, then t x y z per point
+    kind, *rest = line.split()
+    values = [float(v) for v in rest]
+    if kind == 'joint':
+        msg, pub = JointTrajectory(joint_names=['delta_joint_1', 'delta_joint_2', 'delta_joint_3']), joint_pub
+        for i in range(0, len(values), 4):
+            t, q = values[i], values[i + 1:i + 4]
+            msg.points.append(JointTrajectoryPoint(positions=q, time_from_start=Duration(sec=int(t), nanosec=int(t % 1 * 1e9))))
+    else:
+        msg, pub = MultiDOFJointTrajectory(joint_names=[kind]), cartesian_pub
+        for i in range(0, len(values), 4):
+            t, p = values[i], values[i + 1:i + 4]
+            msg.points.append(MultiDOFJointTrajectoryPoint(transforms=[Transform(translation=Vector3(x=p[0], y=p[1], z=p[2]))],
+                                                           time_from_start=Duration(sec=int(t), nanosec=int(t % 1 * 1e9))))
+    while pub.get_subscription_count() < 1:          # as `ros2 topic pub -w 1` waits for a subscriber
+        rclpy.spin_once(node, timeout_sec=0.05)
+    pub.publish(msg)
+    while not pub.wait_for_all_acked(Wait(seconds=5.0)):     # reliable: the subscriber has it
+        pass
+    print('sent', flush=True)
 node.destroy_node()
 rclpy.shutdown()
 '''
 
 
-def _send(ros_graph, tmp_path, kind, points):
-    import os
-    script = tmp_path / 'users_program.py'
-    script.write_text(SENDER)
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_graph.domain_id))
-    args = [str(v) for t, x in points for v in (t, *x)]
-    subprocess.run([sys.executable, str(script), kind, *args], env=env, check=True, timeout=120)
+class UsersProgram:
+    """A plain rclpy program (ros2cli is not installable here) that sends the motions it is given,
+    one per line, and says when each is acknowledged. It joins the graph once, before the stack
+    moves: a participant joining a loaded machine's graph can hold up the plant's samples for
+    0.3 s (docs/modes.md), which a realtime run would take for an outage of the stack."""
+
+    def __init__(self, ros_graph, tmp_path):
+        import os
+        script = tmp_path / 'users_program.py'
+        script.write_text(SENDER)
+        env = dict(os.environ, ROS_DOMAIN_ID=str(ros_graph.domain_id))
+        self.popen = subprocess.Popen([sys.executable, str(script)], env=env, stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, text=True)
+        self._expect('ready')
+
+    def _expect(self, word):
+        import select
+        from rosutil import HANG_TIMEOUT
+        ready, _, _ = select.select([self.popen.stdout], [], [], HANG_TIMEOUT)
+        line = self.popen.stdout.readline() if ready else ''
+        assert line.strip() == word, f'the user\'s program said {line!r} (exit {self.popen.poll()}), not {word!r}'
+
+    def send(self, kind, points):
+        self.popen.stdin.write(' '.join([kind] + [str(v) for t, x in points for v in (t, *x)]) + '\n')
+        self.popen.stdin.flush()
+        self._expect('sent')
+
+    def close(self):
+        self.popen.stdin.close()
+        try:
+            self.popen.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            self.popen.kill()
+            self.popen.wait()
 
 
 def _follow_external(ros_graph, tmp_path, mode, host_stalls=None):
     from delta_msgs.msg import MotionStatus
     from delta_node_common.qos import stack_qos
-    from rosutil import Inbox, explained_by_host_stalls, spin_until, truth_inbox, watchdog_episodes
+    from delta_description.chunks import REFERENCE_LAYOUT
+    from delta_msgs.msg import TrackingReferenceChunk
+    from rosutil import ChunkInbox, Inbox, truth_inbox
     truth = truth_inbox(ros_graph)
+    reference = ChunkInbox(ros_graph, TrackingReferenceChunk, '/delta/reference', REFERENCE_LAYOUT)
     status = Inbox(ros_graph, MotionStatus, '/delta/motion_status', stack_qos())
+    program = UsersProgram(ros_graph, tmp_path)
+    try:
+        ros_graph.wait_for_nodes('a_users_program')
+        _run_external(ros_graph, mode, host_stalls, truth, reference, status, program)
+    finally:
+        program.close()
+
+
+def _run_external(ros_graph, mode, host_stalls, truth, reference, status, program):
+    from rosutil import explained_by_host_stalls, spin_until, watchdog_episodes
     home = ','.join(repr(v) for v in ROBOT.home_position)
     ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}',
                            '-p', f'start_position:={home}')
@@ -282,7 +326,7 @@ def _follow_external(ros_graph, tmp_path, mode, host_stalls=None):
 
     def sent(kind, points):
         n = len(status.messages) + 1
-        _send(ros_graph, tmp_path, kind, points)
+        program.send(kind, points)
         spin_until(ros_graph, lambda: len(status.messages) >= n, what=f'motion status #{n}')
         return status.messages[n - 1]
 
@@ -317,9 +361,16 @@ def _follow_external(ros_graph, tmp_path, mode, host_stalls=None):
         s = truth.series()
         outages = watchdog_episodes(s) if mode == 'realtime' else []
 
+        r = reference.series()
+
         def closest(field, t, target, distance, s=s):
             near = np.flatnonzero(np.abs(s.t - t) <= max(window, 0.5e-3))
             return min(distance(s[field][i] - target) for i in near)
+
+        def streamed(field, t, target, distance, r=r):
+            """What the reference was at ``t`` (a failure tells the stream from the tracking)."""
+            i = np.flatnonzero(np.abs(r.t - t) <= 0.5e-3)
+            return f'reference {distance(r[field][i[0]] - target):.4g} off' if i.size else 'no reference sample'
         # the refused motion changed nothing: the joints reached the first motion's points
         for kind, field, start, points, distance, bound, said in (
                 ('joint', 'joint_position', t0, joint_points, lambda e: np.max(np.abs(e)), 5e-3, first.message),
@@ -328,8 +379,13 @@ def _follow_external(ros_graph, tmp_path, mode, host_stalls=None):
                 if any(start + t - 0.4 - window <= b and a <= start + t + window for a, b in outages):
                     continue
                 error = closest(field, start + t, target, distance)
-                assert error < bound, (f'{mode}: {field} {error:.4g} off at {start + t:.3f} s (bound {bound}); '
-                                       f'{said}; outages {[f"{a:.3f}-{b:.3f}" for a, b in outages]}')
+                if error >= bound:
+                    warned = [ln for child in ros_graph.group.children for ln in child.log_tail(200).splitlines()
+                              if '[WARN]' in ln or '[ERROR]' in ln]
+                    raise AssertionError(
+                        f'{mode}: {field} {error:.4g} off at {start + t:.3f} s (bound {bound}, '
+                        f'{streamed(field, start + t, target, distance)}); {said}; '
+                        f'outages {[f"{a:.3f}-{b:.3f}" for a, b in outages]}; logs: {warned[-12:]}')
                 unjudged.discard((kind, i))
         if not unjudged:
             break
@@ -349,6 +405,34 @@ def test_external_motions_are_followed_in_lockstep(ros_graph, tmp_path):
 @pytest.mark.slow
 def test_external_motions_are_followed_in_realtime(ros_graph, tmp_path, host_stalls):
     _follow_external(ros_graph, tmp_path, 'realtime', host_stalls)
+
+
+@pytest.mark.ros
+def test_the_stream_waits_for_the_clock_publisher_before_its_first_window(ros_graph):
+    """The reference is topped up on /clock: a first window sent before the node can hear the
+    plant's clock ran out 0.2 s into the run on a busy machine while the plant braked."""
+    from delta_description.chunks import REFERENCE_LAYOUT
+    from delta_msgs.msg import TrackingReferenceChunk
+    from rosgraph_msgs.msg import Clock
+    from diagnostic_msgs.msg import DiagnosticArray
+    from rosutil import ChunkInbox, Inbox, spin_until
+    reference = ChunkInbox(ros_graph, TrackingReferenceChunk, '/delta/reference', REFERENCE_LAYOUT)
+    diagnostics = Inbox(ros_graph, DiagnosticArray, '/diagnostics', 50)
+    ros_graph.start_module('trajectory', 'delta_control.trajectory_node', '--ros-args', '-p', 'trajectory:=external')
+    ros_graph.wait_for_nodes('delta_trajectory')
+    reports = lambda: [s for m in diagnostics.messages for s in m.status if s.name.startswith('delta_trajectory:')]
+    spin_until(ros_graph, lambda: ros_graph.node.count_publishers('/delta/reference') > 0,
+               what='the reference publisher discovered')
+    # two reports of its health (1 Hz) after that: its 0.05 s first-window timer has run many times
+    n = len(reports())
+    spin_until(ros_graph, lambda: len(reports()) >= n + 2, what='two diagnostics of delta_trajectory')
+    last = reports()[-1]
+    assert {kv.key: kv.value for kv in last.values}['samples sent'] == '0'
+    assert len(reference) == 0 and last.message == 'waiting for /clock', last.message
+    clock = ros_graph.node.create_publisher(Clock, '/clock', 10)     # the plant's, as far as it can tell
+    spin_until(ros_graph, lambda: len(reference) > 0, what='the first window once /clock is matched')
+    assert clock.get_subscription_count() >= 1
+    assert reference.series().t[0] == 0.0
 
 
 BRINGUP = pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'bringup.py'

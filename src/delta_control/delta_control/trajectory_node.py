@@ -75,7 +75,7 @@ PARAMETERS = (
           high=1.0),
     Param('motion.blend', 0.005, 'external untimed Cartesian path: corner blend length', 'm', low=0.0,
           open_low=True, high=0.5),
-    Param('motion.lookahead', 0.2, 'external: send only this much reference ahead of /clock (in place of '
+    Param('motion.lookahead', 0.5, 'external: send only this much reference ahead of /clock (in place of '
           'lookahead): a motion starts with the first sample not yet sent, so at most this late', 's',
           low=0.0, open_low=True, high=10.0),
     Param('diagnostics.margin_warn', 0.1, 'WARN when less than this much reference is ahead of /clock', 's',
@@ -127,9 +127,11 @@ class TrajectoryNode(ManagedNode):
             self._warm_up_motions()
         # only the newest clock matters (depth 1): a backlog of 1 kHz clock messages on a busy
         # machine would make this node fall behind the time it must stay ahead of
-        self.subscription(Clock, CLOCK, self._on_clock, 1)
-        # the first window does not wait for /clock: the plant's first clock
-        # message may go out before this node has discovered it
+        self.clock_sub = self.subscription(Clock, CLOCK, self._on_clock, 1)
+        # the first window does not wait for a /clock message (the plant sends none before the run
+        # starts) but for the match with the plant's /clock publisher: the stream is topped up on
+        # /clock, and a window sent before this node can hear the clock runs out 0.2 s into the
+        # run while the clock's match is still under way on a busy machine (the plant then brakes)
         self.timer(0.05, self._first_window)
         what = {EXTERNAL: 'the home pose until a motion arrives on '
                           f'{JOINT_TRAJECTORY} or {CARTESIAN_TRAJECTORY}'}.get(self.name_, self.name_)
@@ -179,7 +181,8 @@ class TrajectoryNode(ManagedNode):
         return OK, f'{margin:.2f} s ahead of /clock', values
 
     def _first_window(self) -> None:
-        if self.active and self.next_index == 0 and self.count_subscribers(REFERENCE) > 0:
+        if (self.active and self.next_index == 0 and self.count_subscribers(REFERENCE) > 0
+                and self.clock_sub.get_publisher_count() > 0):
             self._publish_until(0)
 
     def _on_clock(self, msg: Clock) -> None:
@@ -188,14 +191,18 @@ class TrajectoryNode(ManagedNode):
             self._publish_until(self.clock_ns)
 
     def _publish_until(self, now: int) -> None:
-        # top up once less than half the lookahead is left, up to the full lookahead, in whole
-        # chunks (the kinematics is vectorized: a chunk costs about as much as one sample)
+        # top up in whole chunks (the kinematics is vectorized: a chunk costs about as much as one
+        # sample) as soon as one fits in the lookahead, so that the stream stays at least the
+        # lookahead less a chunk ahead of /clock: this node's input can stall for 0.3 s while a
+        # participant joins the graph on a busy machine (docs/motion.md), and the controller
+        # must not run out meanwhile. A chunk longer than half the lookahead goes out once less
+        # than half is left.
         ahead = int(self.lookahead * 1e9) // self.period_ns
-        if self.next_index > now // self.period_ns + ahead // 2:
-            return
-        horizon = min(self.last_index, now // self.period_ns + ahead)
-        while self.next_index <= horizon:
+        now_k = now // self.period_ns
+        while self.next_index <= min(self.last_index, now_k + ahead):
             stop = min(self.last_index, self.next_index + self.chunk - 1)
+            if stop > now_k + ahead and self.next_index > now_k + ahead // 2:
+                return
             ks = np.arange(self.next_index, stop + 1)
             ref = self.source(ks * self.period)
             msg = TrackingReferenceChunk()
