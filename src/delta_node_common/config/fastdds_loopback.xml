@@ -10,7 +10,7 @@
   and UDPv4 restricted to 127.0.0.1 (discovery and anything SHM cannot carry).
   The user-data locators are not listed: Fast DDS derives them from these two
   transports (a shared-memory port, and UDP on the allowed 127.0.0.1 only). A
-  list holding only UDP 127.0.0.1, as this profile had until session 6, makes
+  list holding only UDP 127.0.0.1 makes
   every sample go over UDP loopback with shared memory unused: measured with
   realtime bringup runs of 15 s (docs/performance.md), two pairs alternated,
   6.7 % of the periods missed and p99 1.57 ms over UDP against 3.6-4.7 % and

@@ -13,7 +13,7 @@
   heartbeat the reader's ACKNACK timer (5 ms); each re-arm wakes the
   participant's event thread, which then contends with the publishing thread
   for the writer's mutex. Measured by scripts/middleware_report.py (lockstep
-  bringup, 10 s, session 3): the plant's event thread woke 8,147 times a second
+  bringup, 10 s): the plant's event thread woke 8,147 times a second
   with Fast DDS's defaults and 124 times with the values below; CPU per control
   step (all processes, start-up included) 894 against 766 us, lockstep 1,726
   against 2,087 steps/s. Cost: a sample lost on the wire is
