@@ -70,7 +70,9 @@ def spin_until(ros_graph, condition, timeout=HANG_TIMEOUT, what='condition'):
     try:
         while not condition():
             if time.monotonic() > deadline:
-                raise AssertionError(f'timed out after {timeout} s waiting for {what}')
+                # what the nodes said last tells a hang from a slow machine
+                tails = '\n'.join(f'--- {child.name}:\n{child.log_tail(8)}' for child in ros_graph.group.children)
+                raise AssertionError(f'timed out after {timeout} s waiting for {what}\n{tails}')
             dead = ros_graph.group.exited()
             if dead:
                 raise AssertionError(f'{dead[0].name} exited ({dead[0].popen.returncode}):\n{dead[0].log_tail()}')
