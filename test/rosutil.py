@@ -85,16 +85,21 @@ def stamp_s(msg):
     return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
-def watchdog_episodes(series, shortest_s: float = 0.01) -> list[tuple[float, float]]:
-    """(first, last) times of each run of at least ``shortest_s`` in which the plant applied no
-    command, none having come in time: the watchdog's zero torque and the brakes after it both
-    apply exactly zero effort on every joint (a law's torque is never exactly zero on all three).
-    Runs before the first commanded period are the start's brakes, not an outage. Shorter runs are
-    the ordinary misses of realtime and move the platform by less than half a millimetre."""
+def watchdog_episodes(series, shortest_s: float = 0.01, braked: bool = False) -> list[tuple[float, float]]:
+    """(first, last) times of each run of at least ``shortest_s`` in which the plant's watchdog
+    applied zero torque, no command having come in time: applied effort exactly zero on every
+    joint while the joints move (a law's torque is never exactly zero on all three). With
+    ``braked`` also the periods the brakes held after the first commanded one (zero effort, joints
+    at rest), for a run that must never brake; without, a deliberate hold (a deactivation, the end
+    of the reference) is not an outage. Shorter runs are the ordinary misses of realtime and move
+    the platform by less than half a millimetre."""
     zero = np.all(series['applied_effort'] == 0.0, axis=1)
-    commanded = np.flatnonzero(~zero)
-    if commanded.size:
-        zero[:commanded[0]] = False
+    if braked:
+        commanded = np.flatnonzero(~zero)
+        if commanded.size:
+            zero[:commanded[0]] = False
+    else:
+        zero &= np.any(series['joint_velocity'] != 0.0, axis=1)
     idx = np.flatnonzero(zero)
     if idx.size == 0:
         return []

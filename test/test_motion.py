@@ -315,8 +315,10 @@ def _follow_external(ros_graph, tmp_path, mode, host_stalls=None):
 def _run_external(ros_graph, mode, host_stalls, truth, reference, status, program):
     from rosutil import explained_by_host_stalls, spin_until, watchdog_episodes
     home = ','.join(repr(v) for v in ROBOT.home_position)
+    # truth in chunks of 0.2 s: this observer's history (1,000 chunks) then holds 200 s, the whole
+    # 60 s run, however far a lockstep plant runs ahead of it on a loaded machine
     ros_graph.start_module('plant', 'delta_sim.plant_node', '--ros-args', '-p', f'mode:={mode}',
-                           '-p', f'start_position:={home}')
+                           '-p', f'start_position:={home}', '-p', 'truth_chunk:=200')
     ros_graph.start_module('controller', 'delta_control.controller_node', '--ros-args', '-p', f'mode:={mode}')
     ros_graph.start_module('trajectory', 'delta_control.trajectory_node', '--ros-args',
                            '-p', 'trajectory:=external', '-p', 'duration:=60.0')
@@ -359,7 +361,7 @@ def _run_external(ros_graph, mode, host_stalls, truth, reference, status, progra
         spin_until(ros_graph, lambda t1=t1: newest() >= t1 + cart_points[-1][0] + window + 0.05,
                    what='the Cartesian motion done')
         s = truth.series()
-        outages = watchdog_episodes(s) if mode == 'realtime' else []
+        outages = watchdog_episodes(s, braked=True) if mode == 'realtime' else []
 
         r = reference.series()
 

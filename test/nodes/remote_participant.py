@@ -17,7 +17,7 @@ import rclpy
 from rcl_interfaces.srv import GetParameters
 from std_msgs.msg import Float64MultiArray
 
-from delta_description.names import CONTROLLER_NODE, EFFORT_COMMANDS
+from delta_description.names import CONTROLLER_NODE, EFFORT_COMMANDS, PLANT_NODE, TRAJECTORY_NODE
 
 
 def main(window: float) -> int:
@@ -39,7 +39,9 @@ def main(window: float) -> int:
             future = client.call_async(GetParameters.Request(names=['controller_type']))
         if future is not None and future.done() and future.result() is not None:
             reached['controller_type'] = future.result().values[0].string_value
-        if reached['nodes'] and reached['topics'] and reached['command_subscribers'] and reached['controller_type']:
+        # every node of the stack by name: a node's services can answer before its name is in this graph
+        if ({PLANT_NODE, CONTROLLER_NODE, TRAJECTORY_NODE} <= set(reached['nodes']) and reached['topics']
+                and reached['command_subscribers'] and reached['controller_type']):
             break
     reached['seconds'] = round(window - max(0.0, deadline - time.monotonic()), 2)
     print(json.dumps(reached), flush=True)
