@@ -195,7 +195,7 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph,
     bound = max(5e-3, 3 * max(before, default=0.0))
     assert max(later) < bound, (max(later), bound, outages, warned[-12:])
     unexplained = explained_by_host_stalls([e for e in outages if e[0] > first_again], host_stalls)
-    assert unexplained is None, unexplained
+    assert unexplained is None, (unexplained, f're-activated at {first_again:.3f} s', outages, warned[-12:])
 
     level, _message, values = diagnosed.of('delta_controller')
     assert values['controller type'] == 'fosmc' and values['lifecycle state'] == 'active'
