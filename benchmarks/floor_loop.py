@@ -4,11 +4,11 @@
 ``ticker``: a sensor_msgs/JointState on an rclpy timer at the period (stock executor, the
 stack's QoS and middleware profile), answered by ``echo`` in a second process with a
 std_msgs/Float64MultiArray that names the state it answers (data[0] = the tick). No physics,
-no control: what the middleware and the Python executor cost. The ticker counts the ticks at
-which the previous state is still unanswered (deadline misses, as the plant counts them) and
-the state-to-answer latency of every answered state, late ones included, and writes them as JSON
-(the plant's ``stats_file`` keys, from the plant's own delta_sim.latency.LatencyStats): both
-measured as the plant measures them.
+no control: what the middleware and the Python executor cost. The ticker judges its periods
+with the plant's own delta_sim.latency.AnswerMatcher (a period is missed when its answer came
+after the next tick, or never) and writes the plant's ``stats_file`` keys as JSON: measured
+as the plant measures them, the echo's answer being both the command and the message naming
+the state.
 
     floor_loop.py echo
     floor_loop.py ticker PERIOD_S DURATION_S STATS_JSON
@@ -25,7 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from delta_description.names import EFFORT_COMMANDS, JOINT_STATES
 from delta_node_common.middleware import use_middleware_defaults
 from delta_node_common.qos import stack_qos
-from delta_sim.latency import LatencyStats
+from delta_sim.latency import AnswerMatcher, LatencyStats
 
 
 class Echo(Node):
@@ -38,7 +38,7 @@ class Echo(Node):
         self.msg = Float64MultiArray(data=[0.0, 0.0, 0.0])
 
     def on_state(self, msg):
-        self.msg.data[0] = float(msg.header.stamp.nanosec + 1_000_000_000 * msg.header.stamp.sec)
+        self.msg.data[0] = float(msg.header.stamp.nanosec + 1_000_000_000 * msg.header.stamp.sec)   # exact below 2**53 ns
         self.pub.publish(self.msg)
 
 
@@ -50,9 +50,8 @@ class Ticker(Node):
         self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self.on_answer, stack_qos(latched=False))
         self.msg = JointState(name=['j1', 'j2', 'j3'], position=[0.0] * 3, velocity=[0.0] * 3, effort=[0.0] * 3)
         self.tick = 0
-        self.sent_at = {}               # tick -> publication time, until answered (as the plant keeps them)
-        self.answered = True
         self.stats = LatencyStats()
+        self.answers = AnswerMatcher(self.stats)
         self.started = False
         self.timer = None
 
@@ -62,25 +61,20 @@ class Ticker(Node):
     def on_tick(self):
         if self.tick >= self.ticks_wanted:
             raise SystemExit(0)
-        self.stats.tick(previous_unanswered=not self.answered)
+        self.answers.tick(time.monotonic())
         self.tick += 1
-        self.msg.header.stamp.sec, self.msg.header.stamp.nanosec = divmod(self.tick, 1_000_000_000)
-        self.answered = False
-        self.sent_at[self.tick] = time.perf_counter()
-        if len(self.sent_at) > 1000:                # never answered: forget the oldest
-            for tick in sorted(self.sent_at)[:500]:
-                del self.sent_at[tick]
+        # the stamp: the tick's time on the control grid (as the plant's states carry it)
+        t_ns = int(round(self.tick * self.period * 1e9))
+        self.msg.header.stamp.sec, self.msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
         self.pub.publish(self.msg)
+        self.answers.state_sent(t_ns, time.monotonic())
 
     def on_answer(self, msg):
         # every answer counts, also one that comes after the next tick went out: the plant's
         # latency is measured so (a late answer is a miss and a long latency, not a lost sample)
-        tick = int(msg.data[0])
-        sent = self.sent_at.pop(tick, None)
-        if sent is not None:
-            self.stats.record(time.perf_counter() - sent, tick * self.period)
-            if tick == self.tick:
-                self.answered = True
+        now = time.monotonic()
+        self.answers.command_taken(now)
+        self.answers.answer_seen(int(msg.data[0]), now)
 
 
 def main(argv):
@@ -105,7 +99,7 @@ def main(argv):
             executor.spin_once(timeout_sec=0.1)
     except SystemExit:
         pass
-    stats = node.stats.summary()
+    stats = {**node.stats.summary(), 'unanswered_at_end': node.answers.unanswered()}
     stats['answers'] = int(node.stats.hist.sum())
     with open(out, 'w') as fh:
         json.dump(stats, fh)

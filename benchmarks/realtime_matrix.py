@@ -26,6 +26,8 @@ import subprocess
 import sys
 import tempfile
 
+from delta_sim.latency import missed_share
+
 REPO = pathlib.Path(__file__).resolve().parents[1]
 FLOOR = REPO / 'benchmarks' / 'floor_loop.py'
 LOADS = ('quiet', 'busy')
@@ -81,8 +83,8 @@ def floor(period: float, duration: float) -> dict:
 
 
 def unanswered(stats: dict) -> float:
-    """The share of periods left unanswered, %."""
-    return 100.0 * stats['deadline_misses'] / max(stats['ticks'], 1)
+    """The share of periods left unanswered, % (delta_sim.latency.missed_share)."""
+    return 100.0 * missed_share(stats)
 
 
 def configurations(placements, priorities) -> dict[str, list[str]]:

@@ -18,6 +18,7 @@ import tempfile
 import time
 
 from delta_control.law_api import law_names
+from delta_sim.latency import missed_share
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
@@ -106,7 +107,7 @@ def main(argv=None) -> int:
     print('RSS timeline (MB):', '; '.join(f'{t:.0f} s: ' + ', '.join(f'{n} {v:.1f}' for n, v in r.items())
                                          for t, r in timeline))
     if s:
-        print(f'ticks {s["ticks"]}, unanswered {s["deadline_misses"]} ({100 * s["deadline_misses"] / max(1, s["ticks"]):.1f} %), '
+        print(f'ticks {s["ticks"]}, unanswered {s["deadline_misses"]} ({100 * missed_share(s):.1f} %), '
               f'latency p50 {s["latency_p50_s"] * 1e3:.2f} ms, p99 {s["latency_p99_s"] * 1e3:.2f} ms')
         print('p99 latency per 10 s of sim time (ms):', {k: round(v * 1e3, 2) for k, v in s['p99_by_10s_of_sim_time'].items()})
     print('\n'.join(err.splitlines()[-3:]))

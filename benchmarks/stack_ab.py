@@ -27,7 +27,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from realtime_matrix import load  # noqa: E402
+from realtime_matrix import load, unanswered  # noqa: E402
 
 PACKAGES = ('delta_description', 'delta_node_common', 'delta_control', 'delta_sim', 'delta_ident', 'delta_viz',
             'delta_bringup', 'delta_experiments')
@@ -48,7 +48,7 @@ def run(tree: pathlib.Path, realtime: bool, duration: float, extra: list[str]) -
             raise RuntimeError(f'{tree}: bringup exited {out.returncode}: {out.stderr.strip().splitlines()[-3:]}')
         if realtime:
             s = json.loads(stats.read_text())
-            return {'unanswered %': 100.0 * s['deadline_misses'] / max(s['ticks'], 1),
+            return {'unanswered %': unanswered(s),
                     'p99 ms': 1e3 * s['latency_p99_s']}
         rate = float(re.search(r'control steps per second of wall clock: (\d+)', out.stdout).group(1))
         return {'steps/s': rate}

@@ -20,7 +20,7 @@ import tempfile
 import numpy as np
 
 from delta_description.names import CONTROLLER_NODE, PLANT_NODE
-from delta_node_common.period_trace import SEGMENTS, TRACE_DIR_ENV, period_segments
+from delta_node_common.period_trace import SEGMENTS, TRACE_DIR_ENV, period_segments, trace_misses
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 
@@ -45,8 +45,13 @@ def main(argv=None) -> int:
         summary = json.loads(stats.read_text())
     seg = period_segments(plant, controller)
     answer = seg['state sent -> command taken']
+    ks, missed = trace_misses(plant, controller)
     print(f'{answer.size} answered periods; the plant counted {summary["deadline_misses"]} of {summary["ticks"]} '
-          f'ticks unanswered, p99 {summary["latency_p99_s"] * 1e6:.0f} us')
+          f'ticks unanswered ({summary.get("unanswered_at_end", 0)} more after the last answer, not judged), '
+          f'p99 {summary["latency_p99_s"] * 1e6:.0f} us; from the traces: {int(missed.sum())} of {ks.size} missed')
+    if missed.any():
+        seconds = np.bincount((ks[missed] * args.period).astype(int))
+        print('missed periods per second of the run:', ' '.join(map(str, seconds.tolist())))
     print('| segment | p50 us | p90 us | p99 us | max us | mean in the slowest 1 % of answers, us |')
     print('|---|---|---|---|---|---|')
     slow = answer > np.percentile(answer, 99)

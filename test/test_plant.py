@@ -148,7 +148,9 @@ def test_latency_statistics_percentiles_misses_and_windows():
     from delta_sim.latency import LatencyStats
     stats = LatencyStats()
     for i in range(1000):                       # latencies 0..999 us over 20 s of sim time
-        stats.tick(previous_unanswered=i % 10 == 0)
+        stats.tick()
+        if i % 10 == 0:
+            stats.missed()
         stats.record(i * 1e-6, sim_time_s=0.02 * i)
     s = stats.summary()
     assert s['ticks'] == 1000 and s['deadline_misses'] == 100
@@ -162,25 +164,69 @@ def test_latency_statistics_percentiles_misses_and_windows():
     assert stats.histogram()['counts']['200000'] == 1 and sum(stats.histogram(1000)['counts'].values()) == 1001
 
 
+MS = 1_000_000      # ns: a state's stamp on the 1 ms grid
+
+
 def test_an_answer_is_timed_to_the_command_that_carries_it():
-    from delta_sim.latency import AnswerMatcher
-    m = AnswerMatcher(keep=10)
-    m.state_sent(1_000_000, now=1.0000)
-    assert m.last_state_unanswered()
+    from delta_sim.latency import AnswerMatcher, LatencyStats
+    m = AnswerMatcher(LatencyStats(), keep=10)
+    m.state_sent(1 * MS, now=1.0000)
     m.command_taken(now=1.0003)                       # the command, then its ControllerState
-    assert m.answer_seen(1_000_000, now=1.0004) == pytest.approx(300e-6)
-    assert not m.last_state_unanswered()
-    assert m.answer_seen(1_000_000, now=1.0005) is None            # a duplicate ControllerState
-    m.state_sent(2_000_000, now=1.0010)               # no command after it (lost): its ControllerState's time
-    assert m.answer_seen(2_000_000, now=1.0017) == pytest.approx(700e-6)
-    m.state_sent(3_000_000, now=1.0020)               # a late answer: taken after the next state went out
-    m.state_sent(4_000_000, now=1.0030)
-    assert m.last_state_unanswered()
+    assert m.answer_seen(1 * MS, now=1.0004) == pytest.approx(300e-6)
+    assert m.answer_seen(1 * MS, now=1.0005) is None            # a duplicate ControllerState
+    m.state_sent(2 * MS, now=1.0010)                  # no command after it (lost): its ControllerState's time
+    assert m.answer_seen(2 * MS, now=1.0017) == pytest.approx(700e-6)
+    m.state_sent(3 * MS, now=1.0020)                  # a late answer: taken after the next state went out
+    m.state_sent(4 * MS, now=1.0030)
     m.command_taken(now=1.0031)
-    assert m.answer_seen(3_000_000, now=1.0032) == pytest.approx(1100e-6)
-    for k in range(5, 30):                            # never answered: only the newest are kept
-        m.state_sent(k * 1_000_000, now=2.0)
-    assert m.answer_seen(5_000_000, now=2.1) is None and m.answer_seen(29_000_000, now=2.1) is not None
+    assert m.answer_seen(3 * MS, now=1.0032) == pytest.approx(1100e-6)
+    assert m.stats.hist.sum() == 3 and m.stats.max == pytest.approx(1100e-6)
+
+
+def test_a_period_is_missed_when_its_command_comes_after_the_next_tick():
+    """The plant's rule, and the floor's: the tick steps with the command it has, so the deadline of
+    state k is the first tick after it; the ControllerState naming k is monitoring and may come later."""
+    from delta_sim.latency import AnswerMatcher, LatencyStats, missed_share
+    m = AnswerMatcher(LatencyStats(), keep=10)
+
+    def period(k, t, command_at=None, answer_at=None):
+        m.tick(t)                                     # the tick that steps to k (state k - 1 is due)
+        m.state_sent(k * MS, now=t + 50e-6)
+        if command_at is not None:
+            m.command_taken(now=t + command_at)
+        if answer_at is not None:
+            m.answer_seen(k * MS, now=t + answer_at)
+    period(1, 1.000, 300e-6, 320e-6)                  # in time
+    period(2, 1.001, 900e-6)                          # command in time, its ControllerState after the tick:
+    m.tick(1.002)
+    m.answer_seen(2 * MS, now=1.00205)
+    assert m.stats.deadline_misses == 0               # not a miss
+    m.state_sent(3 * MS, now=1.00205)
+    m.tick(1.003)                                     # state 3 unanswered at the tick
+    assert m.overdue() == 1
+    m.state_sent(4 * MS, now=1.00305)
+    m.command_taken(now=1.0032)
+    m.answer_seen(3 * MS, now=1.0033)                 # answered after its deadline: one miss
+    assert m.stats.deadline_misses == 1 and m.overdue() == 0
+    for k in range(5, 9):                             # 4 .. 7 never answered: the controller took the newest
+        m.tick(1.0 + k * 1e-3)
+        m.state_sent(k * MS, now=1.0 + k * 1e-3 + 50e-6)
+    assert m.overdue() == 4                           # 4, 5, 6, 7 past their deadlines, 8 not yet
+    m.command_taken(now=1.0083)
+    m.answer_seen(8 * MS, now=1.0084)                 # 8 in time: 4 .. 7 will never be answered
+    assert m.stats.deadline_misses == 5 and m.unanswered() == 0
+    # the end of a run: states after the last answer (the reference ended) are not judged
+    for k in range(9, 40):
+        m.tick(1.0 + k * 1e-3)
+        m.state_sent(k * MS, now=1.0 + k * 1e-3 + 50e-6)
+    assert m.stats.deadline_misses == 5 and m.unanswered() == 31 and m.overdue() == 30
+    summary = {**m.stats.summary(), 'unanswered_at_end': m.unanswered()}
+    assert summary['ticks'] == 39 and missed_share(summary) == pytest.approx(5 / 8)     # 8 judged, 5 missed
+    # held states stay bounded (keep = 10): the oldest are counted, and judged at the next answer
+    assert len(m._due) <= 10
+    m.command_taken(now=1.0400)
+    m.answer_seen(39 * MS, now=1.0401)
+    assert m.stats.deadline_misses == 5 + 30 and m.unanswered() == 0
 
 
 def test_loops_stay_closed_on_a_spiral_and_in_a_stress_swing(plant):

@@ -60,7 +60,7 @@ class PeriodTrace:
 
 
 __all__ = ['PeriodTrace', 'EVENTS', 'TRACE_DIR_ENV', 'TICK', 'STATE_SENT', 'STATE_TAKEN', 'COMMAND_SENT',
-           'COMMAND_TAKEN']
+           'COMMAND_TAKEN', 'period_segments', 'trace_misses']
 
 
 SEGMENTS = ('tick -> state sent', 'state sent -> taken', 'controller: taken -> command sent',
@@ -95,3 +95,29 @@ def period_segments(plant: np.ndarray, controller: np.ndarray) -> dict[str, np.n
     out = {name: table[:, j] for j, name in enumerate(SEGMENTS[:5])}
     out['tick interval'] = np.diff(np.sort(plant[plant[:, 0] == TICK, 2])) * 1e-9
     return out
+
+
+def trace_misses(plant: np.ndarray, controller: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Each period judged from the two traces alone, as delta_sim.latency.AnswerMatcher judges it
+    (a second method beside the plant's count): (grid indices k, missed). State k's deadline is the
+    plant's first tick after it went out; it is missed when no command answered it (the controller
+    sent none for k) or the first command the plant took after the controller sent it came after
+    that deadline. Periods after the last answered one are not judged."""
+    sent = plant[plant[:, 0] == STATE_SENT]
+    ks, idx = np.unique(sent[:, 1], return_index=True)
+    t_sent = sent[idx, 2]
+    ticks = np.sort(plant[plant[:, 0] == TICK, 2])
+    commands = np.sort(plant[plant[:, 0] == COMMAND_TAKEN, 2])
+    answered = controller[controller[:, 0] == COMMAND_SENT]
+    a_ks, a_idx = np.unique(answered[:, 1], return_index=True)
+    t_answer = dict(zip(a_ks.tolist(), answered[a_idx, 2].tolist()))
+    i_tick = np.searchsorted(ticks, t_sent, side='right')
+    deadline = np.where(i_tick < ticks.size, ticks[np.minimum(i_tick, ticks.size - 1)], np.iinfo(np.int64).max)
+    missed = np.ones(ks.size, dtype=bool)
+    for j, k in enumerate(ks.tolist()):
+        if k in t_answer:
+            i = np.searchsorted(commands, t_answer[k])
+            missed[j] = i >= commands.size or commands[i] > deadline[j]
+    judged = np.flatnonzero(~missed)
+    last = judged[-1] + 1 if judged.size else 0
+    return ks[:last], missed[:last]

@@ -182,12 +182,13 @@ class PlantNode(ManagedNode):
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
         self.failed = None                  # set when the simulation diverged
         self.stats = LatencyStats()         # realtime statistics (stats_file, diagnostics), delta_sim.latency
-        self._answers = AnswerMatcher()     # which command answers which state (module docstring)
+        self._answers = AnswerMatcher(self.stats)   # which command answers which state, misses
         self._measure = self.mode == 'realtime'
         self._recent_latencies: list[float] = []
         self._limit = self.robot.effort_limit
         # the diagnostics' window, in plain ints (this is the 1 kHz path)
-        self._periods = self._saturated = self._ticks = self._misses = 0
+        self._periods = self._saturated = self._ticks = 0
+        self._misses_before = 0             # misses and overdue states before the window
 
         self._js = JointState()
         self._js.name = list(self.robot.joint_names)
@@ -292,9 +293,12 @@ class PlantNode(ManagedNode):
                 values
         window = self._window.take()
         periods = max(self._periods, 1)
-        missed = self._misses / max(self._ticks, 1)
+        # decided misses and the states overdue now (a controller that stopped answering shows at once)
+        misses = self.stats.deadline_misses + self._answers.overdue()
+        missed = max(misses - self._misses_before, 0) / max(self._ticks, 1)
         saturated = self._saturated / periods
-        self._periods = self._saturated = self._ticks = self._misses = 0
+        self._periods = self._saturated = self._ticks = 0
+        self._misses_before = misses
         limit = self.get_parameter('diagnostics.miss_warn').value
         values.update({'mode': self.mode, 'sim time (s)': self.plant.t, 'output': self.output,
                        'commands': self.received, 'dropped commands': self.dropped,
@@ -444,10 +448,8 @@ class PlantNode(ManagedNode):
             self.pub_state.publish(self._last_state)
             return
         if self._measure:
-            missed = self._answers.last_state_unanswered()
-            self.stats.tick(previous_unanswered=missed)
+            self._answers.tick(time.monotonic())
             self._ticks += 1
-            self._misses += missed
         # counted in plant periods, not wall time: if this process itself was descheduled, the
         # controller is not to blame for the periods that did not happen
         since = self.ticks_since_command
@@ -469,11 +471,11 @@ class PlantNode(ManagedNode):
     def _on_answer_seen(self, data: bytes) -> None:
         latency = self._answers.answer_seen(header_stamp_ns(data), time.monotonic())
         if latency is not None:
-            self.stats.record(latency, self.plant.t)
             self._recent_latencies.append(latency)
 
     def realtime_stats(self) -> dict:
-        return {**self.stats.summary(), 'commands': self.received, 'dropped_commands': self.dropped}
+        return {**self.stats.summary(), 'unanswered_at_end': self._answers.unanswered(),
+                'commands': self.received, 'dropped_commands': self.dropped}
 
     def close(self) -> None:
         """At exit (after the lifecycle's shutdown): the realtime statistics file."""
