@@ -60,3 +60,43 @@ def test_without_cap_sys_nice_it_says_so_in_one_line_and_runs_as_before():
     assert result.startswith('False False')
     assert line == ('SCHED_FIFO priority 20 not permitted (needs root, CAP_SYS_NICE or an rtprio limit of at least '
                     '20): running as SCHED_OTHER')
+
+
+def test_transition_work_runs_at_the_ordinary_policy_and_the_loop_returns_to_fifo():
+    """ordinary_policy: a FIFO thread runs the block under SCHED_OTHER and is back at its FIFO
+    priority after it, also when the block raises; a thread the block started gets the priority
+    too; a thread that is not FIFO is left as it is."""
+    import threading
+    from delta_node_common.realtime import ordinary_policy
+    seen = {}
+
+    def probe():
+        with ordinary_policy():
+            seen['other, before'] = os.sched_getscheduler(0)
+        if not _permitted():
+            return
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(20))     # this thread only
+        started, go = [], threading.Event()
+        with ordinary_policy():
+            seen['inside'] = os.sched_getscheduler(0)
+            helper = threading.Thread(target=lambda: (started.append(threading.get_native_id()), go.wait()))
+            helper.start()
+            while not started:
+                pass
+        seen['after'] = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+        seen['started inside'] = (os.sched_getscheduler(started[0]), os.sched_getparam(started[0]).sched_priority)
+        go.set()
+        helper.join()
+        try:
+            with ordinary_policy():
+                raise RuntimeError('a failed transition')
+        except RuntimeError:
+            seen['after a failure'] = (os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)
+    worker = threading.Thread(target=probe)
+    worker.start()
+    worker.join()
+    assert seen.pop('other, before') == os.SCHED_OTHER
+    if not _permitted():
+        pytest.skip('SCHED_FIFO not permitted here: only the no-op was checked')
+    assert seen == {'inside': os.SCHED_OTHER, 'after': (os.SCHED_FIFO, 20), 'started inside': (os.SCHED_FIFO, 20),
+                    'after a failure': (os.SCHED_FIFO, 20)}

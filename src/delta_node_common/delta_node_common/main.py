@@ -75,15 +75,15 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         node = factory()
         if isinstance(node, ManagedNode) and node.autostart:
             node.bring_up()     # started alone: unconfigured -> inactive -> active by itself
+        # everything built so far lives for the whole run: keep it out of the cyclic GC's scans,
+        # so that a full collection in the 1 kHz loop stays short (tens of ms: before FIFO)
+        gc.collect()
+        gc.freeze()
         priority = getattr(node, 'rt_priority', 0)
         if priority:
             # this thread runs the loop and the middleware's threads exist already: all get the priority
             applied, line = enable_realtime(priority)
             (node.get_logger().info if applied else node.get_logger().warn)(line)
-        # everything built so far lives for the whole run: keep it out of the cyclic GC's scans,
-        # so that a full collection in the 1 kHz loop stays short
-        gc.collect()
-        gc.freeze()
         spin = spin or spin_fast
         profile_dir = os.environ.get('DELTA_PROFILE_DIR')
         if profile_dir:     # developer aid: a cProfile dump per node, <dir>/<node>.prof

@@ -30,6 +30,7 @@ from rclpy.publisher import Publisher
 from delta_description.names import DIAGNOSTICS, ENDPOINTS_SERVICE
 
 from delta_node_common.parameters import Param, ParameterError, declare
+from delta_node_common.realtime import ordinary_policy
 
 # the ROS client library's own topics, which are no part of the stack's run
 _INFRASTRUCTURE_TOPICS = ('/rosout', '/parameter_events')
@@ -133,7 +134,8 @@ class ManagedNode(LifecycleNode):
 
     def _run(self, what: str, hook: Callable[[], None]) -> TransitionCallbackReturn:
         try:
-            hook()
+            with ordinary_policy():         # transition work is not the loop's: not under FIFO
+                hook()
         except (Exception, SystemExit) as exc:  # noqa: BLE001 - a failed transition, said in one line
             self.failure = exc
             self.get_logger().error(f'{what} failed: {type(exc).__name__}: {exc}')
@@ -155,9 +157,11 @@ class ManagedNode(LifecycleNode):
             self.active = True
             self.get_logger().info('active')
             # what configure and activate built lives until deactivate: out of the cyclic GC's
-            # scans, so that a full collection in the 1 kHz loop stays short (main() does the same)
-            gc.collect()
-            gc.freeze()
+            # scans, so that a full collection in the 1 kHz loop stays short (main() does the same);
+            # a full collection takes tens of ms: not under FIFO
+            with ordinary_policy():
+                gc.collect()
+                gc.freeze()
         else:
             self._run_quietly('deactivate', self.deactivate)     # back to the safe output
             super().on_deactivate(state)
@@ -195,7 +199,8 @@ class ManagedNode(LifecycleNode):
     def _run_quietly(self, what: str, hook: Callable[[], None]) -> None:
         """A hook on a path that must go on (rollback, deactivate, cleanup): an error is one line."""
         try:
-            hook()
+            with ordinary_policy():
+                hook()
         except Exception as exc:  # noqa: BLE001 - said in one line; the transition goes on
             self.get_logger().error(f'{what} failed: {type(exc).__name__}: {exc}')
 

@@ -11,6 +11,12 @@ FIFO at all, quiet and busy; the whole process under FIFO missed fewer than the 
 trivial loop. Threads created later inherit FIFO, as Linux does; the other nodes (trajectory,
 recorder, viewers) keep the ordinary policy.
 
+Only the loop's periodic work runs under FIFO: a process's start-up work is done before it goes
+there (delta_node_common.main), and a lifecycle transition (configure builds a physics engine;
+activate collects the garbage) runs at the ordinary policy in :func:`ordinary_policy` and
+returns to FIFO after it: tens of milliseconds of such work at priority 50 would hold a CPU
+against every other loop of that priority.
+
 Not permitted (no root, no ``CAP_SYS_NICE``, an ``RLIMIT_RTPRIO`` below the priority): one
 line says so and the process runs as before. A runaway FIFO loop cannot lock the machine:
 the kernel's real-time throttling (``/proc/sys/kernel/sched_rt_runtime_us``, 950,000 of every
@@ -21,6 +27,7 @@ own loop.
 """
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import ctypes.util
 import os
@@ -90,3 +97,26 @@ def enable_realtime(priority: int, lock: bool = True) -> tuple[bool, str]:
     threads = f'{len(others) + 1 - len(left)} threads' + (f' ({len(left)} left as they were)' if left else '')
     return True, f'process under SCHED_FIFO priority {priority}: {threads}' \
         + (f', {memory}' if memory else ', memory locked') + share
+
+
+@contextlib.contextmanager
+def ordinary_policy():
+    """The calling thread under SCHED_OTHER for the block when it runs under SCHED_FIFO, and back
+    to its FIFO priority after it (lowering needs no permission; going back needs the one that
+    raised it), also when the block raises. Threads the block started (the middleware's, for a new
+    endpoint) inherited the ordinary policy: they get the priority too. Elsewhere a no-op."""
+    if os.sched_getscheduler(0) != os.SCHED_FIFO:
+        yield
+        return
+    param = os.sched_getparam(0)
+    before = set(process_threads())
+    os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    try:
+        yield
+    finally:
+        os.sched_setscheduler(0, os.SCHED_FIFO, param)
+        for tid in set(process_threads()) - before:
+            try:
+                os.sched_setscheduler(tid, os.SCHED_FIFO, param)
+            except OSError:         # a thread that ended meanwhile
+                pass
