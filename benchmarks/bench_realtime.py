@@ -10,16 +10,19 @@ $BENCH_REALTIME_PAIRS (default 3) alternated floor/stack pairs of $BENCH_REALTIM
 process (benchmarks/realtime_matrix.py, which also compares the CPU placements and SCHED_FIFO).
 Reported: the share of periods left unanswered (deadline misses) and the state-to-command
 latency p99, each as the median of the per-pair ratios to the floor (goals at 1 kHz, quiet and
-busy: misses <= 2x, p99 <= 1.5x).
+busy: misses <= 2x, p99 <= 1.5x), and at 1 kHz the busy figures over the same round's quiet ones
+(goal <= 1.2x); beside each, the share of CPU time the host took meanwhile (steal).
 """
 import os
 import pathlib
+import statistics
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from realtime_matrix import measure, summarize  # noqa: E402
 
 MISS_GOAL, P99_GOAL = 2.0, 1.5
+BUSY_GOAL = 1.2         # with one CPU busy, misses and p99 against the same round's quiet figures
 
 
 def _spread(s: dict, digits: int, unit: str = '') -> str:
@@ -27,9 +30,14 @@ def _spread(s: dict, digits: int, unit: str = '') -> str:
 
 
 def rows(period: float, loads, pairs: int, duration: float) -> list[dict]:
-    rate = f'{1 / period:.0f} Hz'
     summary = summarize(measure({'stack': []}, loads, pairs, duration, period,
                                 log=lambda *a, **k: print(*a, file=sys.stderr, **k)))
+    return table(summary, period, loads, pairs, duration)
+
+
+def table(summary: dict, period: float, loads, pairs: int, duration: float) -> list[dict]:
+    """The bench rows of a realtime_matrix summary of the floor and 'stack'."""
+    rate = f'{1 / period:.0f} Hz'
     goals = period == 1e-3
     out = []
     for kind in loads:
@@ -40,15 +48,23 @@ def rows(period: float, loads, pairs: int, duration: float) -> list[dict]:
             dict(name=f'realtime {where}: runs completed', value=float(s['completed']), unit='(1 = yes)',
                  target='' if s['completed'] else 'a run failed (plant diverged or bringup error)', ok=s['completed']),
             dict(name=f'floor {where}: periods unanswered', value=f['unanswered_pct']['median'], unit='%',
-                 target=f'spread {_spread(f["unanswered_pct"], 1, " %")}; p99 {_spread(f["p99_ms"], 2, " ms")}',
-                 ok=None),
+                 target=f'spread {_spread(f["unanswered_pct"], 1, " %")}; p99 {_spread(f["p99_ms"], 2, " ms")}; '
+                        f'host steal {_spread(f["steal_pct"], 1, " %")}', ok=None),
             dict(name=f'stack {where}: periods unanswered', value=s['unanswered_pct']['median'], unit='%',
                  target=f'{_spread(s["unanswered_ratio"], 2, "x")} the floor' + (f' (<= {MISS_GOAL}x)' if goals else ''),
                  ok=miss <= MISS_GOAL if goals else None),
             dict(name=f'stack {where}: latency p99', value=s['p99_ms']['median'] * 1e3, unit='us',
-                 target=f'{_spread(s["p99_ratio"], 2, "x")} the floor' + (f' (<= {P99_GOAL}x)' if goals else ''),
-                 ok=p99 <= P99_GOAL if goals else None),
+                 target=f'{_spread(s["p99_ratio"], 2, "x")} the floor' + (f' (<= {P99_GOAL}x)' if goals else '')
+                        + f'; host steal {_spread(s["steal_pct"], 1, " %")}', ok=p99 <= P99_GOAL if goals else None),
         ]
+    if goals and {'quiet', 'busy'} <= set(loads):
+        quiet, busy = summary['quiet | stack'], summary['busy | stack']
+        for key, label in (('unanswered_pct', 'periods unanswered'), ('p99_ms', 'latency p99')):
+            ratios = [b / q if q else float('inf') for q, b in zip(quiet[key]['values'], busy[key]['values'])]
+            r = {'median': statistics.median(ratios), 'low': min(ratios), 'high': max(ratios)}
+            out.append(dict(name=f'stack {rate}, {pairs} rounds: {label}, busy / quiet of the same round',
+                            value=r['median'], unit='x', target=f'{_spread(r, 2, "x")} (<= {BUSY_GOAL}x)',
+                            ok=r['median'] <= BUSY_GOAL))
     return out
 
 

@@ -26,6 +26,7 @@ import subprocess
 import sys
 import tempfile
 
+from delta_node_common.host_stalls import cpu_times, steal_share
 from delta_sim.latency import missed_share
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
@@ -103,11 +104,14 @@ def measure(configs: dict[str, list[str]], loads=LOADS, rounds: int = 3, duratio
         for kind in loads:
             with load(kind):
                 for name in ['floor', *names]:
+                    before = cpu_times()
                     stats = floor(period, duration) if name == 'floor' else stack(period, duration, configs[name])
+                    # the host's own noise over the run: CPU time the hypervisor took (start-up included)
+                    stats['host_steal_pct'] = 100.0 * steal_share(before, cpu_times())
                     runs.append({'round': k, 'load': kind, 'name': name, 'stats': stats})
                     log(f'round {k + 1}, {kind}, {name}: {unanswered(stats):.1f} % unanswered, '
-                        f'p99 {stats["latency_p99_s"] * 1e3:.2f} ms' + ('' if stats['completed'] else ' (FAILED)'),
-                        flush=True)
+                        f'p99 {stats["latency_p99_s"] * 1e3:.2f} ms, host steal {stats["host_steal_pct"]:.1f} %'
+                        + ('' if stats['completed'] else ' (FAILED)'), flush=True)
     return {'runs': runs, 'rounds': rounds, 'duration_s': duration, 'period_s': period, 'configurations': configs,
             'loads': list(loads)}
 
@@ -128,6 +132,7 @@ def summarize(data: dict) -> dict:
         common = sorted(set(rounds) & set(floors))
         row = {'unanswered_pct': _spread([unanswered(rounds[k]) for k in common]),
                'p99_ms': _spread([rounds[k]['latency_p99_s'] * 1e3 for k in common]),
+               'steal_pct': _spread([rounds[k].get('host_steal_pct', float('nan')) for k in common]),
                'completed': all(rounds[k]['completed'] for k in common)}
         if name != 'floor':
             row['unanswered_ratio'] = _spread([unanswered(rounds[k]) / unanswered(floors[k])
@@ -169,10 +174,11 @@ def report(data: dict, summary: dict, command: str, stamp: str) -> str:
              'in each round and load the floor (`benchmarks/floor_loop.py`: the middleware\'s trivial loop, no '
              f'physics, no control; placed `{FLOOR_CPUS}`) and then every configuration, the order reversed in odd rounds. "busy": another '
              'process spins on one CPU meanwhile. Figures: median over the rounds (lowest-highest); ratios: the '
-             'median of each round\'s figure over the floor of the same round.', '']
+             'median of each round\'s figure over the floor of the same round. "host steal": the share of the '
+             'machine\'s CPU time the hypervisor took during the run (/proc/stat), the hour\'s own noise.', '']
     for kind in data['loads']:
-        lines += [f'## {kind}', '', '| configuration | periods unanswered | × floor | latency p99 | × floor |',
-                  '|---|---|---|---|---|']
+        lines += [f'## {kind}', '', '| configuration | periods unanswered | × floor | latency p99 | × floor | host steal |',
+                  '|---|---|---|---|---|---|']
         for key, row in summary.items():
             if not key.startswith(f'{kind} | '):
                 continue
@@ -180,7 +186,7 @@ def report(data: dict, summary: dict, command: str, stamp: str) -> str:
             ratios = (('–', '–') if name == 'floor' else
                       (_fmt(row['unanswered_ratio'], 2, '×'), _fmt(row['p99_ratio'], 2, '×')))
             lines.append(f'| {name}{"" if row["completed"] else " (a run failed)"} | {_fmt(row["unanswered_pct"], 1, " %")} '
-                         f'| {ratios[0]} | {_fmt(row["p99_ms"], 2, " ms")} | {ratios[1]} |')
+                         f'| {ratios[0]} | {_fmt(row["p99_ms"], 2, " ms")} | {ratios[1]} | {_fmt(row["steal_pct"], 1, " %")} |')
         lines.append('')
     winner, per_load = best(summary, data['loads']), winners(summary, data['loads'])
     worst = max(summary[f'{kind} | {winner}']['unanswered_pct']['median'] for kind in data['loads'])

@@ -12,8 +12,9 @@ import realtime_matrix as M  # noqa: E402
 
 
 def _stats(misses, p99_ms, hist=None):
-    return {'ticks': 1000, 'deadline_misses': misses, 'latency_p99_s': p99_ms * 1e-3, 'completed': True,
-            'latency_histogram': {'bin_us': 10, 'counts': hist or {}}}
+    # 1,010 ticks, the last 10 after the last answer (not judged): 1,000 judged periods
+    return {'ticks': 1010, 'unanswered_at_end': 10, 'deadline_misses': misses, 'latency_p99_s': p99_ms * 1e-3,
+            'completed': True, 'latency_histogram': {'bin_us': 10, 'counts': hist or {}}, 'host_steal_pct': 1.0}
 
 
 def _data():
@@ -50,3 +51,28 @@ def test_configurations_name_the_placement_and_the_priority():
                  'none, FIFO 50': ['--cpus', 'none', '--rt-priority', '50'],
                  'none, no FIFO': ['--cpus', 'none', '--rt-priority', '0']}
     assert M.main(['--rounds', '2']) == 2          # fewer than 3 pairs settle no ratio on this host
+
+
+def test_the_bench_rows_hold_the_stack_to_the_floor_and_busy_to_quiet():
+    """bench_realtime.table: the goals against the floor of the same round (misses <= 2x, p99 <= 1.5x)
+    and, with one CPU busy, against the same round's quiet figures (<= 1.2x)."""
+    import bench_realtime as B
+    made = {('quiet', 'floor'): [(50, 1.0), (100, 1.0), (80, 1.0)], ('quiet', 'stack'): [(50, 1.0), (100, 1.0), (80, 1.0)],
+            ('busy', 'floor'): [(500, 3.0)] * 3, ('busy', 'stack'): [(55, 1.1), (150, 1.0), (80, 1.3)]}
+    runs = [{'round': k, 'load': kind, 'name': name, 'stats': _stats(m, p)}
+            for (kind, name), values in made.items() for k, (m, p) in enumerate(values)]
+    summary = M.summarize({'runs': runs})
+    rows = {r['name']: r for r in B.table(summary, 1e-3, ('quiet', 'busy'), 3, 20.0)}
+    busy_miss = rows['stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet of the same round']
+    assert busy_miss['value'] == pytest.approx(1.1) and busy_miss['ok']          # 1.1, 1.5, 1.0
+    assert busy_miss['target'] == '1.10x (1.00-1.50) (<= 1.2x)'
+    busy_p99 = rows['stack 1000 Hz, 3 rounds: latency p99, busy / quiet of the same round']
+    assert busy_p99['value'] == pytest.approx(1.1) and busy_p99['ok']            # 1.1, 1.0, 1.3
+    quiet = rows['stack 1000 Hz, quiet, 3 pairs of 20 s: periods unanswered']
+    assert quiet['value'] == pytest.approx(8.0) and quiet['ok'] and 'host steal 1.0 %' in \
+        rows['stack 1000 Hz, quiet, 3 pairs of 20 s: latency p99']['target']
+    made[('busy', 'stack')] = [(100, 1.0), (150, 1.0), (80, 1.0)]               # 2.0, 1.5, 1.0: over 1.2
+    runs = [{'round': k, 'load': kind, 'name': name, 'stats': _stats(m, p)}
+            for (kind, name), values in made.items() for k, (m, p) in enumerate(values)]
+    rows = {r['name']: r for r in B.table(M.summarize({'runs': runs}), 1e-3, ('quiet', 'busy'), 3, 20.0)}
+    assert not rows['stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet of the same round']['ok']

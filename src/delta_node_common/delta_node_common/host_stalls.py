@@ -103,6 +103,33 @@ def run_probe(cpu: int, period_s: float, duration_s: float | None, stall_s: floa
     return ProbeResult(cpu, policy, wakeups, histogram, max_late, stalls)
 
 
+PROC_STAT = '/proc/stat'
+
+
+def cpu_times(path: str = PROC_STAT) -> dict[str, int] | None:
+    """The machine's CPU time so far by kind (the ``cpu`` line of /proc/stat, in clock ticks), or
+    None where it cannot be read."""
+    names = ('user', 'nice', 'system', 'idle', 'iowait', 'irq', 'softirq', 'steal')
+    try:
+        with open(path) as fh:
+            fields = fh.readline().split()
+    except OSError:
+        return None
+    if not fields or fields[0] != 'cpu':
+        return None
+    return dict(zip(names, map(int, fields[1:1 + len(names)])))
+
+
+def steal_share(before: dict | None, after: dict | None) -> float:
+    """The share of the machine's CPU time between two :func:`cpu_times` readings that the
+    hypervisor gave to someone else (steal), 0-1; NaN where unknown. What a virtual machine loses
+    without any process of its own showing it: the hour's noise, measured."""
+    if not before or not after:
+        return float('nan')
+    total = sum(after.values()) - sum(before.values())
+    return (after['steal'] - before['steal']) / total if total > 0 else float('nan')
+
+
 class HostStallProbes:
     """One probe process per CPU while a ``with`` block runs; ``.results`` after it (or after
     :meth:`stop`). The probes are ready when ``__enter__`` returns (each says so on its stdout)."""
