@@ -58,6 +58,13 @@ def _get_state(ros_graph, node):
     return _call(ros_graph, client, GetState.Request()).current_state.label
 
 
+def _sim_time(line: str) -> float | None:
+    """The sim time a node's log line names ('t = 1.234 s'), if any."""
+    import re
+    found = re.search(r't = (-?\d+\.\d+) s', line)
+    return float(found.group(1)) if found else None
+
+
 @pytest.mark.realtime
 @pytest.mark.ros
 @pytest.mark.slow
@@ -195,7 +202,15 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph,
     bound = max(5e-3, 3 * max(before, default=0.0))
     assert max(later) < bound, (max(later), bound, outages, warned[-12:])
     unexplained = explained_by_host_stalls([e for e in outages if e[0] > first_again], host_stalls)
-    assert unexplained is None, (unexplained, f're-activated at {first_again:.3f} s', outages, warned[-12:])
+    if unexplained is not None:
+        # a plain text (pytest shortens a tuple's repr): the outages, the re-activation, and the nodes'
+        # warnings in the two seconds after it (a sim time in the line) or without one
+        logged = [ln for child in ros_graph.group.children for ln in child.log_tail(5000).splitlines()
+                  if '[WARN]' in ln or '[ERROR]' in ln]
+        near = [ln for ln in logged if (lambda t: t is None or first_again - 0.5 <= t <= first_again + 2.0)(_sim_time(ln))]
+        raise AssertionError(f'{unexplained}; deactivated at {last_on:.3f} s, re-activated at {first_again:.3f} s; '
+                             f'outages {[(round(a, 3), round(b, 3)) for a, b in outages]}; warnings:\n'
+                             + '\n'.join(near[-30:]))
 
     level, _message, values = diagnosed.of('delta_controller')
     assert values['controller type'] == 'fosmc' and values['lifecycle state'] == 'active'
