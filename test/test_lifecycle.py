@@ -96,10 +96,11 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph,
     states = Inbox(ros_graph, ControllerState, '/delta/controller_state', stack_qos())
     reference = ChunkInbox(ros_graph, TrackingReferenceChunk, '/delta/reference', REFERENCE_LAYOUT)
     diagnosed = Diagnosed(ros_graph)
+    duration = 20.0         # the reference's length: the controller stops commanding at its end (a hold)
     for name, module in (('plant', 'delta_sim.plant_node'), ('controller', 'delta_control.controller_node'),
                          ('trajectory', 'delta_control.trajectory_node')):
         args = ['--ros-args', '-p', 'mode:=realtime'] if name != 'trajectory' else \
-            ['--ros-args', '-p', 'duration:=20.0']
+            ['--ros-args', '-p', f'duration:={duration}']
         ros_graph.start_module(name, module, *args)
     ros_graph.wait_for_nodes('delta_plant', 'delta_controller', 'delta_trajectory')
 
@@ -147,9 +148,10 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph,
 
     def judged_after(t_from):
         """Errors of the states from t_from on (as far as the ground truth has come), outside the
-        half second after each outage."""
+        half second after each outage. The watchdog's zero torque at the reference's end is the
+        deliberate hold after it, not an outage (a slow test sees the truth run past it)."""
         t_to = newest()
-        outages = [e for e in watchdog_episodes(truth.series()) if e[1] > t_from - 0.5]
+        outages = [e for e in watchdog_episodes(truth.series()) if e[1] > t_from - 0.5 and e[0] < duration]
         return outages, [np.abs(m.error).max() for m in states.messages if t_from < stamp(m) <= t_to
                          and not after_an_outage(stamp(m), outages)]
     answered = np.array(sorted(stamp(m) for m in states.messages))
