@@ -23,8 +23,8 @@ def test_each_placement_puts_the_loop_where_it_says():
 def test_bringup_defaults_to_the_measured_placement_of_each_mode():
     from delta_bringup.bringup import default_cpus, parse_args
     assert default_cpus(parse_args([])) == 'loop'
-    assert default_cpus(parse_args(['--realtime'])) == 'none'
-    assert default_cpus(parse_args(['--realtime', '--cpus', 'split'])) == 'split'
+    assert default_cpus(parse_args(['--realtime'])) == 'split'
+    assert default_cpus(parse_args(['--realtime', '--cpus', 'none'])) == 'none'
 
 
 @pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason='needs two CPUs')

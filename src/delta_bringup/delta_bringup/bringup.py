@@ -32,7 +32,7 @@ from delta_description.trajectories import MOTION_SOURCES, PICK_PLACE, resolve_n
 from delta_viz.live_view import DEFAULT_PORT, LOOPBACK
 
 from .collector import Collector
-from .processes import CPU_PLACEMENTS, ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
+from .processes import CPU_PLACEMENTS, DEFAULT_CPUS, ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
 from delta_node_common.middleware import MIDDLEWARE_VARIABLES
 
 
@@ -89,8 +89,8 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--cpus', default=None, choices=CPU_PLACEMENTS,
                     help='loop: plant and controller share one CPU, the other processes use the rest; '
                          'split: the plant on a CPU of its own, the controller and the rest on the others; '
-                         'none: no pinning. Default: loop in lockstep, none in realtime (the faster of each, '
-                         'measured by make bench; docs/performance.md)')
+                         'none: no pinning. Default: {lockstep} in lockstep, {realtime} in realtime (the measured '
+                         'best of each, docs/performance.md)'.format(**DEFAULT_CPUS))
     ap.add_argument('--rt-priority', type=int, default=None,
                     help='realtime: SCHED_FIFO priority of the plant\'s and the controller\'s processes (their loop '
                          'and middleware threads) where permitted (0: off; default: the nodes\' own, 50)')
@@ -153,10 +153,8 @@ LINGER_ANNOUNCEMENT = 'the live view stays up'   # --view: the run is over, the 
 
 
 def default_cpus(args) -> str:
-    """The CPU placement: --cpus, or the measured best of the mode (loop in lockstep; none in realtime,
-    results/realtime.md: with SCHED_FIFO the scheduler then runs the loop's threads on whichever CPU
-    is free, which held best both quiet and with another process busy)."""
-    return args.cpus or ('none' if args.realtime else 'loop')
+    """The CPU placement: --cpus, or the measured best of the mode (processes.DEFAULT_CPUS)."""
+    return args.cpus or DEFAULT_CPUS['realtime' if args.realtime else 'lockstep']
 
 
 def announced_domain(stderr) -> int | None:

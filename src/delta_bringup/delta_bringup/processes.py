@@ -94,6 +94,10 @@ def ros_environment(domain_id: int, localhost_only: bool = True) -> dict[str, st
 
 
 CPU_PLACEMENTS = ('loop', 'split', 'none')      # bringup.py --cpus; docs/performance.md has the measurements
+# the placement of each mode when --cpus does not say, the measured best (lockstep: the most steps/s,
+# benchmarks/stack_ab.py --this-args "--cpus ..."; realtime: the fewest periods unanswered both quiet
+# and with one CPU busy, benchmarks/realtime_matrix.py, results/realtime.md)
+DEFAULT_CPUS = {'lockstep': 'loop', 'realtime': 'split'}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -119,13 +123,13 @@ def cpu_plan(mode: str, allowed=None) -> CpuPlan:
       The lockstep loop is a strict alternation plant -> controller -> plant: on one CPU each hop
       is a plain context switch; spread over two, every hop wakes a thread on the other (virtual)
       CPU and the processes migrate with cold caches.
-    * 'split': the plant alone on the last CPU, the controller on the first,
+    * 'split' (realtime's default): the plant alone on the last CPU, the controller on the first,
       the rest on all but the last. In realtime the plant's work after a state went out (ground
       truth, loop check) then runs beside the controller's answer instead of before it, and no
       other process takes the plant's CPU (or its caches) between its ticks.
-    * 'none' (realtime's default): no pinning. With the loop's processes under SCHED_FIFO the
-      scheduler runs them on whichever CPU is free; pinned, they wait for their own CPU when another
-      process (or the other half of the loop, in 'loop') holds it.
+    * 'none': no pinning. With the loop's processes under SCHED_FIFO the scheduler runs them on
+      whichever CPU is free; pinned, they wait for their own CPU when another process (or the other
+      half of the loop, in 'loop') holds it.
 
     Measured by ``make bench`` (benchmarks/bench_graph.py) and benchmarks/realtime_matrix.py
     (results/realtime.md); with one CPU allowed nothing is pinned.
