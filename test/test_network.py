@@ -89,15 +89,18 @@ def test_the_mode_picks_the_profile_and_range_and_the_users_choice_wins():
     assert middleware_defaults(mine) == {} and middleware_defaults({**mine, 'DELTA_NETWORK': '1'}) == {}
 
 
-def test_both_profiles_hold_the_same_reliable_protocol_timers():
+def test_both_profiles_hold_the_same_reliable_protocol_timers_and_start_up_announcements():
     import xml.etree.ElementTree as ET
 
     from delta_node_common.middleware import fastdds_profile
 
-    def timers(path):
+    def settings(path):
         root = ET.parse(path).getroot()
-        return sorted(ET.tostring(e) for e in root.iter() if e.tag.endswith(('}data_writer', '}data_reader')))
-    assert timers(fastdds_profile(False)) == timers(fastdds_profile(True)) != []
+        return sorted(tuple((d.tag.split('}')[1], (d.text or '').strip()) for d in e.iter()) for e in root.iter()
+                      if e.tag.endswith(('}data_writer', '}data_reader', '}discovery_config')))
+    loopback = settings(fastdds_profile(False))
+    assert loopback == settings(fastdds_profile(True))
+    assert len(loopback) == 3 and ('initialAnnouncements', '') in loopback[0] + loopback[1] + loopback[2]
 
 
 class SecondHost:
