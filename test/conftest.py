@@ -23,6 +23,24 @@ TEST_NODES = pathlib.Path(__file__).resolve().parent / 'nodes'
 REALTIME_SLOT = pathlib.Path(os.environ.get('TMPDIR', '/tmp')) / 'delta_realtime_slot.lock'
 
 
+# xdist hands whole files to its two workers (--dist loadfile) in collection order
+# (--no-loadscope-reorder, pytest.ini); the longest files go first, so that the workers end together
+# instead of one starting the longest file last. Seconds per file, both workers busy, from
+# `make test` with PYTEST_ADDOPTS=--junitxml=FILE (2026-12-21, 468 s in all); a file not listed is short.
+FILE_SECONDS = {'test_workspace.py': 60, 'test_bringup.py': 50, 'test_fuzz.py': 45, 'test_faults.py': 44,
+                'test_motion.py': 39, 'test_docs.py': 30, 'test_network.py': 24, 'test_law_plugin.py': 21,
+                'test_lifecycle.py': 21, 'test_recorder.py': 19, 'test_live_view.py': 19, 'test_experiments.py': 16,
+                'test_ident.py': 13, 'test_foundation.py': 11}
+
+
+def pytest_collection_modifyitems(config, items):
+    gone = [name for name in FILE_SECONDS if not (TEST_NODES.parent / name).exists()]
+    if gone:
+        raise pytest.UsageError(f'conftest.FILE_SECONDS names test files that do not exist: {gone}')
+    # a stable sort: within a file, and among the short files, the collection order stays
+    items.sort(key=lambda item: -FILE_SECONDS.get(item.path.name, 0))
+
+
 @pytest.fixture(autouse=True)
 def realtime_slot(request):
     if request.node.get_closest_marker('realtime') is None:
