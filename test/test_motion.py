@@ -393,7 +393,11 @@ def _run_external(ros_graph, mode, host_stalls, truth, reference, status, progra
             break
     assert not unjudged, f'host stalls hit {sorted(unjudged)} in every round: {outages}'
     unexplained = explained_by_host_stalls(outages, host_stalls) if outages else None
-    assert unexplained is None, unexplained
+    if unexplained is not None:
+        warned = [ln for child in ros_graph.group.children for ln in child.log_tail(200).splitlines()
+                  if '[WARN]' in ln or '[ERROR]' in ln]
+        raise AssertionError(f'{unexplained}; outages (s of sim time) {[f"{a:.3f}-{b:.3f}" for a, b in outages]}; '
+                             'what the nodes warned of:\n' + '\n'.join(warned[-20:]))
 
 
 @pytest.mark.ros
