@@ -175,3 +175,20 @@ def test_a_second_host_reaches_nothing_by_default_and_everything_with_network():
         print('default:', closed)
         assert closed['nodes'] == [] and closed['topics'] == [], closed
         assert closed['command_subscribers'] == 0 and closed['controller_type'] is None, closed
+
+
+def test_orphaned_shared_memory_files_are_removed_and_live_ones_kept(tmp_path):
+    """What ``fastdds shm clean`` removes: a segment or port whose lock file nobody holds."""
+    import fcntl
+
+    from delta_node_common.middleware import remove_orphaned_shm
+    dead, live = 'fastrtps_0123456789abcdef', 'fastrtps_fedcba9876543210'
+    for name in (dead, f'{dead}_el', live, f'{live}_el', 'fastrtps_port7415', 'fastrtps_port7415_sl',
+                 'sem.fastrtps_port7415_mutex', 'fastrtps_port7417', 'unrelated_el'):
+        (tmp_path / name).write_bytes(b'')
+    with open(tmp_path / f'{live}_el', 'ab') as held:
+        fcntl.flock(held, fcntl.LOCK_EX)                # as its live owner holds it
+        assert remove_orphaned_shm(tmp_path) == 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        [live, f'{live}_el', 'fastrtps_port7417', 'unrelated_el'])
+    assert remove_orphaned_shm(tmp_path / 'missing') == 0

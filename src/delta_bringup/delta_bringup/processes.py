@@ -26,7 +26,7 @@ import tempfile
 import time
 from typing import Iterator, Sequence
 
-from delta_node_common.middleware import NETWORK_ENV, middleware_defaults
+from delta_node_common.middleware import NETWORK_ENV, middleware_defaults, remove_orphaned_shm
 
 LOCK_DIR = pathlib.Path(tempfile.gettempdir()) / 'delta_ros_domains'
 PR_SET_PDEATHSIG = 1   # linux/prctl.h
@@ -262,6 +262,7 @@ class ProcessGroup:
         # grandchildren left in a child's session (none expected): end them too
         for child in stopping:
             _signal_session(child.popen, signal.SIGKILL)
+        remove_orphaned_shm()           # what a killed child left in /dev/shm
         return {c.name: c.popen.returncode for c in stopping}
 
 

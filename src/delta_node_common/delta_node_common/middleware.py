@@ -18,8 +18,10 @@ Both hold the same reliable-protocol timers. A profile the user set in
 """
 from __future__ import annotations
 
+import fcntl
 import os
 import pathlib
+import re
 from typing import Mapping
 
 from delta_description.resources import share_file
@@ -66,3 +68,46 @@ def middleware_defaults(env: Mapping[str, str] = os.environ) -> dict[str, str]:
 def use_middleware_defaults() -> None:
     """Apply :func:`middleware_defaults` to this process (before its first rclpy.init)."""
     os.environ.update(middleware_defaults(os.environ))
+
+
+# Fast DDS's shared-memory files: a participant's segment (fastrtps_<16 hex>) and a listening port
+# (fastrtps_port<n>, with its semaphore sem.fastrtps_port<n>_mutex), each with a lock file (_el, or
+# _sl for a port) that its owner holds locked while it lives
+_SHM_LOCK = re.compile(r'^fastrtps_(?P<id>port\d{1,5}|[0-9a-z]{16})_(?:el|sl)$')
+
+
+def remove_orphaned_shm(directory: str | os.PathLike = '/dev/shm') -> int:
+    """Remove the shared-memory files of Fast DDS participants that died without closing them
+    (a killed node), as ``fastdds shm clean`` does: a file whose lock no live process holds.
+    Fast DDS removes nothing of a dead process, and a segment is as large as the profile's
+    segment_size (8 MB in the loopback profile), so a run that killed nodes would otherwise leave
+    that much memory behind each time. Harmless to live participants (theirs stay locked).
+    Returns the number of participants' segments and ports removed."""
+    root = pathlib.Path(directory)
+    try:
+        names = os.listdir(root)
+    except OSError:
+        return 0
+    removed = 0
+    for name in names:
+        match = _SHM_LOCK.match(name)
+        if match is None:
+            continue
+        lock = root / name
+        try:
+            with open(lock, 'ab') as fh:
+                try:
+                    fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except OSError:
+                    continue                    # a live participant holds it
+                base = name[:-3]
+                files = [base, name] + ([f'sem.{base}_mutex'] if match['id'].startswith('port') else [])
+                for f in files:
+                    try:
+                        os.remove(root / f)
+                    except OSError:
+                        pass
+                removed += 1
+        except OSError:
+            continue
+    return removed
