@@ -188,7 +188,8 @@ def test_orphaned_shared_memory_files_are_removed_and_live_ones_kept(tmp_path):
         (tmp_path / name).write_bytes(b'')
     with open(tmp_path / f'{live}_el', 'ab') as held:
         fcntl.flock(held, fcntl.LOCK_EX)                # as its live owner holds it
-        assert remove_orphaned_shm(tmp_path) == 2
+        assert remove_orphaned_shm(tmp_path) == 0       # all too young: one may be a starting participant's
+        assert remove_orphaned_shm(tmp_path, min_age_s=0.0) == 2
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         [live, f'{live}_el', 'fastrtps_port7417', 'unrelated_el'])
     assert remove_orphaned_shm(tmp_path / 'missing') == 0

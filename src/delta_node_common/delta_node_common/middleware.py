@@ -22,6 +22,7 @@ import fcntl
 import os
 import pathlib
 import re
+import time
 from typing import Mapping
 
 from delta_description.resources import share_file
@@ -76,13 +77,14 @@ def use_middleware_defaults() -> None:
 _SHM_LOCK = re.compile(r'^fastrtps_(?P<id>port\d{1,5}|[0-9a-z]{16})_(?:el|sl)$')
 
 
-def remove_orphaned_shm(directory: str | os.PathLike = '/dev/shm') -> int:
+def remove_orphaned_shm(directory: str | os.PathLike = '/dev/shm', min_age_s: float = 10.0) -> int:
     """Remove the shared-memory files of Fast DDS participants that died without closing them
     (a killed node), as ``fastdds shm clean`` does: a file whose lock no live process holds.
     Fast DDS removes nothing of a dead process, and a segment is as large as the profile's
     segment_size (8 MB in the loopback profile), so a run that killed nodes would otherwise leave
-    that much memory behind each time. Harmless to live participants (theirs stay locked).
-    Returns the number of participants' segments and ports removed."""
+    that much memory behind each time. Harmless to live participants: theirs stay locked, and a
+    lock file younger than ``min_age_s`` is left alone (a participant starting in another process
+    creates it a moment before it locks it). Returns the number of segments and ports removed."""
     root = pathlib.Path(directory)
     try:
         names = os.listdir(root)
@@ -95,6 +97,8 @@ def remove_orphaned_shm(directory: str | os.PathLike = '/dev/shm') -> int:
             continue
         lock = root / name
         try:
+            if time.time() - lock.stat().st_mtime < min_age_s:
+                continue
             with open(lock, 'ab') as fh:
                 try:
                     fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
