@@ -10,15 +10,11 @@
   and UDPv4 restricted to 127.0.0.1 (discovery and anything SHM cannot carry).
   The shared-memory segment (where a participant's outgoing samples wait until
   every reader on this host has taken them) is 8 MB instead of Fast DDS's 512 KB:
-  a reader that falls behind (a process of the ordinary policy on a busy
-  machine: bringup's collector, a recorder, a test's observer) holds its
-  samples' buffers there, and with the segment full a new sample cannot go out
-  over shared memory; the reliable protocol repairs it later, and the readers
-  that kept up (the controller) wait for it in order. Measured with realtime
-  test runs while dd wrote 1.5 GB files in a loop (docs/performance.md): with
-  512 KB 3 of 8 runs had the plant without commands for 320-330 ms, with 8 MB
-  none of 10. Under SCHED_FIFO with memory locked, each process holds its own
-  segment and those of the peers it reads from in RAM.
+  measured with realtime test runs while dd wrote 1.5 GB files in a loop
+  (docs/performance.md, item 9), with 512 KB 3 of 8 runs had the plant without
+  commands for 320-330 ms, with 8 MB none of 10. Under SCHED_FIFO with memory
+  locked, each process holds its own segment and those of the peers it reads
+  from in RAM.
   The user-data locators are not listed: Fast DDS derives them from these two
   transports (a shared-memory port, and UDP on the allowed 127.0.0.1 only). A
   list holding only UDP 127.0.0.1 makes
