@@ -23,40 +23,6 @@ TEST_NODES = pathlib.Path(__file__).resolve().parent / 'nodes'
 REALTIME_SLOT = pathlib.Path(os.environ.get('TMPDIR', '/tmp')) / 'delta_realtime_slot.lock'
 
 
-# How xdist shares the suite between its two workers (--dist loadgroup --no-loadscope-reorder,
-# pytest.ini): the realtime tests are one group, so one worker runs them one after another while the
-# other goes on (they would otherwise wait for each other's realtime_slot below), and every other
-# test goes with its file (module fixtures are built once). test_workspace.py joins the realtime
-# group: its colcon build, run beside a realtime test, has stalled that test's loop for 330 ms
-# (docs/performance.md, "What is left"). The groups are handed out longest first, so that the
-# workers end together. Seconds per group, both workers busy, from `make test` with
-# PYTEST_ADDOPTS=--junitxml=FILE (2026-12-21); a file not listed is short.
-REALTIME_GROUP = 'realtime'
-WITH_REALTIME = ('test_workspace.py',)
-GROUP_SECONDS = {REALTIME_GROUP: 116, 'test_bringup.py': 45, 'test_fuzz.py': 45, 'test_faults.py': 44,
-                 'test_docs.py': 30, 'test_motion.py': 24, 'test_law_plugin.py': 19, 'test_recorder.py': 19,
-                 'test_live_view.py': 19, 'test_experiments.py': 16, 'test_ident.py': 13, 'test_foundation.py': 11,
-                 'test_lifecycle.py': 10}
-
-
-def xdist_group_of(item) -> str:
-    if item.get_closest_marker('realtime') is not None or item.path.name in WITH_REALTIME:
-        return REALTIME_GROUP
-    return item.path.name
-
-
-@pytest.hookimpl(tryfirst=True)
-def pytest_collection_modifyitems(config, items):
-    gone = [name for name in (*GROUP_SECONDS, *WITH_REALTIME)
-            if name != REALTIME_GROUP and not (TEST_NODES.parent / name).exists()]
-    if gone:
-        raise pytest.UsageError(f'conftest.GROUP_SECONDS names test files that do not exist: {gone}')
-    for item in items:
-        item.add_marker(pytest.mark.xdist_group(xdist_group_of(item)))
-    # a stable sort: within a group, and among the short groups, the collection order stays
-    items.sort(key=lambda item: -GROUP_SECONDS.get(xdist_group_of(item), 0))
-
-
 @pytest.fixture(autouse=True)
 def realtime_slot(request):
     if request.node.get_closest_marker('realtime') is None:

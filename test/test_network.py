@@ -89,7 +89,7 @@ def test_the_mode_picks_the_profile_and_range_and_the_users_choice_wins():
     assert middleware_defaults(mine) == {} and middleware_defaults({**mine, 'DELTA_NETWORK': '1'}) == {}
 
 
-def test_both_profiles_hold_the_same_reliable_protocol_timers_and_start_up_announcements():
+def test_both_profiles_hold_the_same_reliable_protocol_timers_and_discovery_settings():
     import xml.etree.ElementTree as ET
 
     from delta_node_common.middleware import fastdds_profile
@@ -100,7 +100,7 @@ def test_both_profiles_hold_the_same_reliable_protocol_timers_and_start_up_annou
                       if e.tag.endswith(('}data_writer', '}data_reader', '}discovery_config')))
     loopback = settings(fastdds_profile(False))
     assert loopback == settings(fastdds_profile(True))
-    assert len(loopback) == 3 and ('initialAnnouncements', '') in loopback[0] + loopback[1] + loopback[2]
+    assert len(loopback) >= 2 and any(('nackSupressionDuration', '') in e for e in loopback)
 
 
 class SecondHost:

@@ -8,13 +8,6 @@
 
   Transports: shared memory first (the samples between processes on this host),
   and UDPv4 restricted to 127.0.0.1 (discovery and anything SHM cannot carry).
-  The shared-memory segment (where a participant's outgoing samples wait until
-  every reader on this host has taken them) is 8 MB instead of Fast DDS's 512 KB:
-  measured with realtime test runs while dd wrote 1.5 GB files in a loop
-  (docs/performance.md, item 9), with 512 KB 3 of 8 runs had the plant without
-  commands for 320-330 ms, with 8 MB none of 10. Under SCHED_FIFO with memory
-  locked, each process holds its own segment and those of the peers it reads
-  from in RAM.
   The user-data locators are not listed: Fast DDS derives them from these two
   transports (a shared-memory port, and UDP on the allowed 127.0.0.1 only). A
   list holding only UDP 127.0.0.1 makes
@@ -29,15 +22,13 @@
   another address; test_network.py checks the sockets and attacks from a second
   host in a network namespace.
 
-  The reliable-protocol timers and the start-up announcements are those of
-  fastdds_network.xml (see there why).
+  The reliable-protocol timers are those of fastdds_network.xml (see there why).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
     <transport_descriptor>
       <transport_id>delta_shm</transport_id>
       <type>SHM</type>
-      <segment_size>8388608</segment_size>
     </transport_descriptor>
     <transport_descriptor>
       <transport_id>delta_loopback_udp</transport_id>
@@ -49,9 +40,6 @@
   <participant profile_name="delta_loopback_participant" is_default_profile="true">
     <rtps>
       <builtin>
-        <discovery_config>
-          <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>200000000</nanosec></period></initialAnnouncements>
-        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </metatrafficUnicastLocatorList>

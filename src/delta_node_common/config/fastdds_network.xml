@@ -2,9 +2,9 @@
 <!--
   Fast DDS profile of the stack's processes in network mode (bringup.py with its
   network option, or DELTA_NETWORK=1 for nodes started by hand): Fast DDS's transports
-  and discovery, with two reliable-protocol timers and the start-up announcements
-  changed. The default mode uses fastdds_loopback.xml: the same settings
-  (test_network.py keeps them equal) plus a loopback-only transport.
+  and discovery, with two reliable-protocol timers changed. The default mode uses
+  fastdds_loopback.xml: the same timers (test_network.py keeps them equal) plus
+  a loopback-only transport.
   rmw_fastrtps still applies each topic's ROS QoS (reliability, durability,
   history) over these profiles; only the reliable protocol's timers change.
 
@@ -19,25 +19,8 @@
   against 2,087 steps/s. Cost: a sample lost on the wire is
   repaired up to 100 ms later instead of ~5 ms (on this host's shared-memory
   transport samples are not lost; across a network, lower these).
-
-  Start-up announcements: a new participant announces itself 10 times 200 ms
-  apart (Fast DDS's default: 5 times 100 ms apart), then every 3 s. Measured by
-  benchmarks/discovery.py (a node started beside a waiting observer, the time to
-  its name in the graph): with the default, a node was seen after about 0.8 s in
-  some runs and at the next periodic announcement, about 3.8 s, in the others;
-  bringup, which waits for three nodes, mostly paid the 3 s (docs/performance.md,
-  item 8, has the figures).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="delta_network_participant" is_default_profile="true">
-    <rtps>
-      <builtin>
-        <discovery_config>
-          <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>200000000</nanosec></period></initialAnnouncements>
-        </discovery_config>
-      </builtin>
-    </rtps>
-  </participant>
   <data_writer profile_name="delta_default_writer" is_default_profile="true">
     <times>
       <nackSupressionDuration><sec>0</sec><nanosec>100000000</nanosec></nackSupressionDuration>

@@ -80,9 +80,8 @@ _SHM_LOCK = re.compile(r'^fastrtps_(?P<id>port\d{1,5}|[0-9a-z]{16})_(?:el|sl)$')
 def remove_orphaned_shm(directory: str | os.PathLike = '/dev/shm', min_age_s: float = 10.0) -> int:
     """Remove the shared-memory files of Fast DDS participants that died without closing them
     (a killed node), as ``fastdds shm clean`` does: a file whose lock no live process holds.
-    Fast DDS removes nothing of a dead process, and a segment is as large as the profile's
-    segment_size (8 MB in the loopback profile), so a run that killed nodes would otherwise leave
-    that much memory behind each time. Harmless to live participants: theirs stay locked, and a
+    Fast DDS removes nothing of a dead process, and each segment keeps its memory (512 KB by
+    default) in /dev/shm, so runs that kill nodes would otherwise fill it. Harmless to live participants: theirs stay locked, and a
     lock file younger than ``min_age_s`` is left alone (a participant starting in another process
     creates it a moment before it locks it). Returns the number of segments and ports removed."""
     root = pathlib.Path(directory)
