@@ -81,9 +81,10 @@ def remove_orphaned_shm(directory: str | os.PathLike = '/dev/shm', min_age_s: fl
     """Remove the shared-memory files of Fast DDS participants that died without closing them
     (a killed node), as ``fastdds shm clean`` does: a file whose lock no live process holds.
     Fast DDS removes nothing of a dead process, and each segment keeps its memory (512 KB by
-    default) in /dev/shm, so runs that kill nodes would otherwise fill it. Harmless to live participants: theirs stay locked, and a
-    lock file younger than ``min_age_s`` is left alone (a participant starting in another process
-    creates it a moment before it locks it). Returns the number of segments and ports removed."""
+    default) in /dev/shm, so runs that kill nodes would otherwise fill it. Harmless to live
+    participants: theirs stay locked, and a lock file younger than ``min_age_s`` is left alone (a
+    participant starting in another process creates it a moment before it locks it). Returns the
+    number of segments and ports removed."""
     root = pathlib.Path(directory)
     try:
         names = os.listdir(root)
