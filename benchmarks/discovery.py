@@ -28,13 +28,14 @@ import pathlib
 import time
 
 from delta_bringup.graph import wait_for_nodes
+from delta_description.names import CONTROLLER_NODE, PLANT_NODE, TRAJECTORY_NODE
 from delta_bringup.processes import reserve_domain_id, ros_environment
 from delta_node_common.middleware import PROFILE_ENV, RANGE_ENV, fastdds_profile, middleware_defaults
 
 BRINGUP = [sys.executable, str(pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'bringup.py'),
            '--duration', '1.5', '--trajectory', '3']
-NODES = {'delta_control.trajectory_node': 'delta_trajectory', 'delta_sim.plant_node': 'delta_plant',
-         'delta_control.controller_node': 'delta_controller'}
+NODES = {'delta_control.trajectory_node': TRAJECTORY_NODE, 'delta_sim.plant_node': PLANT_NODE,
+         'delta_control.controller_node': CONTROLLER_NODE}
 
 
 def profile_env(profile: str | None) -> dict[str, str]:
