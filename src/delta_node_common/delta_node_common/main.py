@@ -44,12 +44,18 @@ _signalled = False      # a SIGINT/SIGTERM arrived: the node is stopping on requ
 
 
 def _interrupt(signum, _frame):
-    """SIGINT/SIGTERM: leave the spin loop once (a second signal during the teardown is ignored)."""
+    """SIGINT/SIGTERM: leave the spin loop. The signals stay armed until the teardown starts: an
+    interrupt swallowed on its way (inside a lifecycle transition called from rclpy's C++) must not
+    leave a node that ignores every later stop request."""
     global _signalled
     _signalled = True
+    raise KeyboardInterrupt
+
+
+def _ignore_signals() -> None:
+    """The teardown has started: a second signal must not interrupt it."""
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, signal.SIG_IGN)
-    raise KeyboardInterrupt
 
 
 def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
@@ -75,6 +81,8 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         node = factory()
         if isinstance(node, ManagedNode) and node.autostart:
             node.bring_up()     # started alone: unconfigured -> inactive -> active by itself
+        if _signalled:          # a stop request came during start-up and was swallowed there
+            raise KeyboardInterrupt
         # everything built so far lives for the whole run: keep it out of the cyclic GC's scans,
         # so that a full collection in the 1 kHz loop stays short (tens of ms: before FIFO)
         gc.collect()
@@ -111,6 +119,8 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     except Exception as exc:  # noqa: BLE001 - one clear line, non-zero exit
         status = _report(name, exc)
     finally:
+        if not own_signals:
+            _ignore_signals()
         if node is not None:
             if isinstance(node, ManagedNode):
                 _shut_down(node)
