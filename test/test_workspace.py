@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import pathlib
 import shutil
+import signal
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -126,8 +127,13 @@ def test_each_node_starts_from_the_install_space_and_joins_the_graph(full_build,
                        if proc.poll() is not None else None)
     finally:
         proc.terminate()
-        proc.wait(timeout=180)      # a node still compiling its kernel ends after that (busy machine)
-        log.close()
+        try:
+            proc.wait(timeout=180)      # a node still compiling its kernel ends after that (busy machine)
+        finally:
+            if proc.poll() is None:     # it must not outlive the test: its domain goes to the next one
+                os.killpg(proc.pid, signal.SIGKILL)
+                proc.wait()
+            log.close()
 
 
 def declared_closure(package: str) -> list[str]:
