@@ -220,6 +220,51 @@ def test_a_stop_request_rewrapped_by_pybind11_is_a_clean_stop_and_nothing_else(s
         assert 'delta_probe: RuntimeError: Unable to convert call argument' in res.stderr.strip().splitlines()[-1]
 
 
+SLOW_CONFIGURE = '''
+import sys, time
+import delta_node_common.main as M
+from delta_node_common.managed import ManagedNode
+
+class SlowToConfigure(ManagedNode):
+    """configure takes as long as a first start's kernel compile, and the stop request that lands
+    inside it is swallowed there (as one raised while rclpy's C++ or a compiler runs can be):
+    configure then completes as if nothing had come"""
+    def configure(self):
+        print('configuring', flush=True)
+        deadline = time.monotonic() + 90
+        try:
+            while time.monotonic() < deadline:
+                time.sleep(0.01)
+        except BaseException:
+            pass
+
+    def activate(self):
+        print('active', flush=True)
+
+sys.exit(M.run_node(lambda: SlowToConfigure('delta_probe'), 'delta_probe'))
+'''
+
+
+def test_a_stop_request_during_a_slow_configure_stops_the_node():
+    """SIGTERM while the node is still bringing itself up (autostart), the interrupt swallowed on its
+    way: the node still stops, with status 0, and does not live on ignoring later signals (seen with
+    a controller SIGTERMed while its kernel compiled)."""
+    import signal
+    proc = subprocess.Popen([sys.executable, '-c', SLOW_CONFIGURE], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == 'configuring', proc.stderr.read()     # the node's own signal
+        proc.send_signal(signal.SIGTERM)
+        # configure alone would last 90 s: an exit well before that is the stop request obeyed
+        status = proc.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+        pytest.fail('the node SIGTERMed during configure did not stop')
+    assert status == 0, proc.stderr.read()
+    assert 'Traceback' not in proc.stderr.read()
+
+
 def test_a_report_names_the_commit_it_was_measured_on(tmp_path):
     from delta_experiments import provenance
     head = subprocess.run(['git', '-C', str(REPO), 'rev-parse', '--short', 'HEAD'], capture_output=True,
