@@ -147,6 +147,31 @@ def summarize(data: dict) -> dict:
     return out
 
 
+def load_effect(data: dict) -> dict:
+    """Per configuration (the floor included), busy against quiet: each round's busy figure over the
+    same round's quiet one (misses and p99; median and spread), the two loads' medians over each
+    other, and in how many rounds busy missed more. A few tenths of a percent is tens of periods in a
+    20 s run: the per-round ratio then spreads widely while the medians of the two loads may agree."""
+    by: dict[tuple[str, str], dict[int, dict]] = {}
+    for run in data['runs']:
+        by.setdefault((run['name'], run['load']), {})[run['round']] = run['stats']
+    out = {}
+    for name in dict.fromkeys(run['name'] for run in data['runs']):
+        quiet, busy = by.get((name, 'quiet')), by.get((name, 'busy'))
+        if not quiet or not busy:
+            continue
+        common = sorted(set(quiet) & set(busy))
+        q = [unanswered(quiet[k]) for k in common]
+        b = [unanswered(busy[k]) for k in common]
+        out[name] = {
+            'unanswered_ratio': _spread([bk / qk if qk else float('inf') for bk, qk in zip(b, q)]),
+            'p99_ratio': _spread([busy[k]['latency_p99_s'] / quiet[k]['latency_p99_s'] for k in common]),
+            'medians_ratio': (statistics.median(b) / statistics.median(q) if statistics.median(q)
+                              else float('inf')),
+            'rounds_busy_worse': sum(bk > qk for bk, qk in zip(b, q)), 'rounds': len(common)}
+    return out
+
+
 def winners(summary: dict, loads=LOADS) -> dict[str, str]:
     """Per load, the configuration with the fewest periods unanswered at the median."""
     out = {}
@@ -187,6 +212,16 @@ def report(data: dict, summary: dict, command: str, stamp: str) -> str:
                       (_fmt(row['unanswered_ratio'], 2, '×'), _fmt(row['p99_ratio'], 2, '×')))
             lines.append(f'| {name}{"" if row["completed"] else " (a run failed)"} | {_fmt(row["unanswered_pct"], 1, " %")} '
                          f'| {ratios[0]} | {_fmt(row["p99_ms"], 2, " ms")} | {ratios[1]} | {_fmt(row["steal_pct"], 1, " %")} |')
+        lines.append('')
+    effect = load_effect(data)
+    if effect:
+        lines += ['## busy against quiet', '', 'Per round: the busy run\'s figure over the quiet run\'s of the same round, '
+                  'median (lowest-highest); medians: the busy runs\' median over the quiet runs\'.', '',
+                  '| configuration | periods unanswered, per round | the same, medians | rounds busy missed more '
+                  '| latency p99, per round |', '|---|---|---|---|---|']
+        for name, row in effect.items():
+            lines.append(f'| {name} | {_fmt(row["unanswered_ratio"], 2, "×")} | {row["medians_ratio"]:.2f}× '
+                         f'| {row["rounds_busy_worse"]} of {row["rounds"]} | {_fmt(row["p99_ratio"], 2, "×")} |')
         lines.append('')
     winner, per_load = best(summary, data['loads']), winners(summary, data['loads'])
     worst = max(summary[f'{kind} | {winner}']['unanswered_pct']['median'] for kind in data['loads'])
@@ -248,7 +283,8 @@ def main(argv=None) -> int:
     text = report(data, summary, command.strip(), stamp)
     print(text)
     if args.json:
-        args.json.write_text(json.dumps({'summary': summary, **data, 'stamp': stamp}, indent=1) + '\n')
+        args.json.write_text(json.dumps({'summary': summary, 'load_effect': load_effect(data), **data, 'stamp': stamp},
+                                        indent=1) + '\n')
     if args.report:
         args.report.write_text(text)
     if args.figure:

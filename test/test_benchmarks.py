@@ -44,6 +44,21 @@ def test_ratios_are_per_round_against_the_same_rounds_floor_and_reported_with_th
     assert 'No one configuration wins under every load (quiet: b, busy: a); **a** has the lowest' in text
 
 
+def test_busy_against_quiet_per_round_and_by_the_medians_of_the_two_loads():
+    e = M.load_effect(_data())
+    assert e['a']['unanswered_ratio']['values'] == pytest.approx([1.5, 0.6, 0.8125])      # 15/10, 12/20, 13/16 %
+    assert e['a']['medians_ratio'] == pytest.approx(13 / 16) and e['a']['rounds_busy_worse'] == 1
+    assert e['a']['p99_ratio']['median'] == pytest.approx(2.5 / 2.2)
+    assert e['floor']['rounds_busy_worse'] == 2 and e['b']['rounds'] == 3                 # 10 against 10 is not worse
+    # few misses in both loads and the same median: the per-round ratios still spread far from 1
+    runs = [{'round': k, 'load': kind, 'name': 'c', 'stats': _stats(m, 1.0)}
+            for kind, values in (('quiet', [10, 100, 50]), ('busy', [50, 20, 100])) for k, m in enumerate(values)]
+    c = M.load_effect({'runs': runs})['c']
+    assert c['unanswered_ratio']['median'] == pytest.approx(2.0) and c['medians_ratio'] == pytest.approx(1.0)
+    text = M.report(_data(), M.summarize(_data()), 'benchmarks/realtime_matrix.py', 'commit x')
+    assert '| a | 0.81× (0.60-1.50) | 0.81× | 1 of 3 | 1.14× (1.11-2.00) |' in text
+
+
 def test_configurations_name_the_placement_and_the_priority():
     c = M.configurations(['split', 'none'], [50, 0])
     assert c == {'split, FIFO 50': ['--cpus', 'split', '--rt-priority', '50'],
