@@ -62,8 +62,12 @@ def table(summary: dict, period: float, loads, pairs: int, duration: float) -> l
         for key, label in (('unanswered_pct', 'periods unanswered'), ('p99_ms', 'latency p99')):
             ratios = [b / q if q else float('inf') for q, b in zip(quiet[key]['values'], busy[key]['values'])]
             r = {'median': statistics.median(ratios), 'low': min(ratios), 'high': max(ratios)}
+            # beside it the medians of the two loads: with few misses the per-round ratio is one of two
+            # small counts and spreads widely (docs/performance.md, "Real-time scheduling")
+            medians = busy[key]['median'] / quiet[key]['median'] if quiet[key]['median'] else float('inf')
             out.append(dict(name=f'stack {rate}, {pairs} rounds: {label}, busy / quiet of the same round',
-                            value=r['median'], unit='x', target=f'{_spread(r, 2, "x")} (<= {BUSY_GOAL}x)',
+                            value=r['median'], unit='x', target=f'{_spread(r, 2, "x")} (<= {BUSY_GOAL}x); '
+                                                                f'the two loads\' medians {medians:.2f}x',
                             ok=r['median'] <= BUSY_GOAL))
     return out
 

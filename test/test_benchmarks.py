@@ -80,7 +80,7 @@ def test_the_bench_rows_hold_the_stack_to_the_floor_and_busy_to_quiet():
     rows = {r['name']: r for r in B.table(summary, 1e-3, ('quiet', 'busy'), 3, 20.0)}
     busy_miss = rows['stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet of the same round']
     assert busy_miss['value'] == pytest.approx(1.1) and busy_miss['ok']          # 1.1, 1.5, 1.0
-    assert busy_miss['target'] == '1.10x (1.00-1.50) (<= 1.2x)'
+    assert busy_miss['target'] == "1.10x (1.00-1.50) (<= 1.2x); the two loads' medians 1.00x"     # 8 % / 8 %
     busy_p99 = rows['stack 1000 Hz, 3 rounds: latency p99, busy / quiet of the same round']
     assert busy_p99['value'] == pytest.approx(1.1) and busy_p99['ok']            # 1.1, 1.0, 1.3
     quiet = rows['stack 1000 Hz, quiet, 3 pairs of 20 s: periods unanswered']
