@@ -15,11 +15,10 @@ busy: misses <= 2x, p99 <= 1.5x), and at 1 kHz the busy figures over the same ro
 """
 import os
 import pathlib
-import statistics
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
-from realtime_matrix import measure, summarize  # noqa: E402
+from realtime_matrix import load_effect, measure, summarize  # noqa: E402
 
 MISS_GOAL, P99_GOAL = 2.0, 1.5
 BUSY_GOAL = 1.2         # with one CPU busy, misses and p99 against the same round's quiet figures
@@ -30,13 +29,13 @@ def _spread(s: dict, digits: int, unit: str = '') -> str:
 
 
 def rows(period: float, loads, pairs: int, duration: float) -> list[dict]:
-    summary = summarize(measure({'stack': []}, loads, pairs, duration, period,
-                                log=lambda *a, **k: print(*a, file=sys.stderr, **k)))
-    return table(summary, period, loads, pairs, duration)
+    data = measure({'stack': []}, loads, pairs, duration, period, log=lambda *a, **k: print(*a, file=sys.stderr, **k))
+    return table(data, period, loads, pairs, duration)
 
 
-def table(summary: dict, period: float, loads, pairs: int, duration: float) -> list[dict]:
-    """The bench rows of a realtime_matrix summary of the floor and 'stack'."""
+def table(data: dict, period: float, loads, pairs: int, duration: float) -> list[dict]:
+    """The bench rows of realtime_matrix runs of the floor and 'stack'."""
+    summary = summarize(data)
     rate = f'{1 / period:.0f} Hz'
     goals = period == 1e-3
     out = []
@@ -58,16 +57,14 @@ def table(summary: dict, period: float, loads, pairs: int, duration: float) -> l
                         + f'; host steal {_spread(s["steal_pct"], 1, " %")}', ok=p99 <= P99_GOAL if goals else None),
         ]
     if goals and {'quiet', 'busy'} <= set(loads):
-        quiet, busy = summary['quiet | stack'], summary['busy | stack']
-        for key, label in (('unanswered_pct', 'periods unanswered'), ('p99_ms', 'latency p99')):
-            ratios = [b / q if q else float('inf') for q, b in zip(quiet[key]['values'], busy[key]['values'])]
-            r = {'median': statistics.median(ratios), 'low': min(ratios), 'high': max(ratios)}
+        effect = load_effect(data)['stack']
+        for key, label in (('unanswered', 'periods unanswered'), ('p99', 'latency p99')):
+            r = effect[f'{key}_ratio']
             # beside it the medians of the two loads: with few misses the per-round ratio is one of two
             # small counts and spreads widely (docs/performance.md, "Real-time scheduling")
-            medians = busy[key]['median'] / quiet[key]['median'] if quiet[key]['median'] else float('inf')
             out.append(dict(name=f'stack {rate}, {pairs} rounds: {label}, busy / quiet of the same round',
                             value=r['median'], unit='x', target=f'{_spread(r, 2, "x")} (<= {BUSY_GOAL}x); '
-                                                                f'the two loads\' medians {medians:.2f}x',
+                                                                f'the two loads\' medians {effect[f"{key}_medians_ratio"]:.2f}x',
                             ok=r['median'] <= BUSY_GOAL))
     return out
 

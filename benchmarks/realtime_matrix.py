@@ -163,13 +163,17 @@ def load_effect(data: dict) -> dict:
         common = sorted(set(quiet) & set(busy))
         q = [unanswered(quiet[k]) for k in common]
         b = [unanswered(busy[k]) for k in common]
-        out[name] = {
-            'unanswered_ratio': _spread([bk / qk if qk else float('inf') for bk, qk in zip(b, q)]),
-            'p99_ratio': _spread([busy[k]['latency_p99_s'] / quiet[k]['latency_p99_s'] for k in common]),
-            'medians_ratio': (statistics.median(b) / statistics.median(q) if statistics.median(q)
-                              else float('inf')),
-            'rounds_busy_worse': sum(bk > qk for bk, qk in zip(b, q)), 'rounds': len(common)}
+        q99 = [quiet[k]['latency_p99_s'] for k in common]
+        b99 = [busy[k]['latency_p99_s'] for k in common]
+        out[name] = {'unanswered_ratio': _spread(_ratios(b, q)), 'p99_ratio': _spread(_ratios(b99, q99)),
+                     'unanswered_medians_ratio': _ratios([statistics.median(b)], [statistics.median(q)])[0],
+                     'p99_medians_ratio': _ratios([statistics.median(b99)], [statistics.median(q99)])[0],
+                     'rounds_busy_worse': sum(bk > qk for bk, qk in zip(b, q)), 'rounds': len(common)}
     return out
+
+
+def _ratios(over: list[float], under: list[float]) -> list[float]:
+    return [o / u if u else float('inf') for o, u in zip(over, under)]
 
 
 def winners(summary: dict, loads=LOADS) -> dict[str, str]:
@@ -220,7 +224,7 @@ def report(data: dict, summary: dict, command: str, stamp: str) -> str:
                   '| configuration | periods unanswered, per round | the same, medians | rounds busy missed more '
                   '| latency p99, per round |', '|---|---|---|---|---|']
         for name, row in effect.items():
-            lines.append(f'| {name} | {_fmt(row["unanswered_ratio"], 2, "×")} | {row["medians_ratio"]:.2f}× '
+            lines.append(f'| {name} | {_fmt(row["unanswered_ratio"], 2, "×")} | {row["unanswered_medians_ratio"]:.2f}× '
                          f'| {row["rounds_busy_worse"]} of {row["rounds"]} | {_fmt(row["p99_ratio"], 2, "×")} |')
         lines.append('')
     winner, per_load = best(summary, data['loads']), winners(summary, data['loads'])

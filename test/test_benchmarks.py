@@ -47,14 +47,15 @@ def test_ratios_are_per_round_against_the_same_rounds_floor_and_reported_with_th
 def test_busy_against_quiet_per_round_and_by_the_medians_of_the_two_loads():
     e = M.load_effect(_data())
     assert e['a']['unanswered_ratio']['values'] == pytest.approx([1.5, 0.6, 0.8125])      # 15/10, 12/20, 13/16 %
-    assert e['a']['medians_ratio'] == pytest.approx(13 / 16) and e['a']['rounds_busy_worse'] == 1
+    assert e['a']['unanswered_medians_ratio'] == pytest.approx(13 / 16) and e['a']['rounds_busy_worse'] == 1
+    assert e['a']['p99_medians_ratio'] == pytest.approx(2.5 / 1.8)
     assert e['a']['p99_ratio']['median'] == pytest.approx(2.5 / 2.2)
     assert e['floor']['rounds_busy_worse'] == 2 and e['b']['rounds'] == 3                 # 10 against 10 is not worse
     # few misses in both loads and the same median: the per-round ratios still spread far from 1
     runs = [{'round': k, 'load': kind, 'name': 'c', 'stats': _stats(m, 1.0)}
             for kind, values in (('quiet', [10, 100, 50]), ('busy', [50, 20, 100])) for k, m in enumerate(values)]
     c = M.load_effect({'runs': runs})['c']
-    assert c['unanswered_ratio']['median'] == pytest.approx(2.0) and c['medians_ratio'] == pytest.approx(1.0)
+    assert c['unanswered_ratio']['median'] == pytest.approx(2.0) and c['unanswered_medians_ratio'] == pytest.approx(1.0)
     text = M.report(_data(), M.summarize(_data()), 'benchmarks/realtime_matrix.py', 'commit x')
     assert '| a | 0.81× (0.60-1.50) | 0.81× | 1 of 3 | 1.14× (1.11-2.00) |' in text
 
@@ -76,8 +77,7 @@ def test_the_bench_rows_hold_the_stack_to_the_floor_and_busy_to_quiet():
             ('busy', 'floor'): [(500, 3.0)] * 3, ('busy', 'stack'): [(55, 1.1), (150, 1.0), (80, 1.3)]}
     runs = [{'round': k, 'load': kind, 'name': name, 'stats': _stats(m, p)}
             for (kind, name), values in made.items() for k, (m, p) in enumerate(values)]
-    summary = M.summarize({'runs': runs})
-    rows = {r['name']: r for r in B.table(summary, 1e-3, ('quiet', 'busy'), 3, 20.0)}
+    rows = {r['name']: r for r in B.table({'runs': runs}, 1e-3, ('quiet', 'busy'), 3, 20.0)}
     busy_miss = rows['stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet of the same round']
     assert busy_miss['value'] == pytest.approx(1.1) and busy_miss['ok']          # 1.1, 1.5, 1.0
     assert busy_miss['target'] == "1.10x (1.00-1.50) (<= 1.2x); the two loads' medians 1.00x"     # 8 % / 8 %
@@ -89,5 +89,5 @@ def test_the_bench_rows_hold_the_stack_to_the_floor_and_busy_to_quiet():
     made[('busy', 'stack')] = [(100, 1.0), (150, 1.0), (80, 1.0)]               # 2.0, 1.5, 1.0: over 1.2
     runs = [{'round': k, 'load': kind, 'name': name, 'stats': _stats(m, p)}
             for (kind, name), values in made.items() for k, (m, p) in enumerate(values)]
-    rows = {r['name']: r for r in B.table(M.summarize({'runs': runs}), 1e-3, ('quiet', 'busy'), 3, 20.0)}
+    rows = {r['name']: r for r in B.table({'runs': runs}, 1e-3, ('quiet', 'busy'), 3, 20.0)}
     assert not rows['stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet of the same round']['ok']
