@@ -53,6 +53,7 @@ extensions = [
     'sphinx.ext.autodoc',
     'sphinx.ext.mathjax',
     'sphinx.ext.napoleon',
+    'sphinx-mathjax-offline',   # MathJax 3 bundled into _static (mathjax_path): the site renders maths offline
 ]
 
 root_doc = 'docs/index'

@@ -5,15 +5,25 @@ from __future__ import annotations
 
 import subprocess
 import sys
+import urllib.parse
 
+import pytest
+from bs4 import BeautifulSoup
 from conftest import REPO
 
 SPHINX = [sys.executable, '-m', 'sphinx', '-W', '--keep-going', '-q', '-b', 'html', '-c', str(REPO / 'docs')]
 
 
-def test_the_site_builds_without_a_warning_and_renders_the_code(tmp_path):
-    out = tmp_path / 'html'
+@pytest.fixture(scope='module')
+def built_site(tmp_path_factory):
+    """The site built once for this file's tests (xdist's loadfile keeps them on one worker)."""
+    out = tmp_path_factory.mktemp('docs') / 'html'
     res = subprocess.run(SPHINX + [str(REPO), str(out)], capture_output=True, text=True, timeout=600)
+    return out, res
+
+
+def test_the_site_builds_without_a_warning_and_renders_the_code(built_site):
+    out, res = built_site
     assert res.returncode == 0, res.stderr[-4000:]
     site = out / 'docs'
     assert (out / 'index.html').read_text().count('docs/index.html')
@@ -23,6 +33,27 @@ def test_the_site_builds_without_a_warning_and_renders_the_code(tmp_path):
     assert 'watchdog_periods' in interface and '/effort_controller/commands' in interface
     assert 'Changelog for package delta_control' in site.joinpath('changelog.html').read_text()
     assert (out / 'results' / 'verdicts.html').exists()
+
+
+def test_the_control_laws_render_as_maths_with_the_local_mathjax(built_site):
+    """The equations of docs/control.md are MathJax maths, not text with a visible ``^{``, and
+    the page loads the MathJax bundled into the site (the build runs and is read offline)."""
+    out, res = built_site
+    assert res.returncode == 0, res.stderr[-4000:]
+    page = out / 'docs' / 'control.html'
+    soup = BeautifulSoup(page.read_text(), 'html.parser')
+    assert len(soup.select('div.math.notranslate.nohighlight')) >= 3
+    assert len(soup.select('span.math.notranslate.nohighlight')) > 10
+    mathjax = [s['src'] for s in soup.find_all('script', src=True) if 'mathjax' in s['src'].lower()]
+    assert len(mathjax) == 1, mathjax
+    src = urllib.parse.urlsplit(mathjax[0])
+    assert not src.scheme and not src.netloc, mathjax[0]          # no CDN
+    script = (page.parent / src.path).resolve()
+    assert script == (out / '_static' / 'mathjax' / 'tex-chtml.js').resolve(), mathjax[0]
+    assert script.is_file() and script.stat().st_size > 100_000
+    for tag in soup.select('.math, script, style'):
+        tag.decompose()
+    assert '^{' not in soup.get_text()
 
 
 def test_a_missing_page_or_a_renamed_function_fails_the_build(tmp_path):
