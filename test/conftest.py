@@ -13,6 +13,18 @@ import pytest
 
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
 
+# The fuzz tests' seed: drawn afresh for each suite (so the suite keeps searching rather than
+# repeating one input set), shown in the header, named by a failure; DELTA_FUZZ_SEED=N replays
+# one. Set here, before xdist starts its workers, so that every worker uses the same one.
+FUZZ_SEED_ENV = 'DELTA_FUZZ_SEED'
+if FUZZ_SEED_ENV not in os.environ:
+    import secrets
+    os.environ[FUZZ_SEED_ENV] = str(secrets.randbelow(1_000_000))
+
+
+def pytest_report_header(config):
+    return f'fuzz seed: {os.environ[FUZZ_SEED_ENV]} (replay with {FUZZ_SEED_ENV}={os.environ[FUZZ_SEED_ENV]})'
+
 REPO = pathlib.Path(__file__).resolve().parents[1]
 TEST_NODES = pathlib.Path(__file__).resolve().parent / 'nodes'
 

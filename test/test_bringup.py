@@ -2,6 +2,7 @@
 import json
 import os
 import pathlib
+import re
 import shutil
 import signal
 import subprocess
@@ -224,3 +225,15 @@ def test_replay_refuses_a_bag_of_another_robot_in_one_line(tmp_path):
     res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'play_bag.py'), str(tmp_path / 'bag'), '--view'],
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == exit_codes.BAD_INPUT and 'was recorded with another robot' in res.stderr, res.stderr
+
+
+def test_the_help_names_each_default_once(capsys):
+    from delta_bringup.bringup import parse_args
+    with pytest.raises(SystemExit):
+        parse_args(['--help'])
+    out = capsys.readouterr().out
+    options = re.split(r'\n  (?=-)', out)
+    assert len(options) > 20
+    assert [o for o in options if o.count('(default') > 1] == []
+    assert '(default: )' not in out and '(default: None)' not in out
+    assert '(default: 10.0)' in out         # --duration: an argparse default still shown

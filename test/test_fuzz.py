@@ -4,6 +4,7 @@ recorder killed and its disk filled. Plus the checks themselves catching what th
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 import pytest
@@ -12,11 +13,15 @@ from delta_experiments import bag_fuzz, crash, fuzz
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
+# drawn afresh for every suite by conftest.py (its header prints it); DELTA_FUZZ_SEED=N replays one
+SEED = int(os.environ.get('DELTA_FUZZ_SEED', '0'))
+REPLAY = f'fuzz seed {SEED}: replay with DELTA_FUZZ_SEED={SEED}'
+
 
 def test_every_input_of_every_node_takes_generated_messages_and_parameters():
     from delta_description.names import CARTESIAN_TRAJECTORY, JOINT_TRAJECTORY, REFERENCE, TOPIC_TYPES
-    results = {r['target']: r for r in fuzz.fuzz(budget=25, seed=0, log=lambda *a, **k: None)}
-    assert fuzz.failures(list(results.values())) == []
+    results = {r['target']: r for r in fuzz.fuzz(budget=25, seed=SEED, log=lambda *a, **k: None)}
+    assert fuzz.failures(list(results.values())) == [], REPLAY
     assert set(results) == {t.name for t in fuzz.targets('')}
     # the inputs are the nodes' own subscriptions (none forgotten), each fed the budget
     assert {'/joint_states', REFERENCE} <= set(results['controller (lockstep)']['inputs'])
@@ -26,9 +31,9 @@ def test_every_input_of_every_node_takes_generated_messages_and_parameters():
                if t != '/delta/stop_button')           # a Bool has fewer than 25 distinct messages
     # the generated messages reached the refusals, and sets were both refused and accepted
     refusals = results['trajectory (external)']['inputs'][JOINT_TRAJECTORY]['log_kinds']
-    assert any('refused' in kind for kind in refusals), refusals
+    assert any('refused' in kind for kind in refusals), (REPLAY, refusals)
     params = results['controller (lockstep)']['parameters']
-    assert params['accepted'] > 0 and params['refused'] > 0 and params['atomic_sets'] > 0
+    assert params['accepted'] > 0 and params['refused'] > 0 and params['atomic_sets'] > 0, (REPLAY, params)
 
 
 def test_the_checks_catch_what_they_must():
@@ -76,13 +81,13 @@ def test_bag_readers_on_damaged_bags_read_or_refuse_in_one_line(tmp_path):
     cases = []
     import random
     for kind in ('bit_flips', 'metadata_type_mislabelled', 'truncated'):
-        bag = bag_fuzz.damage(good, kind, random.Random(7), tmp_path / kind)
+        bag = bag_fuzz.damage(good, kind, random.Random(SEED), tmp_path / kind)
         for reader in ('identify.py', 'analyze_bag.py', 'recover_bag.py'):
             scratch = tmp_path / f'{kind}_{reader}'
             scratch.mkdir()
             code, line, tb = bag_fuzz.run_reader(reader, bag, scratch)
-            cases.append(bag_fuzz.Case(reader, kind, 7, code, line, tb))
-    assert [c for c in cases if not c.ok] == []
+            cases.append(bag_fuzz.Case(reader, kind, SEED, code, line, tb))
+    assert [c for c in cases if not c.ok] == [], REPLAY
     code, line, tb = bag_fuzz.run_reader('identify.py', good, tmp_path)       # the good bag is read
     assert code == 0 and not tb, line
 

@@ -42,10 +42,20 @@ OBSERVE_PERIOD_S = 0.02      # how often bringup drains what it follows (s)
 RECORDER_DRAIN_TIMEOUT_S = 120.0   # bounds the wait for the recorder to take what was sent (a hang)
 
 
+class DefaultsHelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """argparse's defaults in the help, once: not where the help already says its default, and
+    not for an option whose default is empty (a flag, an optional file)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ''
+        if '(default' in text or action.default in (None, '', False, argparse.SUPPRESS):
+            return text
+        return super()._get_help_string(action)
+
 
 def parse_args(argv=None) -> argparse.Namespace:
     ap = argparse.ArgumentParser(prog='bringup.py', description=__doc__.split('\n\n')[0],
-                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+                                 formatter_class=DefaultsHelpFormatter)
     ap.add_argument('--controller', default=DEFAULT_LAW, choices=law_names())
     ap.add_argument('--trajectory', default='1', choices=TRAJECTORY_CHOICES,
                     help="the paper's spiral 1, 2 or 3; pick_place: the pick-and-place cycle (--cycles, --pick, "
