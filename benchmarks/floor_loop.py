@@ -32,7 +32,7 @@ class Echo(Node):
     def __init__(self):
         super().__init__('delta_floor_echo')
         self.pub = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
-        qos = stack_qos(latched=False)
+        qos = stack_qos()
         qos.depth = 1                               # as the realtime controller: the newest state only
         self.create_subscription(JointState, JOINT_STATES, self.on_state, qos)
         self.msg = Float64MultiArray(data=[0.0, 0.0, 0.0])
@@ -47,7 +47,7 @@ class Ticker(Node):
         super().__init__('delta_floor_ticker')
         self.period, self.ticks_wanted = period, int(round(duration / period))
         self.pub = self.create_publisher(JointState, JOINT_STATES, stack_qos())
-        self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self.on_answer, stack_qos(latched=False))
+        self.create_subscription(Float64MultiArray, EFFORT_COMMANDS, self.on_answer, stack_qos())
         self.msg = JointState(name=['j1', 'j2', 'j3'], position=[0.0] * 3, velocity=[0.0] * 3, effort=[0.0] * 3)
         self.tick = 0
         self.stats = LatencyStats()

@@ -38,14 +38,13 @@ def tables() -> dict[str, str]:
 
 def topic_table() -> str:
     """Every topic of the stack: its type, and the QoS its publishers offer (the recorder and the
-    bag player use the same: delta_node_common.qos.recorded_qos)."""
+    bag player use the same: delta_node_common.qos.stack_qos)."""
     from rclpy.qos import DurabilityPolicy
     from delta_description.names import MOTION_INPUTS, TOPIC_TYPES
-    from delta_node_common.qos import recorded_qos
-    from delta_sim.plant_node import DESCRIPTION_QOS
+    from delta_node_common.qos import stack_qos
     rows = ['| topic | type | reliability | history (keep last) | durability |', '|---|---|---|---|---|']
     for topic, type_name in TOPIC_TYPES.items():
-        qos = DESCRIPTION_QOS if type_name == 'std_msgs/msg/String' else recorded_qos(topic)
+        qos = stack_qos(topic)
         durability = 'transient local' if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else 'volatile'
         if topic in MOTION_INPUTS:
             durability += ' (taken from a publisher of either)'

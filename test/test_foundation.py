@@ -6,7 +6,7 @@ import time
 import numpy as np
 import pytest
 from rclpy.executors import SingleThreadedExecutor
-from delta_node_common.qos import stack_qos
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingReferenceChunk
 
@@ -60,7 +60,8 @@ def test_custom_messages_cross_processes(ros_graph):
     ros_graph.start_script('echo', TEST_NODES / 'echo_node.py')
     ros_graph.wait_for_nodes('delta_test_echo')
     node = ros_graph.node
-    qos = stack_qos()       # transient local, as the echo node: no sample lost to matching order
+    # transient local, as the echo node (test/nodes/echo_node.py): no sample lost to matching order
+    qos = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
     sent = filled_messages()
     received = {}
     types = {k: type(v) for k, v in sent.items()}

@@ -69,3 +69,10 @@ def test_unknown_topics_and_broken_bags_are_refused_in_one_line(tmp_path):
     assert res.returncode == exit_codes.BAD_INPUT and 'not a rosbag2 bag' in res.stderr
     res = subprocess.run(PLAY + [str(bag), '--start', '10'], capture_output=True, text=True, timeout=120)
     assert res.returncode == exit_codes.BAD_INPUT and 'nothing after --start' in res.stderr
+    # the metadata names a type no installed package has (found by the fuzzer, seed 9173)
+    metadata = bag / 'metadata.yaml'
+    metadata.write_text(metadata.read_text().replace('rosgraph_msgs/msg/Clock', 'nope/msg/Nothing'))
+    res = subprocess.run(PLAY + [str(bag)], capture_output=True, text=True, timeout=120)
+    assert res.returncode == exit_codes.BAD_INPUT and 'Traceback' not in res.stderr, res.stderr
+    assert "topic /clock: unknown message type 'nope/msg/Nothing'" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1

@@ -6,8 +6,8 @@ ground_truth. Used to prove the custom messages cross process boundaries.
 import sys
 
 from delta_node_common.main import run_node
-from delta_node_common.qos import stack_qos
 from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk, TrackingReferenceChunk
 
@@ -15,12 +15,16 @@ KINDS = {'reference': TrackingReferenceChunk, 'controller_state': ControllerStat
          'ground_truth': PlantGroundTruthChunk}
 
 
+# transient local both ways (the stack's streams are volatile): see Echo
+ECHO_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
 class Echo(Node):
     def __init__(self):
         super().__init__('delta_test_echo')
         # transient local both ways: a sample sent before both ends of a topic have matched
         # (the graph shows the endpoints a little before the protocol matches them) is not lost
-        qos = stack_qos()
+        qos = ECHO_QOS
         self._pubs = {}
         for kind, msg_type in KINDS.items():
             pub = self.create_publisher(msg_type, f'/echo_out/{kind}', qos)

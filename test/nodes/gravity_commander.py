@@ -23,7 +23,7 @@ class GravityCommander(Node):
         super().__init__('delta_test_gravity_commander')
         self.model = DeltaDynamics(load_robot())
         self.pub = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
-        self.create_subscription(JointState, JOINT_STATES, self.on_state, stack_qos(latched=False))
+        self.create_subscription(JointState, JOINT_STATES, self.on_state, stack_qos())
 
         self.q0 = None
         self.answered = None

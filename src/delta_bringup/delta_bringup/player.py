@@ -15,13 +15,13 @@ import time
 from delta_description.names import CLOCK
 from delta_ident.bags import BagError, raw_messages
 from delta_node_common.messages import message_class
-from delta_node_common.qos import recorded_qos, stack_qos
+from delta_node_common.qos import stack_qos
 
 
 def load(path, topics=None, start_s: float = 0.0):
     """({topic: type}, messages) of the bag, the ``topics`` only (all: None), from ``start_s`` s
     after its first message. BagError for a bag that cannot be read, an asked topic it lacks,
-    or nothing left to play."""
+    a message type this installation does not know, or nothing left to play."""
     types, messages = raw_messages(path)
     if topics:
         missing = [t for t in topics if t not in types]
@@ -29,6 +29,11 @@ def load(path, topics=None, start_s: float = 0.0):
             raise BagError(f'{path}: no topic {", ".join(missing)} in the bag (it has {", ".join(sorted(types))})')
         types = {t: types[t] for t in topics}
         messages = [m for m in messages if m[1] in types]
+    for topic, msgtype in types.items():
+        try:
+            message_class(msgtype)
+        except ValueError as exc:
+            raise BagError(f'{path}: topic {topic}: {exc}') from None
     if not messages:
         raise BagError(f'{path}: no messages to play')
     t0 = messages[0][0]
@@ -58,11 +63,11 @@ class Player:
         for topic, msgtype in types.items():
             if clock and topic == CLOCK:
                 continue                    # the bag's own time is the clock instead
-            self.publishers[topic] = node.create_publisher(message_class(msgtype), topic, recorded_qos(topic))
+            self.publishers[topic] = node.create_publisher(message_class(msgtype), topic, stack_qos(topic))
         if clock:
             from rosgraph_msgs.msg import Clock
             self._clock_msg = Clock()
-            self.clock_pub = node.create_publisher(Clock, CLOCK, stack_qos(latched=False))
+            self.clock_pub = node.create_publisher(Clock, CLOCK, stack_qos())
 
     def play(self, messages, rate: float = 1.0, stop=lambda: False, spin_once=None) -> int:
         """Send ``messages`` at ``rate`` x the recorded pace; returns how many went out. ``stop()``

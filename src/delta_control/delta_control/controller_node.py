@@ -136,7 +136,7 @@ def load_gains_file(path: str) -> dict:
 class ControllerNode(ManagedNode):
     def __init__(self):
         super().__init__(CONTROLLER_NODE)
-        self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
+        self._say = ThrottledLogger(self.log)     # throttled lines, written by the log relay's thread
         self._trace = PeriodTrace.from_env(CONTROLLER_NODE)   # DELTA_TRACE_DIR: scripts/period_trace.py
         for line in law_api.load_errors():      # a law that did not load is named; the others run
             self.get_logger().error(line)
@@ -186,7 +186,7 @@ class ControllerNode(ManagedNode):
         self.pub_state = self.publisher(ControllerState, CONTROLLER_STATE, stack_qos())
         # realtime: only the newest state is worth an answer; after this process was descheduled a
         # queue of older ones would make every later answer late (a skipped state is a deadline miss)
-        state_qos = stack_qos(latched=False)
+        state_qos = stack_qos()
         if self.mode == 'realtime':
             state_qos.depth = 1
         self.subscription(JointState, JOINT_STATES, self._on_state, state_qos)
@@ -238,7 +238,7 @@ class ControllerNode(ManagedNode):
             if p.name == 'controller_type' and p.value != self.core.controller_type:
                 self.core.set_controller_type(p.value)
                 self.switches += 1
-                self.get_logger().info(f'controller_type -> {p.value} (bumpless: memory kept)')
+                self.log.info(f'controller_type -> {p.value} (bumpless: memory kept)')
             elif p.name == 'stale_periods':
                 self.policy.stale_periods = p.value
             elif p.name == 'state_timeout_periods':
@@ -415,7 +415,7 @@ class ControllerNode(ManagedNode):
             # second: an outage that starts inside that second is said when the second is over
             if not self.state_outage_said and self._say.due('states stopped', 1.0):
                 self.state_outage_said = True
-                self.get_logger().warn('joint states stopped: no command until they resume')
+                self.log.warn('joint states stopped: no command until they resume')
 
 
     # -- diagnostics ---------------------------------------------------------------------

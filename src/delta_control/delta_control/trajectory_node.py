@@ -93,7 +93,7 @@ def _lookahead_covers_a_period(params) -> str | None:
 class TrajectoryNode(ManagedNode):
     def __init__(self):
         super().__init__(TRAJECTORY_NODE)
-        self._say = ThrottledLogger(self.get_logger())
+        self._say = ThrottledLogger(self.log)
         values = declare(self, PARAMETERS)
         reason = _lookahead_covers_a_period([Parameter(n, value=v) for n, v in values.items()])
         if reason:

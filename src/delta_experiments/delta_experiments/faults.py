@@ -106,7 +106,7 @@ def fault_malformed_commands() -> FaultResult:
         steps = lambda: sum(len(c) for c in chunks)
         plant = _plant(group)
         wait_for_nodes(node, ['delta_plant'])
-        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
         bad = [[math.nan, 0.0, 0.0], [math.inf, 0.0, 0.0], [-math.inf, 0.0, 0.0], [1.0, 2.0], [], [0.0] * 4]
         for data in bad:
@@ -197,7 +197,7 @@ def fault_plant_commands_stop() -> FaultResult:
     torque = [-0.3, -0.3, -0.3]
     with graph('wdog') as (group, node, spin_until):
         states = []                 # (stamp ns, effort, wall arrival)
-        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
         last = [-0.31, -0.31, -0.31]           # the last command differs: its periods can be counted
         answering = {'on': True, 'last_sent': None}
 
@@ -206,7 +206,7 @@ def fault_plant_commands_stop() -> FaultResult:
             states.append((stamp, list(msg.effort), time.monotonic()))
             if answering['on']:
                 pub.publish(Float64MultiArray(data=torque))
-        node.create_subscription(JointState, JOINT_STATES, on_state, stack_qos(latched=False))
+        node.create_subscription(JointState, JOINT_STATES, on_state, stack_qos())
         plant = _plant(group)
         wait_for_nodes(node, ['delta_plant'])
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
@@ -580,7 +580,7 @@ def fault_diverging_plant() -> FaultResult:
     with graph('div') as (group, node, spin_until):
         plant = _plant(group, 'realtime', '-p', 'limit_effort:=false', '-p', 'max_loop_error:=0.0001')
         wait_for_nodes(node, ['delta_plant'])
-        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(latched=False))
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
         t0 = time.monotonic()
 

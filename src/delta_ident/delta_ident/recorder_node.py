@@ -35,7 +35,7 @@ from delta_node_common.messages import message_class
 from delta_node_common.parameters import Param, ParameterError, declare
 from delta_description import exit_codes
 from delta_description.names import RECORDER_NODE, TOPIC_TYPES
-from delta_node_common.qos import recorded_qos
+from delta_node_common.qos import stack_qos
 
 from .bags import STORAGES, BagWriter
 
@@ -76,7 +76,7 @@ class RecorderNode(Node):
             self.writer.add_topic(topic, msgtype)
             self.create_subscription(message_class(msgtype), topic,
                                      lambda data, info, t=topic: self._write(t, data, info['source_timestamp']),
-                                     recorded_qos(topic), raw=True)
+                                     stack_qos(topic), raw=True)
         # a killed recorder (SIGKILL, power loss) loses at most the last CHECKPOINT_S of messages:
         # scripts/recover_bag.py rebuilds a bag from what is on disk
         self.create_timer(CHECKPOINT_S, self._checkpoint)

@@ -93,6 +93,8 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
             applied, line = enable_realtime(priority)
             (node.get_logger().info if applied else node.get_logger().warn)(line)
         spin = spin or spin_fast
+        if isinstance(node, ManagedNode):
+            node.loop_started()
         profile_dir = os.environ.get('DELTA_PROFILE_DIR')
         if profile_dir:     # developer aid: a cProfile dump per node, <dir>/<node>.prof
             import cProfile
@@ -124,6 +126,7 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         if node is not None:
             if isinstance(node, ManagedNode):
                 _shut_down(node)
+                node.close_log()
             if on_close is not None:
                 on_close(node)
             node.destroy_node()

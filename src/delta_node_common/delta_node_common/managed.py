@@ -29,6 +29,8 @@ from rclpy.publisher import Publisher
 
 from delta_description.names import DIAGNOSTICS, ENDPOINTS_SERVICE
 
+from delta_node_common.log_relay import LogRelay
+from delta_node_common import loop_audit
 from delta_node_common.parameters import Param, ParameterError, declare
 from delta_node_common.realtime import ordinary_policy
 
@@ -81,6 +83,10 @@ class ManagedNode(LifecycleNode):
         self.active = False
         self.failure: BaseException | None = None     # why the last transition failed
         self._owned: list = []                          # made at configure, destroyed at cleanup
+        # the loop's log lines: written by a thread of their own (no file I/O in the loop's thread)
+        self.log = LogRelay(self.get_logger())
+        self.loop_audit = loop_audit.from_environment(name, lambda: self.log.queued)     # DELTA_LOOP_AUDIT_DIR: a check's record
+        self._looping = False                           # main() has started the spin loop
         serve_endpoints(self)
 
     # -- what a subclass implements ------------------------------------------------------
@@ -162,6 +168,7 @@ class ManagedNode(LifecycleNode):
             with ordinary_policy():
                 gc.collect()
                 gc.freeze()
+            self._arm_audit()
         else:
             self._run_quietly('deactivate', self.deactivate)     # back to the safe output
             super().on_deactivate(state)
@@ -169,6 +176,8 @@ class ManagedNode(LifecycleNode):
 
     def on_deactivate(self, state: LifecycleState) -> TransitionCallbackReturn:
         """Always succeeds: the publishers are disabled whatever the hook does (the safe output)."""
+        if self.loop_audit is not None:
+            self.loop_audit.disarm()
         self.active = False
         self._run_quietly('deactivate', self.deactivate)
         super().on_deactivate(state)
@@ -189,6 +198,8 @@ class ManagedNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     def on_error(self, state: LifecycleState) -> TransitionCallbackReturn:
+        if self.loop_audit is not None:
+            self.loop_audit.disarm()
         self.active = False
         self._run_quietly('deactivate', self.deactivate)
         super().on_deactivate(state)
@@ -203,6 +214,22 @@ class ManagedNode(LifecycleNode):
                 hook()
         except Exception as exc:  # noqa: BLE001 - said in one line; the transition goes on
             self.get_logger().error(f'{what} failed: {type(exc).__name__}: {exc}')
+
+    def loop_started(self) -> None:
+        """main() calls this in the loop's thread just before the spin loop: from now on an
+        active node's thread is the loop's (the start-up's own work is over)."""
+        self._looping = True
+        self._arm_audit()
+
+    def _arm_audit(self) -> None:
+        if self.loop_audit is not None and self._looping and self.active:
+            self.loop_audit.arm()
+
+    def close_log(self) -> None:
+        """At the end of the process: write the log lines still queued and the audit's record."""
+        self.log.close()
+        if self.loop_audit is not None:
+            self.loop_audit.write()
 
     def bring_up(self) -> None:
         """configure, then activate (``autostart``); raises the hook's error if either fails
@@ -257,8 +284,9 @@ class Diagnostics:
     """
 
     def __init__(self, node, what: str, status: Callable[[], tuple[int, str, dict]], period_s: float = 1.0):
-        from diagnostic_msgs.msg import DiagnosticArray
+        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
         from rclpy.qos import QoSProfile, ReliabilityPolicy
+        self._types = DiagnosticArray, DiagnosticStatus, KeyValue     # imported once, not in the loop
         self.node, self.status = node, status
         self.name = f'{node.get_name()}: {what}'
         self.pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS,
@@ -267,7 +295,7 @@ class Diagnostics:
         self.last_wall = time.monotonic()
 
     def publish(self) -> None:
-        from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+        DiagnosticArray, DiagnosticStatus, KeyValue = self._types
         try:
             level, message, values = self.status()
         except Exception as exc:  # noqa: BLE001 - health reporting must not take the node down

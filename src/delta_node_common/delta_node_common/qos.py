@@ -1,27 +1,44 @@
 """The QoS every topic of the stack uses, and a raw-message helper: ROS-specific, so not in
-:mod:`delta_description.names` (which stays plain strings)."""
+:mod:`delta_description.names` (which stays plain strings).
+
+Streams (the loop's topics, the chunks, ``/clock``) are volatile, as ROS's convention for
+``/joint_states`` is: a subscriber that joins during a run gets the next sample, the current
+state, not a replay of the past. What must be complete from the first sample (the recorder,
+bringup's collector) subscribes before the run: bringup activates nothing until every publisher
+has matched every subscription. State that a late subscriber needs (the robot description, the
+status of each motion, the markers' last frames) is transient-local.
+"""
 from __future__ import annotations
 
-from delta_description.names import CLOCK, GROUND_TRUTH, MARKERS, MOTION_INPUTS, REFERENCE
+from delta_description.names import GROUND_TRUTH, MARKERS, MOTION_STATUS, REFERENCE, ROBOT_DESCRIPTION
 
-# History depth of every topic of the stack (reliable, keep-last). Deep, so that a
-# slower observer (bringup, the recorder) loses nothing while the lockstep loop runs
-# at full speed: the writers keep this many samples for it.
+# History depth of the streams (reliable, keep-last), in samples. Volatile: no late subscriber
+# ever receives it; it is how far a matched reliable reader (bringup, the recorder) may fall
+# behind the lockstep loop, which runs at 1,500-2,000 steps/s, before it loses a sample: the
+# writer keeps a sample until it is overwritten, about 5 s of lockstep.
 QOS_DEPTH = 10000
-# The same for the chunked topics (reference, ground truth), in messages: 1,000 chunks of
-# 20-50 samples are 20-50 s of the run, and the history stops growing after that long
+# The same for the chunked topics (reference, ground truth), in messages of 20-50 samples
 CHUNK_QOS_DEPTH = 1000
 CHUNKED_TOPICS = (REFERENCE, GROUND_TRUTH)
-# The markers: a late viewer needs the last few frames only (each holds the paths drawn so far)
-MARKERS_QOS_DEPTH = 30
+# State, not streams: transient-local with the depth a late subscriber needs
+LATCHED_DEPTHS = {
+    ROBOT_DESCRIPTION: 1,       # the URDF, once
+    MOTION_STATUS: 100,         # the outcome of the last 100 motions received
+    MARKERS: 30,                # the last few frames (each holds the paths drawn so far)
+}
+LATCHED_TOPICS = tuple(LATCHED_DEPTHS)
 
 
 def qos_depth(topic: str | None) -> int:
-    """The history depth of one of the stack's topics (QOS_DEPTH; CHUNK_QOS_DEPTH for chunks,
-    MARKERS_QOS_DEPTH for the markers)."""
-    if topic == MARKERS:
-        return MARKERS_QOS_DEPTH
+    """The history depth of one of the stack's topics."""
+    if topic in LATCHED_DEPTHS:
+        return LATCHED_DEPTHS[topic]
     return CHUNK_QOS_DEPTH if topic in CHUNKED_TOPICS else QOS_DEPTH
+
+
+def latched(topic: str | None) -> bool:
+    """Whether ``topic`` is state (transient-local) rather than a stream (volatile)."""
+    return topic in LATCHED_DEPTHS
 
 
 def header_stamp_ns(cdr: bytes) -> int:
@@ -32,20 +49,11 @@ def header_stamp_ns(cdr: bytes) -> int:
             + int.from_bytes(cdr[8:12], 'little'))
 
 
-def stack_qos(latched: bool = True, topic: str | None = None):
-    """The QoS of the stack's topics: reliable, keep-last ``qos_depth(topic)`` and, for publishers
-    (``latched``), transient-local, so that an observer that joins late (bringup, the
-    recorder, ``ros2 topic echo --qos-durability transient_local``) still receives the
-    run from its first sample. Subscribers that must not see old samples (the
-    controller's state input) pass ``latched=False``.
-    """
+def stack_qos(topic: str | None = None):
+    """The QoS of one of the stack's topics, for its publishers and its subscribers alike
+    (the recorder and the bag player too): reliable, keep-last ``qos_depth(topic)``;
+    transient-local for the state topics (``LATCHED_TOPICS``), volatile for every stream
+    (``topic=None``: a stream)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(depth=qos_depth(topic), history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
-
-
-def recorded_qos(topic: str):
-    """The QoS the recorder takes ``topic`` with and the bag player gives it back: the stack's,
-    transient-local except ``/clock`` (volatile, as the plant publishes it) and the motions users
-    send (volatile: it matches a reliable publisher of either durability, as ``ros2 topic pub``'s)."""
-    return stack_qos(latched=topic != CLOCK and topic not in MOTION_INPUTS, topic=topic)
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched(topic) else DurabilityPolicy.VOLATILE)

@@ -36,6 +36,7 @@ import threading
 RT_RUNTIME = '/proc/sys/kernel/sched_rt_runtime_us'
 RT_PERIOD = '/proc/sys/kernel/sched_rt_period_us'
 MCL_CURRENT, MCL_FUTURE = 1, 2
+M_TRIM_THRESHOLD, M_MMAP_MAX = -1, -4       # glibc's mallopt parameters
 DEFAULT_PRIORITY = 50           # ros2_control's control thread
 PRIORITY_HELP = ('realtime: SCHED_FIFO priority of the process (its loop and its middleware threads) where '
                  'permitted, memory locked (0: off; delta_node_common.realtime)')
@@ -51,10 +52,16 @@ def rt_throttle() -> tuple[int, int] | None:
 
 
 def lock_memory() -> str | None:
-    """mlockall(MCL_CURRENT | MCL_FUTURE); None when done, else why not (one phrase)."""
+    """mlockall(MCL_CURRENT | MCL_FUTURE), and glibc's heap kept once grown (no trimming, no
+    per-allocation mmap), as realtime_tools does: what the loop frees stays faulted in for its
+    next allocation instead of going back to the kernel and faulting in again. None when done,
+    else why not (one phrase)."""
     libc = ctypes.CDLL(ctypes.util.find_library('c') or None, use_errno=True)
     if libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0:
         return f'memory not locked ({os.strerror(ctypes.get_errno())})'
+    if hasattr(libc, 'mallopt'):        # glibc; another libc keeps its own policy
+        libc.mallopt(M_TRIM_THRESHOLD, -1)
+        libc.mallopt(M_MMAP_MAX, 0)
     return None
 
 

@@ -58,7 +58,6 @@ import time
 import numpy as np
 import rclpy  # noqa: F401 - ROS node module
 from builtin_interfaces.msg import Time
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Bool, Float64MultiArray, String
@@ -88,7 +87,6 @@ from .scenarios import Sensor, scenario as make_scenario
 
 EXIT_DIVERGED = exit_codes.DIVERGED
 # /robot_description: reliable, transient-local, once (what robot_state_publisher does)
-DESCRIPTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 LOOP_CHECK_EVERY = 10   # steps between loop-closure checks (each costs ~50 us)
 TRUTH_FLUSH_S = 0.02    # lockstep: publish a partial ground-truth chunk once the loop is idle this long (wall, s)
 
@@ -134,7 +132,7 @@ PARAMETERS = (
 class PlantNode(ManagedNode):
     def __init__(self):
         super().__init__(PLANT_NODE)
-        self._say = ThrottledLogger(self.get_logger())     # throttled lines without rclpy's per-call cost
+        self._say = ThrottledLogger(self.log)     # throttled lines, written by the log relay's thread
         self._trace = PeriodTrace.from_env(PLANT_NODE)     # DELTA_TRACE_DIR: scripts/period_trace.py
         self.values = declare(self, PARAMETERS)
         self.mode = self.values['mode']
@@ -152,6 +150,8 @@ class PlantNode(ManagedNode):
         Diagnostics(self, 'plant', self._diagnostics)
 
     def configure(self) -> None:
+        # the diagnostics' percentile imports numpy.ma on its first call: here, not in the loop
+        np.percentile([0.0], [50, 99])
         values = self.values
         mode, scen = self.mode, values['scenario']
         self.robot = load_robot(values['robot_file'] or None)
@@ -177,6 +177,10 @@ class PlantNode(ManagedNode):
         self.dropped = 0
         self.received = 0
         self.watchdog_trips = 0
+        # realtime, counted when a valid command ends them (the gap after the run's last command is no
+        # outage): the most periods ticked in a row without one, and the gaps that put the brakes on
+        self.longest_command_gap = 0
+        self.brake_episodes = 0
         self.output = 'brakes'              # what the last period applied: command, zero (watchdog), brakes
         self.loop_error = self.plant.loop_closure_error()
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
@@ -195,17 +199,17 @@ class PlantNode(ManagedNode):
         self._last_state = None
         self._truth = ChunkBuilder(TRUTH_LAYOUT, values['truth_chunk'], self.period_ns)
         # the robot, once, for viewers and every recording (transient-local: a late reader gets it)
-        description = self.create_publisher(String, ROBOT_DESCRIPTION, DESCRIPTION_QOS, publisher_class=StackPublisher)
+        description = self.create_publisher(String, ROBOT_DESCRIPTION, stack_qos(ROBOT_DESCRIPTION), publisher_class=StackPublisher)
         description.on_activate(None)       # not the loop's: sent now, whatever the state
         description.publish(String(data=urdf(self.robot)))
         self._owned.append(description)
         self.pub_state = self.publisher(JointState, JOINT_STATES, stack_qos())
-        self.pub_clock = self.publisher(Clock, CLOCK, stack_qos(latched=False))
+        self.pub_clock = self.publisher(Clock, CLOCK, stack_qos())
         self.pub_truth = self.publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(topic=GROUND_TRUTH))
         self.sub_command = self.subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command,
-                                             stack_qos(latched=False))
+                                             stack_qos())
         if self._measure:
-            self.subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen, stack_qos(latched=False),
+            self.subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen, stack_qos(),
                               raw=True)
         if self.mode == 'lockstep':
             self.started = False
@@ -257,8 +261,8 @@ class PlantNode(ManagedNode):
         if not self.stop_latched:
             self.stop_latched, self.stop_reason = True, why
             self.stop_t = self.plant.t if self.plant is not None else 0.0
-            self.get_logger().warn(f'safe stop latched at t = {self.stop_t:.3f} s ({why}): brakes on, commands '
-                                   f'ignored until {RESET_SERVICE}')
+            self.log.warn(f'safe stop latched at t = {self.stop_t:.3f} s ({why}): brakes on, commands '
+                          f'ignored until {RESET_SERVICE}')
         return f'safe stop latched at t = {self.stop_t:.3f} s ({self.stop_reason}): brakes on until {RESET_SERVICE}'
 
     def _on_stop(self, _request, response):
@@ -272,7 +276,7 @@ class PlantNode(ManagedNode):
     def _on_reset(self, _request, response):
         if self.stop_latched:
             self.stop_latched, self.stop_reason = False, ''
-            self.get_logger().info('safe stop released: brakes stay on until a fresh valid command')
+            self.log.info('safe stop released: brakes stay on until a fresh valid command')
             response.message = 'safe stop released: brakes stay on until a fresh valid command'
         else:
             response.message = 'no safe stop was latched'
@@ -350,6 +354,10 @@ class PlantNode(ManagedNode):
             self._answers.command_taken(time.monotonic())
         data = self._valid(msg)
         if data is not None:
+            if self.mode == 'realtime' and self.command_stamp is not None and not self.stop_latched:
+                gap = self.ticks_since_command
+                self.longest_command_gap = max(self.longest_command_gap, gap)
+                self.brake_episodes += gap > self.get_parameter('brake_periods').value
             self.command = data
             self.command_stamp = time.monotonic()
             self.ticks_since_command = 0
@@ -475,7 +483,8 @@ class PlantNode(ManagedNode):
 
     def realtime_stats(self) -> dict:
         return {**self.stats.summary(), 'unanswered_at_end': self._answers.unanswered(),
-                'commands': self.received, 'dropped_commands': self.dropped}
+                'commands': self.received, 'dropped_commands': self.dropped, 'watchdog_trips': self.watchdog_trips,
+                'brake_episodes': self.brake_episodes, 'longest_command_gap_periods': self.longest_command_gap}
 
     def close(self) -> None:
         """At exit (after the lifecycle's shutdown): the realtime statistics file."""
@@ -489,7 +498,7 @@ class PlantNode(ManagedNode):
 
     def _fail(self, reason: str) -> None:
         self.failed = reason
-        self.get_logger().error(f'simulation diverged, stopping: {reason}')
+        self.log.error(f'simulation diverged, stopping: {reason}')
         raise SystemExit(EXIT_DIVERGED)
 
 
