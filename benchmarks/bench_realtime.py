@@ -5,13 +5,15 @@ Float64MultiArray from a second process, with the stack's QoS and middleware pro
 ticker and the echo on CPUs of their own (realtime_matrix.FLOOR_CPUS): what the middleware and
 Python cost with no physics and no control. The
 stack: ``bringup.py --realtime`` with its defaults. Each figure is the median of
-$BENCH_REALTIME_PAIRS (default 3) alternated floor/stack pairs of $BENCH_REALTIME_S s runs
-(default 20), with its spread (lowest-highest); at 1 kHz also with one CPU kept busy by another
-process (benchmarks/realtime_matrix.py, which also compares the CPU placements and SCHED_FIFO).
+$BENCH_REALTIME_PAIRS (default 8) alternated floor/stack pairs of $BENCH_REALTIME_S s runs
+(default 20) at 1 kHz, quiet and with one CPU kept busy by another process, and
+$BENCH_REALTIME_500_PAIRS (default 3) quiet ones at 500 Hz, with its spread (lowest-highest)
+(benchmarks/realtime_matrix.py, which also compares the CPU placements and SCHED_FIFO).
 Reported: the share of periods left unanswered (deadline misses) and the state-to-command
 latency p99, each as the median of the per-pair ratios to the floor (goals at 1 kHz, quiet and
-busy: misses <= 2x, p99 <= 1.5x), and at 1 kHz the busy figures over the same round's quiet ones
-(goal <= 1.2x); beside each, the share of CPU time the host took meanwhile (steal).
+busy: misses <= 2x, p99 <= 1.5x), and at 1 kHz busy against quiet as the two loads' medians'
+ratio (goal <= 1.2x, judged over at least 8 pairs; the per-round ratios beside it); beside each,
+the share of CPU time the host took meanwhile (steal).
 """
 import os
 import pathlib
@@ -21,7 +23,8 @@ sys.path.insert(0, str(pathlib.Path(__file__).parent))
 from realtime_matrix import load_effect, measure, summarize  # noqa: E402
 
 MISS_GOAL, P99_GOAL = 2.0, 1.5
-BUSY_GOAL = 1.2         # with one CPU busy, misses and p99 against the same round's quiet figures
+BUSY_GOAL = 1.2         # with one CPU busy, misses and p99 against the quiet figures (the medians)
+BUSY_PAIRS = 8          # busy against quiet is judged over at least this many alternated pairs
 
 
 def _spread(s: dict, digits: int, unit: str = '') -> str:
@@ -58,18 +61,23 @@ def table(data: dict, period: float, loads, pairs: int, duration: float) -> list
         ]
     if goals and {'quiet', 'busy'} <= set(loads):
         effect = load_effect(data)['stack']
+        judged = pairs >= BUSY_PAIRS
         for key, label in (('unanswered', 'periods unanswered'), ('p99', 'latency p99')):
-            r = effect[f'{key}_ratio']
-            # beside it the medians of the two loads: with few misses the per-round ratio is one of two
-            # small counts and spreads widely (docs/performance.md, "Real-time scheduling")
-            out.append(dict(name=f'stack {rate}, {pairs} rounds: {label}, busy / quiet of the same round',
-                            value=r['median'], unit='x', target=f'{_spread(r, 2, "x")} (<= {BUSY_GOAL}x); '
-                                                                f'the two loads\' medians {effect[f"{key}_medians_ratio"]:.2f}x',
-                            ok=r['median'] <= BUSY_GOAL))
+            medians, r = effect[f'{key}_medians_ratio'], effect[f'{key}_ratio']
+            # judged by the two loads' medians: with few misses the per-round ratio is one of two small
+            # counts and moves with the hour (docs/performance.md, "Real-time scheduling")
+            more = (f'; busy missed more in {effect["rounds_busy_worse"]} of {effect["rounds"]}'
+                    if key == 'unanswered' else '')
+            out.append(dict(name=f'stack {rate}, {pairs} rounds: {label}, busy / quiet (the two loads\' medians)',
+                            value=medians, unit='x',
+                            target=f'<= {BUSY_GOAL}x' + ('' if judged else f' (judged with >= {BUSY_PAIRS} pairs)')
+                                   + f'; per round {_spread(r, 2, "x")}{more}',
+                            ok=medians <= BUSY_GOAL if judged else None))
     return out
 
 
 def run():
     duration = float(os.environ.get('BENCH_REALTIME_S', '20'))
-    pairs = int(os.environ.get('BENCH_REALTIME_PAIRS', '3'))
-    return rows(1e-3, ('quiet', 'busy'), pairs, duration) + rows(2e-3, ('quiet',), pairs, duration)
+    pairs = int(os.environ.get('BENCH_REALTIME_PAIRS', str(BUSY_PAIRS)))
+    pairs_500 = int(os.environ.get('BENCH_REALTIME_500_PAIRS', '3'))
+    return rows(1e-3, ('quiet', 'busy'), pairs, duration) + rows(2e-3, ('quiet',), pairs_500, duration)

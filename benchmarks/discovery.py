@@ -12,6 +12,12 @@ and the time is its wall-clock time from start to exit.
     benchmarks/discovery.py --runs 8
     benchmarks/discovery.py --runs 8 --profile /tmp/old_profile.xml
     benchmarks/discovery.py --runs 5 --bringup --profile /tmp/old_profile.xml
+    benchmarks/discovery.py --runs 5 --startup
+
+With ``--startup`` each run is a pair, alternated: the floor (two stock rclpy processes started
+together, each waiting until it sees the other, with the middleware's defaults: no profile of
+the stack, ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST) and the same short bringup, timed from its
+launch to the run's first ground truth (its publication time, in --metrics-json) and to its exit.
 
 What a run waits for: Fast DDS announces a new participant a few times at start
 (``initialAnnouncements``) and then every ``leaseAnnouncement``; a node whose start-up
@@ -34,6 +40,7 @@ from delta_node_common.middleware import PROFILE_ENV, RANGE_ENV, fastdds_profile
 
 BRINGUP = [sys.executable, str(pathlib.Path(__file__).resolve().parents[1] / 'scripts' / 'bringup.py'),
            '--duration', '1.5', '--trajectory', '3']
+BRINGUP_PERIOD_S = 1e-3         # bringup's default control period
 NODES = {'delta_control.trajectory_node': TRAJECTORY_NODE, 'delta_sim.plant_node': PLANT_NODE,
          'delta_control.controller_node': CONTROLLER_NODE}
 
@@ -52,6 +59,73 @@ def bringup_time(profile: str | None) -> float:
     if res.returncode != 0:
         raise RuntimeError(f'bringup exited with {res.returncode}: {res.stderr.strip()[-2000:]}')
     return time.monotonic() - start
+
+
+# a stock rclpy node that waits until it sees its peer (argv: own name, peer's name, launch time)
+PEER = (
+    'import sys, time, rclpy\n'
+    'rclpy.init(); node = rclpy.create_node(sys.argv[1])\n'
+    'ex = rclpy.executors.SingleThreadedExecutor(); ex.add_node(node)\n'
+    'deadline = time.monotonic() + 120\n'
+    'while sys.argv[2] not in node.get_node_names() and time.monotonic() < deadline:\n'
+    '    ex.spin_once(timeout_sec=0.01)\n'
+    'print(time.time() - float(sys.argv[3]), sys.argv[2] in node.get_node_names())\n'
+    'node.destroy_node(); rclpy.shutdown()\n')
+
+
+def floor_discovery() -> float:
+    """Seconds from launching two stock rclpy processes together (the middleware's defaults, this
+    host only) until both have seen each other: the floor of a start-up."""
+    env = {k: v for k, v in os.environ.items() if k not in (PROFILE_ENV, 'ROS_DOMAIN_ID')}
+    env[RANGE_ENV] = 'LOCALHOST'
+    with reserve_domain_id() as domain:
+        env['ROS_DOMAIN_ID'] = str(domain)
+        start = time.time()
+        procs = [subprocess.Popen([sys.executable, '-c', PEER, me, peer, repr(start)], env=env, text=True,
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                 for me, peer in (('delta_floor_a', 'delta_floor_b'), ('delta_floor_b', 'delta_floor_a'))]
+        seen = []
+        for proc in procs:
+            out, err = proc.communicate(timeout=300)
+            fields = out.split()
+            if proc.returncode != 0 or len(fields) < 2 or fields[-1] != 'True':
+                raise RuntimeError(f'floor peer failed (exit {proc.returncode}): {err.strip()[-1000:]}')
+            seen.append(float(fields[-2]))
+    return max(seen)
+
+
+def startup_times(profile: str | None = None) -> dict[str, float]:
+    """A short lockstep bringup: seconds from its launch to the run's first ground truth and to
+    its exit, and the run's own wall time (its samples at its steps per second)."""
+    import json
+    import tempfile
+    with tempfile.TemporaryDirectory() as tmp:
+        out = pathlib.Path(tmp) / 'metrics.json'
+        start = time.time()
+        res = subprocess.run(BRINGUP + ['--metrics-json', str(out)], env=profile_env(profile), capture_output=True,
+                             text=True, timeout=600)
+        exit_s = time.time() - start
+        if res.returncode != 0:
+            raise RuntimeError(f'bringup exited with {res.returncode}: {res.stderr.strip()[-2000:]}')
+        m = json.loads(out.read_text())
+    return {'first_state_s': m['first_truth_published_unix_s'] - start, 'exit_s': exit_s,
+            'run_s': m['duration'] / BRINGUP_PERIOD_S / m['steps_per_second']}
+
+
+def startup(runs: int, log=lambda *a, **k: None) -> dict[str, list[float]]:
+    """``runs`` alternated pairs of the floor and the short bringup (startup_times)."""
+    times: dict[str, list[float]] = {'floor_s': [], 'first_state_s': [], 'exit_s': [], 'run_s': []}
+    for k in range(runs):
+        order = ('floor', 'bringup') if k % 2 == 0 else ('bringup', 'floor')
+        for what in order:
+            if what == 'floor':
+                times['floor_s'].append(floor_discovery())
+            else:
+                for key, v in startup_times().items():
+                    times[key].append(v)
+        log(f'startup run {k + 1}: floor {times["floor_s"][-1]:.2f} s, bringup first state '
+            f'{times["first_state_s"][-1]:.2f} s, exit {times["exit_s"][-1]:.2f} s (its run {times["run_s"][-1]:.2f} s)')
+    return times
 
 
 def seen_after(module: str, profile: str | None) -> float:
@@ -93,10 +167,18 @@ def main(argv=None) -> int:
     ap.add_argument('--node', default='delta_control.trajectory_node', choices=sorted(NODES))
     ap.add_argument('--profile', help='a second Fast DDS profile, alternated with the stack\'s')
     ap.add_argument('--bringup', action='store_true', help='time a whole short bringup instead of one node')
+    ap.add_argument('--startup', action='store_true', help='the short bringup beside the floor (two stock rclpy '
+                    'processes discovering each other), alternated')
     ap.add_argument('--child', help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.child:
         child(args.child)
+        return 0
+    if args.startup:
+        times = startup(args.runs, log=lambda line: print(line, file=sys.stderr, flush=True))
+        print(f'{" ".join(["scripts/bringup.py", *BRINGUP[2:]])}, {args.runs} alternated runs beside the floor')
+        for key, values in times.items():
+            print(f'  {key}: median {statistics.median(values):.2f} s, {min(values):.2f}-{max(values):.2f} s')
         return 0
     profiles = {'stack': None} | ({args.profile: args.profile} if args.profile else {})
     times: dict[str, list[float]] = {name: [] for name in profiles}

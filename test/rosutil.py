@@ -56,6 +56,18 @@ class Diagnosed:
         return next((v for k, v in self.latest.items() if k.startswith(node + ':')), None)
 
 
+def wait_until_matched(ros_graph, *nodes):
+    """Block until every endpoint of ``nodes`` (each serves ~/get_endpoints) has matched all its
+    peers among them: bringup's start gate, for a test that starts the nodes itself. The streams
+    are volatile: a subscriber matched after the run started misses its start."""
+    from delta_bringup.supervisor import Supervisor
+
+    def abort():
+        dead = ros_graph.group.exited()
+        return f'{dead[0].name} exited ({dead[0].popen.returncode}):\n{dead[0].log_tail()}' if dead else None
+    Supervisor(ros_graph.node, [], nodes, abort).wait_until_matched(timeout=HANG_TIMEOUT)
+
+
 def truth_inbox(ros_graph):
     """A ChunkInbox of the plant's ground truth."""
     from delta_description.chunks import TRUTH_LAYOUT

@@ -71,23 +71,45 @@ def test_configurations_name_the_placement_and_the_priority():
 
 def test_the_bench_rows_hold_the_stack_to_the_floor_and_busy_to_quiet():
     """bench_realtime.table: the goals against the floor of the same round (misses <= 2x, p99 <= 1.5x)
-    and, with one CPU busy, against the same round's quiet figures (<= 1.2x)."""
+    and, with one CPU busy, against the quiet figures by the two loads' medians (<= 1.2x), judged
+    only over at least 8 pairs, the per-round ratios beside them."""
     import bench_realtime as B
-    made = {('quiet', 'floor'): [(50, 1.0), (100, 1.0), (80, 1.0)], ('quiet', 'stack'): [(50, 1.0), (100, 1.0), (80, 1.0)],
-            ('busy', 'floor'): [(500, 3.0)] * 3, ('busy', 'stack'): [(55, 1.1), (150, 1.0), (80, 1.3)]}
-    runs = [{'round': k, 'load': kind, 'name': name, 'stats': _stats(m, p)}
-            for (kind, name), values in made.items() for k, (m, p) in enumerate(values)]
-    rows = {r['name']: r for r in B.table({'runs': runs}, 1e-3, ('quiet', 'busy'), 3, 20.0)}
-    busy_miss = rows['stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet of the same round']
-    assert busy_miss['value'] == pytest.approx(1.1) and busy_miss['ok']          # 1.1, 1.5, 1.0
-    assert busy_miss['target'] == "1.10x (1.00-1.50) (<= 1.2x); the two loads' medians 1.00x"     # 8 % / 8 %
-    busy_p99 = rows['stack 1000 Hz, 3 rounds: latency p99, busy / quiet of the same round']
-    assert busy_p99['value'] == pytest.approx(1.1) and busy_p99['ok']            # 1.1, 1.0, 1.3
-    quiet = rows['stack 1000 Hz, quiet, 3 pairs of 20 s: periods unanswered']
-    assert quiet['value'] == pytest.approx(8.0) and quiet['ok'] and 'host steal 1.0 %' in \
-        rows['stack 1000 Hz, quiet, 3 pairs of 20 s: latency p99']['target']
-    made[('busy', 'stack')] = [(100, 1.0), (150, 1.0), (80, 1.0)]               # 2.0, 1.5, 1.0: over 1.2
-    runs = [{'round': k, 'load': kind, 'name': name, 'stats': _stats(m, p)}
-            for (kind, name), values in made.items() for k, (m, p) in enumerate(values)]
-    rows = {r['name']: r for r in B.table({'runs': runs}, 1e-3, ('quiet', 'busy'), 3, 20.0)}
-    assert not rows['stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet of the same round']['ok']
+
+    def rows_of(made, pairs):
+        runs = [{'round': k, 'load': kind, 'name': name, 'stats': _stats(m, p)}
+                for (kind, name), values in made.items() for k, (m, p) in enumerate(values)]
+        return {r['name']: r for r in B.table({'runs': runs}, 1e-3, ('quiet', 'busy'), pairs, 20.0)}
+    quiet = [(50, 1.0), (100, 1.0), (80, 1.0), (60, 1.0), (90, 1.0), (70, 1.0), (40, 1.0), (110, 1.0)]
+    # busy: the same counts shuffled (the medians agree) although single rounds are up to 2.5x apart
+    busy = [(110, 1.1), (40, 1.0), (80, 1.3), (90, 1.0), (60, 1.0), (70, 1.0), (100, 1.0), (50, 1.0)]
+    made = {('quiet', 'floor'): [(500, 3.0)] * 8, ('quiet', 'stack'): quiet,
+            ('busy', 'floor'): [(500, 3.0)] * 8, ('busy', 'stack'): busy}
+    rows = rows_of(made, 8)
+    busy_miss = rows["stack 1000 Hz, 8 rounds: periods unanswered, busy / quiet (the two loads' medians)"]
+    assert busy_miss['value'] == pytest.approx(1.0) and busy_miss['ok']
+    assert busy_miss['target'].startswith('<= 1.2x; per round 1.00x (0.40-2.50)'), busy_miss['target']
+    assert busy_miss['target'].endswith('busy missed more in 3 of 8')
+    busy_p99 = rows["stack 1000 Hz, 8 rounds: latency p99, busy / quiet (the two loads' medians)"]
+    assert busy_p99['value'] == pytest.approx(1.0) and busy_p99['ok']
+    q = rows['stack 1000 Hz, quiet, 8 pairs of 20 s: periods unanswered']
+    assert q['value'] == pytest.approx(7.5) and q['ok'] and 'host steal 1.0 %' in \
+        rows['stack 1000 Hz, quiet, 8 pairs of 20 s: latency p99']['target']
+    made[('busy', 'stack')] = [(2 * m, p) for m, p in busy]                      # twice the misses: over 1.2
+    assert not rows_of(made, 8)["stack 1000 Hz, 8 rounds: periods unanswered, busy / quiet (the two loads' medians)"]['ok']
+    # three pairs: shown, not judged
+    three = {k: v[:3] for k, v in made.items()}
+    row = rows_of(three, 3)["stack 1000 Hz, 3 rounds: periods unanswered, busy / quiet (the two loads' medians)"]
+    assert row['ok'] is None and '(judged with >= 8 pairs)' in row['target']
+
+
+def test_the_startup_rows_hold_the_bringup_to_the_floor_plus_its_own_run():
+    import bench_startup as S
+    times = {'floor_s': [1.0, 1.2, 0.8], 'first_state_s': [2.0, 2.5, 1.8], 'exit_s': [3.0, 3.6, 2.4],
+             'run_s': [1.0, 1.0, 0.8]}
+    rows = {r['name'].split(' (')[0]: r for r in S.table(times)}
+    ratio = rows['bringup 1.5 s lockstep: launch to exit /']
+    assert ratio['value'] == pytest.approx(3.0 / 2.0) and ratio['ok']            # medians: 3.0 / (1.0 + 1.0)
+    assert 'per pair 1.50 (1.50-1.64)x' in ratio['target']
+    assert rows['bringup 1.5 s lockstep: launch to the first state']['value'] == 2.0
+    times['exit_s'] = [3.1, 3.7, 2.5]
+    assert not {r['name'].split(' (')[0]: r for r in S.table(times)}['bringup 1.5 s lockstep: launch to exit /']['ok']

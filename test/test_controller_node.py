@@ -37,7 +37,7 @@ class ControllerRig:
         self.commands = Inbox(ros_graph, Float64MultiArray, '/effort_controller/commands')
         self.states = Inbox(ros_graph, ControllerState, '/delta/controller_state')
         self.pub_js = node.create_publisher(JointState, '/joint_states', stack_qos())
-        self.pub_ref = node.create_publisher(TrackingReferenceChunk, '/delta/reference', stack_qos())
+        self.pub_ref = node.create_publisher(TrackingReferenceChunk, '/delta/reference', stack_qos('/delta/reference'))
         self.set_cli = node.create_client(SetParameters, '/delta_controller/set_parameters')
         self.get_cli = node.create_client(GetParameters, '/delta_controller/get_parameters')
         from delta_bringup.graph import wait_for_topic

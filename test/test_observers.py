@@ -72,3 +72,49 @@ def test_a_late_echo_sees_the_current_state_and_the_loop_threads_touch_no_file(r
     assert controller['log_lines'] >= 1         # the switch was logged, through the relay
     log = (tmp_path / 'logs' / 'controller.log').read_text()
     assert 'controller_type -> smc' in log
+
+
+def test_the_study_compares_the_medians_of_alternated_pairs_and_judges_the_goals():
+    from delta_experiments import observer_study
+
+    def fig(unanswered, worst, gap=1, brakes=0, age=None):
+        return {'unanswered_pct': unanswered, 'latency_max_ms': worst, 'latency_p99_ms': 0.5, 'watchdog_trips': 0,
+                'brake_episodes': brakes, 'longest_gap_periods': gap, 'echo_age_max_s': age,
+                'echoes': 0 if age is None else 5, 'observer_errors': [], 'completed': True}
+    runs = []
+    # quiet: the observers change nothing at the median although one pair's ratio is 3x
+    for k, (wo, w) in enumerate([(0.1, 0.3), (0.3, 0.3), (0.2, 0.1), (0.4, 0.2), (0.3, 0.4)]):
+        runs += [{'pair': k, 'load': 'quiet', 'side': 'without', 'figures': fig(wo, 20.0)},
+                 {'pair': k, 'load': 'quiet', 'side': 'with', 'figures': fig(w, 21.0, age=0.002)}]
+    # busy: a join held the loop (a 300-period gap, the brakes on) in one pair
+    for k in range(5):
+        runs += [{'pair': k, 'load': 'busy', 'side': 'without', 'figures': fig(1.0, 25.0)},
+                 {'pair': k, 'load': 'busy', 'side': 'with',
+                  'figures': fig(1.5, 300.0 if k == 2 else 30.0, gap=300 if k == 2 else 2, brakes=int(k == 2),
+                                 age=0.003)}]
+    data = {'runs': runs, 'pairs': 5, 'duration_s': 30.0, 'every_s': 2.0, 'loads': ['busy', 'quiet']}
+    summary = observer_study.summarize(data)
+    quiet, busy = summary['quiet'], summary['busy']
+    assert quiet['unanswered_pct']['medians_ratio'] == 1.0
+    assert quiet['unanswered_pct']['pair_ratios']['high'] == pytest.approx(3.0)
+    assert all(quiet['verdicts'].values()), quiet['verdicts']
+    assert busy['unanswered_pct']['medians_ratio'] == 1.5 and busy['latency_max_ms']['medians_ratio'] == pytest.approx(1.2)
+    v = busy['verdicts']
+    assert not v['no gap beyond the watchdog with observers'] and not v['no brake episode with observers']
+    assert not v['misses within 1.2x'] and v['worst latency within 1.2x'] and v['every echo current (< 0.1 s)']
+    text = observer_study.report(data, summary, 'scripts/observer_study.py', 'commit abc, today')
+    assert '| periods unanswered (%) | 0.30 (0.10-0.40) | 0.30 (0.10-0.40) | 1.00x |' in text
+    assert '- no brake episode with observers: MISSED' in text
+    # make bench's rows of the same summary
+    import pathlib
+    import sys
+    sys.path.insert(0, str(pathlib.Path(__file__).resolve().parents[1] / 'benchmarks'))
+    import bench_observers
+    rows = {r['name']: r for r in bench_observers.table(summary, 5, 30.0)}
+    where = 'realtime 1 kHz, {}, 5 pairs of 30 s with / without observers: '
+    assert rows[where.format('busy') + 'longest gap in commands']['value'] == 300
+    assert rows[where.format('busy') + 'longest gap in commands']['ok'] is False
+    assert rows[where.format('quiet') + 'longest gap in commands']['ok'] is True
+    assert rows[where.format('quiet') + 'periods unanswered, medians with / without']['value'] == 1.0
+    assert rows[where.format('busy') + 'periods unanswered, medians with / without']['ok'] is False
+    assert rows[where.format('quiet') + 'oldest first sample of 25 echoes']['value'] == pytest.approx(2.0)

@@ -8,7 +8,7 @@ from delta_description.chunks import TRUTH_LAYOUT
 from delta_ident.bags import chunk_series
 
 from conftest import TEST_NODES
-from rosutil import spin_until, truth_inbox
+from rosutil import spin_until, truth_inbox, wait_until_matched
 
 pytestmark = pytest.mark.ros
 
@@ -21,6 +21,9 @@ def test_recording_interrupted_by_a_signal_is_complete(ros_graph, tmp_path, sig,
                                  '-p', f'storage:={storage}')
     ros_graph.wait_for_nodes('delta_recorder')
     ros_graph.start_module('plant', 'delta_sim.plant_node')
+    # the plant steps once the commander is there: the recorder has matched the plant's streams first
+    ros_graph.wait_for_nodes('delta_plant')
+    wait_until_matched(ros_graph, 'delta_recorder', 'delta_plant')
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     # the recorder must be receiving from the plant before we judge its bag (on a loaded
     # machine, discovery can take longer than 500 lockstep steps); it logs each topic's first message
@@ -72,6 +75,9 @@ def test_a_sigkilled_recording_is_recovered(ros_graph, tmp_path):
     rec = ros_graph.start_module('recorder', 'delta_ident.recorder_node', '--ros-args', '-p', f'output:={bag}')
     ros_graph.wait_for_nodes('delta_recorder')
     ros_graph.start_module('plant', 'delta_sim.plant_node')
+    # the plant steps once the commander is there: the recorder has matched the plant's streams first
+    ros_graph.wait_for_nodes('delta_plant')
+    wait_until_matched(ros_graph, 'delta_recorder', 'delta_plant')
     ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     spin_until(ros_graph, lambda: all(f'first message on {t}' in rec.log_tail(100)
                                       for t in ('/joint_states', '/delta/ground_truth', '/effort_controller/commands')),

@@ -316,8 +316,9 @@ def observe(node, group: ProcessGroup, collector: Collector, args, stop: dict) -
     return exit_codes.OK
 
 
-def report(args, metrics, rate: float, cycle: dict | None = None) -> None:
-    """Print the metrics table (and write --metrics-json)."""
+def report(args, metrics, rate: float, cycle: dict | None = None, first_published: float | None = None) -> None:
+    """Print the metrics table (and write --metrics-json; ``first_published``: the wall-clock time,
+    s since the epoch, at which the plant published the run's first ground truth)."""
     name = args.trajectory if args.trajectory in MOTION_SOURCES else f'spiral{args.trajectory}'
     title = (f'{args.controller} on {name}, scenario {args.scenario}, {args.engine} plant, '
              f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
@@ -332,7 +333,7 @@ def report(args, metrics, rate: float, cycle: dict | None = None) -> None:
                    'substeps': args.substeps,
                    'scenario': args.scenario, 'duration': args.duration,
                    'mode': 'realtime' if args.realtime else 'lockstep', 'steps_per_second': rate,
-                   **metrics.as_dict()}
+                   'first_truth_published_unix_s': first_published, **metrics.as_dict()}
         pathlib.Path(args.metrics_json).write_text(json.dumps(payload, indent=2, sort_keys=True))
 
 
@@ -486,7 +487,8 @@ def run(args) -> int:
             activate_all(supervisor)
             status = observe(node, group, collector, args, stop)
             if status == exit_codes.OK:
-                result = collector.metrics()[0], collector.steps_per_second(), collector.cycle_metrics(args)
+                result = (collector.metrics()[0], collector.steps_per_second(), collector.cycle_metrics(args),
+                          collector.first_published())
         except StartFailed as exc:
             status = exit_codes.NODE_FAILED
             print(f'bringup: {exc}', file=sys.stderr)

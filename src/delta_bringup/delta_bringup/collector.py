@@ -43,7 +43,7 @@ class Collector:
         self.rejected = 0
         for name, topic, msg_type in (('truth', GROUND_TRUTH, PlantGroundTruthChunk),
                                       ('ref', REFERENCE, TrackingReferenceChunk)):
-            # transient local: the run from its start, however late we joined
+            # subscribed before the run: bringup activates it only once every endpoint matched
             node.create_subscription(msg_type, topic, lambda m, info, name=name: self._put(name, m, info),
                                      stack_qos(topic=topic))
 
@@ -73,6 +73,11 @@ class Collector:
         (k0, t0), (k1, t1) = min(self.truth_sent), max(self.truth_sent)
         span = (t1 - t0) * 1e-9
         return (k1 - k0) / span if span > 0 else float('nan')
+
+    def first_published(self) -> float | None:
+        """When the plant published the run's first ground-truth chunk (its source timestamp: wall
+        clock, s since the epoch), or None before one arrived."""
+        return min(t for _k, t in self.truth_sent) * 1e-9 if self.truth_sent else None
 
     def count(self) -> int:
         """Ground-truth samples received so far (the run's progress)."""

@@ -150,7 +150,7 @@ def fault_malformed_states() -> FaultResult:
         ctrl = group.start_module('controller', 'delta_control.controller_node')
         wait_for_nodes(node, ['delta_controller'])
         pub_js = node.create_publisher(JointState, JOINT_STATES, stack_qos())
-        pub_ref = node.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos())
+        pub_ref = node.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos(REFERENCE))
         wait_for_topic(node, JOINT_STATES, publishers=1, subscribers=1)
         wait_for_topic(node, REFERENCE, publishers=1, subscribers=1)
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
@@ -264,7 +264,7 @@ def fault_controller_inputs_stop() -> FaultResult:
                                   ['--ros-args', '-p', 'mode:=realtime'])
         wait_for_nodes(node, ['delta_controller'])
         pub_js = node.create_publisher(JointState, JOINT_STATES, stack_qos())
-        pub_ref = node.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos())
+        pub_ref = node.create_publisher(TrackingReferenceChunk, REFERENCE, stack_qos(REFERENCE))
         for topic in (JOINT_STATES, REFERENCE, EFFORT_COMMANDS, CONTROLLER_STATE):
             wait_for_topic(node, topic, publishers=1, subscribers=1)
         refs_until = 200                          # references exist for stamps 0..199 only

@@ -17,17 +17,21 @@ import sys
 import threading
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
+from rclpy.impl.rcutils_logger import RcutilsLogger
 from rclpy.logging import LoggingSeverity
 
 # Lines the loop may have queued and not yet written: a loop that logs this much faster than
 # the relay writes is flooding, and the rest are counted instead of kept
 QUEUE_CAPACITY = 1000
 _CLOSE = object()
+_METHODS = {LoggingSeverity.INFO: 'info', LoggingSeverity.WARN: 'warn', LoggingSeverity.ERROR: 'error'}
 
 
 class LogRelay:
     """``info`` / ``warn`` / ``error`` of ``logger`` (an rclpy logger), written by the relay's
-    thread (see the module docstring). Thread-safe; a call never blocks and never does I/O."""
+    thread (see the module docstring). Thread-safe; a call never blocks and never does I/O.
+    A logger that is not rclpy's own (a test's or the fuzzer's recording logger) is called
+    directly, in the caller's thread, as before the relay."""
 
     def __init__(self, logger, capacity: int = QUEUE_CAPACITY, emit=None):
         self._logger = logger
@@ -41,6 +45,7 @@ class LogRelay:
         self.dropped = 0            # lines refused because the queue was full
         self._dropped_said = 0
         self._closed = False
+        self._direct = emit is None and not isinstance(logger, RcutilsLogger)
         self._thread = threading.Thread(target=self._run, name=f'{self.name}.log', daemon=True)
         self._thread.start()
 
@@ -57,6 +62,9 @@ class LogRelay:
         self._put(LoggingSeverity.ERROR, text)
 
     def _put(self, severity: LoggingSeverity, text: str) -> None:
+        if self._direct:
+            getattr(self._logger, _METHODS[severity])(text)
+            return
         if self._closed:                # the node is going away: no loop to keep free of I/O
             caller = sys._getframe(2)
             self._write(severity, text, caller.f_code.co_name, caller.f_code.co_filename, caller.f_lineno)

@@ -1,12 +1,14 @@
 """The QoS every topic of the stack uses, and a raw-message helper: ROS-specific, so not in
 :mod:`delta_description.names` (which stays plain strings).
 
-Streams (the loop's topics, the chunks, ``/clock``) are volatile, as ROS's convention for
-``/joint_states`` is: a subscriber that joins during a run gets the next sample, the current
-state, not a replay of the past. What must be complete from the first sample (the recorder,
-bringup's collector) subscribes before the run: bringup activates nothing until every publisher
-has matched every subscription. State that a late subscriber needs (the robot description, the
-status of each motion, the markers' last frames) is transient-local.
+Streams (the loop's topics, the ground truth, ``/clock``, the motions users send) are volatile,
+as ROS's convention for ``/joint_states`` is: a subscriber that joins during a run gets the next
+sample, the current state, not a replay of the past. What must be complete from the first sample
+(the recorder, bringup's collector) subscribes before the run: bringup activates nothing until
+every publisher has matched every subscription. What a late subscriber needs is transient-local:
+the robot description, the status of each motion, the markers' last frames, and the reference,
+which the trajectory node sends ahead of the clock (a controller started or matched after a
+window went out still gets it; its writer is not in the loop's processes).
 """
 from __future__ import annotations
 
@@ -25,6 +27,7 @@ LATCHED_DEPTHS = {
     ROBOT_DESCRIPTION: 1,       # the URDF, once
     MOTION_STATUS: 100,         # the outcome of the last 100 motions received
     MARKERS: 30,                # the last few frames (each holds the paths drawn so far)
+    REFERENCE: CHUNK_QOS_DEPTH,  # the plan ahead of /clock, for a controller that matches late
 }
 LATCHED_TOPICS = tuple(LATCHED_DEPTHS)
 
