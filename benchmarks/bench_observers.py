@@ -39,6 +39,8 @@ def table(summary: dict, pairs: int, duration: float) -> list[dict]:
                         unit='ms', target='< 100 ms' + (f'; {len(row["observer_errors"])} observers failed'
                                                          if row['observer_errors'] else ''),
                         ok=v['every echo current (< 0.1 s)'] and not row['observer_errors']))
+        out.append(dict(name=f'{where}: runs completed', value=float(row['completed']), unit='(1 = yes)',
+                        target='' if row['completed'] else 'a run failed', ok=row['completed']))
     return out
 
 

@@ -61,7 +61,7 @@ def table(data: dict, period: float, loads, pairs: int, duration: float) -> list
         ]
     if goals and {'quiet', 'busy'} <= set(loads):
         effect = load_effect(data)['stack']
-        judged = pairs >= BUSY_PAIRS
+        judged = effect['rounds'] >= BUSY_PAIRS
         for key, label in (('unanswered', 'periods unanswered'), ('p99', 'latency p99')):
             medians, r = effect[f'{key}_medians_ratio'], effect[f'{key}_ratio']
             # judged by the two loads' medians: with few misses the per-round ratio is one of two small

@@ -173,7 +173,8 @@ def load_effect(data: dict) -> dict:
 
 
 def _ratios(over: list[float], under: list[float]) -> list[float]:
-    return [o / u if u else float('inf') for o, u in zip(over, under)]
+    """over / under per pair; 0 / 0 is 1 (no difference), n / 0 infinite."""
+    return [o / u if u else (1.0 if o == 0 else float('inf')) for o, u in zip(over, under)]
 
 
 def winners(summary: dict, loads=LOADS) -> dict[str, str]:

@@ -21,7 +21,7 @@ from delta_description import exit_codes
 from delta_ident.bags import BagError
 
 
-def start_view(node, executor, args, stop):
+def start_view(node, executor, args, stop, matched):
     """Start delta_view on the player's domain; wait until its page is served and it follows the
     ground truth. (ProcessGroup, page address) or None (the view failed, or a signal came)."""
     import os
@@ -36,7 +36,8 @@ def start_view(node, executor, args, stop):
     group = ProcessGroup(domain, logs, localhost_only=os.environ.get(NETWORK_ENV) != '1')
     child = group.start('delta_view', [sys.executable, '-m', 'delta_viz.view_node', '--ros-args', '-p',
                                        f'port:={args.view_port}', '-p', f'url_file:={url_file}'])
-    while not (os.path.exists(url_file) and node.count_subscribers(GROUND_TRUTH) >= 1):
+    # matched, not only discovered: the ground truth is volatile, what goes out before the match is lost
+    while not (os.path.exists(url_file) and matched(GROUND_TRUTH)):
         if stop['flag'] or not child.alive():
             if not child.alive():
                 print(f'play_bag: the live view failed: {child.log_tail(1)}', file=sys.stderr)
@@ -96,7 +97,10 @@ def main(argv=None) -> int:
         player = Player(node, types, clock=args.clock)
         print(f'play_bag: {len(messages)} messages on {len(player.publishers)} topics from {args.bag}', file=sys.stderr)
         if args.view:
-            view = start_view(node, executor, args, stop)
+            def matched(topic):
+                pub = player.publishers.get(topic)
+                return pub.get_subscription_count() >= 1 if pub else node.count_subscribers(topic) >= 1
+            view = start_view(node, executor, args, stop, matched)
             if view is None:
                 return exit_codes.INTERRUPTED if stop['flag'] else exit_codes.NODE_FAILED
         while args.wait_subscribers and not stop['flag'] and not player.subscribed():

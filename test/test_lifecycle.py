@@ -113,10 +113,18 @@ def test_controller_deactivated_mid_run_holds_then_resumes_bumplessly(ros_graph,
     for node in ('delta_plant', 'delta_controller', 'delta_trajectory'):
         assert _get_state(ros_graph, node) == 'active'       # autostart (default true)
     # realtime: the plant's and the controller's processes under SCHED_FIFO 50 where permitted,
-    # every thread (the middleware's too)
+    # every thread (the middleware's too) but the log relay's, which stays SCHED_OTHER
     import os
+    from delta_node_common.log_relay import THREAD_NAME
+
+    def comm(pid, tid):
+        with open(f'/proc/{pid}/task/{tid}/comm', 'rb') as f:
+            return f.read().strip()
     for child in ros_graph.group.children[:2]:
-        policies = {os.sched_getscheduler(int(t)) for t in os.listdir(f'/proc/{child.pid}/task')}
+        tasks = os.listdir(f'/proc/{child.pid}/task')
+        relay = [t for t in tasks if comm(child.pid, t) == THREAD_NAME]
+        assert len(relay) == 1 and os.sched_getscheduler(int(relay[0])) == os.SCHED_OTHER
+        policies = {os.sched_getscheduler(int(t)) for t in tasks if t not in relay}
         said = 'SCHED_FIFO priority 50' in child.log_tail(50)
         applied = 'process under SCHED_FIFO' in child.log_tail(50)
         assert said and policies == ({os.SCHED_FIFO} if applied else {os.SCHED_OTHER}), child.log_tail(50)

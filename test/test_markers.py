@@ -36,7 +36,7 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
     from conftest import TEST_NODES
     from delta_node_common.qos import stack_qos
     from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    from rosutil import Diagnosed, Inbox, spin_until, truth_inbox
+    from rosutil import Diagnosed, Inbox, spin_until, truth_inbox, wait_until_matched
     truth = truth_inbox(ros_graph)
     diagnosed = Diagnosed(ros_graph)
     markers = Inbox(ros_graph, MarkerArray, '/delta/markers', stack_qos(topic='/delta/markers'))
@@ -44,15 +44,19 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
         depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL))
     ros_graph.start_module('markers', 'delta_viz.markers_node')
     ros_graph.start_module('plant', 'delta_sim.plant_node')
-    ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     ros_graph.wait_for_nodes('delta_markers', 'delta_plant')
+    # the ground truth is volatile: the markers node draws from t = 0 once it matched before the run
+    wait_until_matched(ros_graph, 'delta_markers', 'delta_plant')
+    ros_graph.start_script('commander', TEST_NODES / 'gravity_commander.py')
     stamp = lambda m: m.markers[0].header.stamp.sec + 1e-9 * m.markers[0].header.stamp.nanosec
 
     def checkable() -> int:
         """Marker frames whose state this test has received as ground truth (this observer joins the
-        markers late, as a viewer would: transient-local keep-last 30, while the truth comes from 0)."""
+        markers late, as a viewer would: transient-local keep-last 30; the truth is a volatile stream,
+        received from whenever this subscription matched the plant's)."""
+        oldest = min((p.t[0] for p in truth.parts if len(p)), default=np.inf)
         newest = max((p.t[-1] for p in truth.parts if len(p)), default=-1.0)
-        return sum(stamp(m) <= newest + 1e-9 for m in markers.messages)
+        return sum(oldest - 1e-9 <= stamp(m) <= newest + 1e-9 for m in markers.messages)
     spin_until(ros_graph, lambda: len(markers.messages) >= 10 and description.messages and checkable() >= 5,
                what='10 marker frames, 5 of them of states received as ground truth, and the robot description')
     assert '<robot name=' in description.messages[0].data
@@ -75,8 +79,8 @@ def test_the_markers_node_draws_the_plants_robot_at_30_hz_of_sim_time(ros_graph)
     assert frames_drawn == (samples - 1) * 1_000_000 // every_ns + 1, (frames_drawn, samples)
     checked = 0
     for frame, t in zip(frames, stamps):
-        if t > gt.t[-1] + 1e-9:
-            continue            # drawn from a ground-truth chunk this test has not received yet
+        if t > gt.t[-1] + 1e-9 or t < gt.t[0] - 1e-9:
+            continue            # drawn from a ground-truth chunk this test has not received
         checked += 1
         by_ns = {m.ns: m for m in frame.markers}
         assert set(by_ns) == {'base', 'upper_arms', 'rods', 'platform', 'reference', 'travelled'}

@@ -531,6 +531,10 @@ def fault_recorder_cannot_write() -> FaultResult:
                                         'delta_ident.recorder_node', '--ros-args', '-p', f'output:={tmp / "full"}'])
         wait_for_nodes(node, ['delta_recorder'])
         group.start_module('plant', 'delta_sim.plant_node')
+        # the streams are volatile: the recorder matches the plant's before the commander starts the run
+        wait_for_nodes(node, ['delta_plant'])
+        from delta_bringup.supervisor import Supervisor
+        Supervisor(node, [], ['delta_recorder', 'delta_plant']).wait_until_matched()
         group.start('commander', [sys.executable, str(REPO / 'test' / 'nodes' / 'gravity_commander.py')])
         spin_until(lambda: not full.alive(), timeout=120)
         full_code, full_log = full.popen.poll(), full.log_tail(30)

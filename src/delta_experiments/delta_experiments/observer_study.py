@@ -33,6 +33,7 @@ SIDES = ('without', 'with')
 # what the issue's "done when" asks of observers: within this of the paired runs without them
 RATIO_GOAL = 1.2
 WATCHDOG_PERIODS = 3            # the plant's default watchdog_periods: a longer gap trips it
+RUNNING_S = 0.05                # an echo whose first sample is later than this (sim time) saw the run
 
 
 @contextlib.contextmanager
@@ -63,7 +64,8 @@ def run(duration_s: float, observed: bool, every_s: float = 2.0, options=()) -> 
         if observed:
             env = ros_environment(domain)
             watcher = threading.Thread(target=lambda: seen.extend(observers.observe(
-                every_s, duration_s * 10, stop=lambda: proc.poll() is not None, env=env)), daemon=True)
+                every_s, duration_s * 10, stop=lambda: proc.poll() is not None, env=env, run_s=duration_s)),
+                daemon=True)
             watcher.start()
         _out, err = proc.communicate(timeout=duration_s * 5 + 300)
         if watcher is not None:
@@ -76,12 +78,16 @@ def run(duration_s: float, observed: bool, every_s: float = 2.0, options=()) -> 
 def figures(result: dict) -> dict:
     """The per-run figures the study compares."""
     s = result['stats']
-    ages = [o['age_s'] for o in result['observations'] if o.get('kind') == 'echo' and 'age_s' in o]
+    # an echo that joined while the plant still held its start pose (brakes until the first command:
+    # one stamp, repeated) says nothing about the age of a running state
+    echoes = [o for o in result['observations'] if o.get('kind') == 'echo' and 'age_s' in o]
+    ages = [abs(o['age_s']) for o in echoes if o['first_stamp_s'] > RUNNING_S]
     return {'unanswered_pct': 100.0 * missed_share(s), 'latency_max_ms': 1e3 * s['latency_max_s'],
             'latency_p99_ms': 1e3 * s['latency_p99_s'], 'watchdog_trips': s.get('watchdog_trips', 0),
             'brake_episodes': s.get('brake_episodes', 0),
             'longest_gap_periods': s.get('longest_command_gap_periods', 0),
             'echo_age_max_s': max(ages) if ages else None, 'echoes': len(ages),
+            'echoes_before_run': len(echoes) - len(ages),
             'observer_errors': [o['error'] for o in result['observations'] if 'error' in o],
             'completed': result['completed']}
 

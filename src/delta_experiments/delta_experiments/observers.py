@@ -140,15 +140,24 @@ def run_one(kind: str, env=None, timeout_s: float = TIMEOUT_S + 30) -> dict:
     return json.loads(lines[-1])
 
 
-def observe(every_s: float, duration_s: float, stop=lambda: False, env=None, log=lambda r: None) -> list[dict]:
-    """Every ``every_s`` s for ``duration_s`` s, the next kind in turn (echo, graph, param), each
-    in a new process; the observations."""
+def observe(every_s: float, duration_s: float, stop=lambda: False, env=None, log=lambda r: None,
+            run_s: float | None = None) -> list[dict]:
+    """Every ``every_s`` s for ``duration_s`` s, the next kind in turn (echo first, then graph,
+    param), each in a new process; the observations. With ``run_s`` (a realtime run's length in
+    sim time) no observer is started once the run, as the echoes see its clock (advanced at the
+    wall's pace between them), is within ``every_s`` + 1 s of its end: one started later would wait
+    for a stack that is winding down."""
     kinds = list(KINDS)
     results, t0, n = [], time.monotonic(), 0
+    sim_at = None           # (sim time, wall time) of the newest echo's newest sample
     while time.monotonic() - t0 < duration_s and not stop():
+        if run_s is not None and sim_at is not None and sim_at[0] + time.monotonic() - sim_at[1] > run_s - every_s - 1.0:
+            break
         start = time.monotonic()
         result = run_one(kinds[n % len(kinds)], env)
         result['at_s'] = start - t0
+        if 'newest_stamp_s' in result:
+            sim_at = (result['newest_stamp_s'], time.monotonic())
         results.append(result)
         log(result)
         n += 1

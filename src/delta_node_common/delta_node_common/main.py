@@ -126,7 +126,10 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
         if node is not None:
             if isinstance(node, ManagedNode):
                 _shut_down(node)
-                node.close_log()
+                try:
+                    node.close_log()
+                except Exception as exc:  # noqa: BLE001 - on the way out; say it, do not mask the status
+                    print(f'{name}: closing the log failed: {type(exc).__name__}: {exc}', file=sys.stderr)
             if on_close is not None:
                 on_close(node)
             node.destroy_node()

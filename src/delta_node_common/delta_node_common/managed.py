@@ -219,6 +219,7 @@ class ManagedNode(LifecycleNode):
         """main() calls this in the loop's thread just before the spin loop: from now on an
         active node's thread is the loop's (the start-up's own work is over)."""
         self._looping = True
+        self.log.ordinary_policy()          # main() may have put every thread under SCHED_FIFO
         self._arm_audit()
 
     def _arm_audit(self) -> None:

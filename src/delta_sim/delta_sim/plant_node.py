@@ -181,6 +181,7 @@ class PlantNode(ManagedNode):
         # outage): the most periods ticked in a row without one, and the gaps that put the brakes on
         self.longest_command_gap = 0
         self.brake_episodes = 0
+        self._gap_is_stop = False           # the gap under way began with the safe stop: no outage
         self.output = 'brakes'              # what the last period applied: command, zero (watchdog), brakes
         self.loop_error = self.plant.loop_closure_error()
         self.waiting_since = None           # lockstep: wall time the outstanding state was published
@@ -281,6 +282,7 @@ class PlantNode(ManagedNode):
         else:
             response.message = 'no safe stop was latched'
         # a fresh command is needed to release the brakes (realtime): the last one predates the stop
+        self._gap_is_stop = True
         self.ticks_since_command = max(self.ticks_since_command, self.get_parameter('brake_periods').value,
                                        self.get_parameter('watchdog_periods').value)
         response.success = True
@@ -354,10 +356,12 @@ class PlantNode(ManagedNode):
             self._answers.command_taken(time.monotonic())
         data = self._valid(msg)
         if data is not None:
-            if self.mode == 'realtime' and self.command_stamp is not None and not self.stop_latched:
+            if self.mode == 'realtime' and self.command_stamp is not None and not self.stop_latched \
+                    and not self._gap_is_stop:
                 gap = self.ticks_since_command
                 self.longest_command_gap = max(self.longest_command_gap, gap)
                 self.brake_episodes += gap > self.get_parameter('brake_periods').value
+            self._gap_is_stop = self.stop_latched
             self.command = data
             self.command_stamp = time.monotonic()
             self.ticks_since_command = 0
