@@ -61,15 +61,19 @@ def bringup_time(profile: str | None) -> float:
     return time.monotonic() - start
 
 
-# a stock rclpy node that waits until it sees its peer (argv: own name, peer's name, launch time)
+# a stock rclpy node that waits until it sees its peer (argv: own name, peer's name, launch time),
+# says when, and stays in the graph (spinning) until its stdin closes, so that the peer sees it too
 PEER = (
-    'import sys, time, rclpy\n'
+    'import sys, threading, time, rclpy\n'
     'rclpy.init(); node = rclpy.create_node(sys.argv[1])\n'
     'ex = rclpy.executors.SingleThreadedExecutor(); ex.add_node(node)\n'
     'deadline = time.monotonic() + 120\n'
     'while sys.argv[2] not in node.get_node_names() and time.monotonic() < deadline:\n'
     '    ex.spin_once(timeout_sec=0.01)\n'
-    'print(time.time() - float(sys.argv[3]), sys.argv[2] in node.get_node_names())\n'
+    'print(time.time() - float(sys.argv[3]), sys.argv[2] in node.get_node_names(), flush=True)\n'
+    'done = threading.Event(); threading.Thread(target=lambda: (sys.stdin.read(), done.set()), daemon=True).start()\n'
+    'while not done.is_set():\n'
+    '    ex.spin_once(timeout_sec=0.01)\n'
     'node.destroy_node(); rclpy.shutdown()\n')
 
 
@@ -82,16 +86,19 @@ def floor_discovery() -> float:
         env['ROS_DOMAIN_ID'] = str(domain)
         start = time.time()
         procs = [subprocess.Popen([sys.executable, '-c', PEER, me, peer, repr(start)], env=env, text=True,
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
                  for me, peer in (('delta_floor_a', 'delta_floor_b'), ('delta_floor_b', 'delta_floor_a'))]
-        seen = []
-        for proc in procs:
-            out, err = proc.communicate(timeout=300)
-            fields = out.split()
-            if proc.returncode != 0 or len(fields) < 2 or fields[-1] != 'True':
-                raise RuntimeError(f'floor peer failed (exit {proc.returncode}): {err.strip()[-1000:]}')
-            seen.append(float(fields[-2]))
-    return max(seen)
+        try:
+            lines = [proc.stdout.readline().split() for proc in procs]      # each says when it saw the other
+        finally:
+            for proc in procs:
+                proc.stdin.close()
+            for proc in procs:
+                proc.wait(timeout=300)
+            errors = [proc.stderr.read() for proc in procs]
+        if any(len(f) < 2 or f[-1] != 'True' for f in lines):
+            raise RuntimeError(f'the floor\'s peers did not see each other: {lines} {errors[0].strip()[-500:]}')
+    return max(float(f[-2]) for f in lines)
 
 
 def startup_times(profile: str | None = None) -> dict[str, float]:
