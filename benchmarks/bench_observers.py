@@ -4,7 +4,8 @@ Each pair runs ``bringup.py --realtime`` (1 kHz, its defaults) with and without 
 2 s a new participant: ``ros2 topic echo --once /joint_states``, a graph query, a parameter read;
 delta_experiments.observer_study), with one CPU kept busy and quiet. $BENCH_OBSERVER_PAIRS
 pairs (default 5) of $BENCH_OBSERVER_S s (default 20). Goals, per load: with observers no gap in
-commands beyond the watchdog's 3 periods and no brake episode, misses and worst latency within
+commands beyond the watchdog's 3 periods (unless the same pair's run without observers had as
+long a one: the host's) and no brake episode, misses and worst latency within
 1.2x of the runs without (the two loads' medians), every echo's first sample under 0.1 s old.
 """
 import os
@@ -23,7 +24,8 @@ def table(summary: dict, pairs: int, duration: float) -> list[dict]:
         v = row['verdicts']
         gap, brakes = row['longest_gap_periods'], row['brake_episodes']
         out.append(dict(name=f'{where}: longest gap in commands', value=gap['with']['high'], unit='periods',
-                        target=f'<= {observer_study.WATCHDOG_PERIODS} (the watchdog); without: {gap["without"]["high"]}; '
+                        target=f'<= {observer_study.WATCHDOG_PERIODS} (the watchdog) or the same pair\'s without; '
+                               f'without: {gap["without"]["high"]}; '
                                f'brake episodes with {brakes["with"]["high"]}, without {brakes["without"]["high"]} '
                                '(goal 0 with)',
                         ok=v['no gap beyond the watchdog with observers'] and v['no brake episode with observers']))
