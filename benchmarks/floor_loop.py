@@ -31,7 +31,7 @@ from delta_sim.latency import AnswerMatcher, LatencyStats
 class Echo(Node):
     def __init__(self):
         super().__init__('delta_floor_echo')
-        self.pub = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        self.pub = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(EFFORT_COMMANDS, publisher=True))
         qos = stack_qos()
         qos.depth = 1                               # as the realtime controller: the newest state only
         self.create_subscription(JointState, JOINT_STATES, self.on_state, qos)

@@ -41,12 +41,12 @@ def topic_table() -> str:
     bag player use the same: delta_node_common.qos.stack_qos)."""
     from rclpy.qos import DurabilityPolicy
     from delta_description.names import MOTION_INPUTS, TOPIC_TYPES
-    from delta_node_common.qos import stack_qos
+    from delta_node_common.qos import WRITER_LATCHED_TOPICS, stack_qos
     rows = ['| topic | type | reliability | history (keep last) | durability |', '|---|---|---|---|---|']
     for topic, type_name in TOPIC_TYPES.items():
-        qos = stack_qos(topic)
+        qos = stack_qos(topic, publisher=True)
         durability = 'transient local' if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL else 'volatile'
-        if topic in MOTION_INPUTS:
+        if topic in MOTION_INPUTS or topic in WRITER_LATCHED_TOPICS:
             durability += ' (taken from a publisher of either)'
         rows.append(f'| `{topic}` | `{type_name}` | reliable | {qos.depth:,} | {durability} |')
     return '\n'.join(rows)

@@ -22,7 +22,7 @@ class GravityCommander(Node):
     def __init__(self):
         super().__init__('delta_test_gravity_commander')
         self.model = DeltaDynamics(load_robot())
-        self.pub = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        self.pub = self.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(EFFORT_COMMANDS, publisher=True))
         self.create_subscription(JointState, JOINT_STATES, self.on_state, stack_qos())
 
         self.q0 = None

@@ -182,7 +182,7 @@ class ControllerNode(ManagedNode):
         self._cmd = Float64MultiArray()
         self._st = ControllerState()
         self._st.header.frame_id = self.robot.base_frame
-        self.pub_cmd = self.publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        self.pub_cmd = self.publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(EFFORT_COMMANDS, publisher=True))
         self.pub_state = self.publisher(ControllerState, CONTROLLER_STATE, stack_qos())
         # realtime: only the newest state is worth an answer; after this process was descheduled a
         # queue of older ones would make every later answer late (a skipped state is a deadline miss)

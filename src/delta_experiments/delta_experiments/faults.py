@@ -215,6 +215,8 @@ def fault_plant_commands_stop() -> FaultResult:
         pub.publish(Float64MultiArray(data=last))
         answering['last_sent'] = time.monotonic()
         spin_until(lambda: any(e == last for _, e, _ in states) and states[-1][1] == [0.0, 0.0, 0.0], timeout=120)
+        # the plant's own line: its log relay writes it a moment after the loop queued it
+        spin_until(lambda: 'zero torque' in plant.log_tail(50), timeout=30)
         alive = plant.alive()
         log = plant.log_tail(50)
     # in plant periods, whatever the scheduling: how many steps applied the last command before

@@ -12,7 +12,7 @@ window went out still gets it; its writer is not in the loop's processes).
 """
 from __future__ import annotations
 
-from delta_description.names import GROUND_TRUTH, MARKERS, MOTION_STATUS, REFERENCE, ROBOT_DESCRIPTION
+from delta_description.names import EFFORT_COMMANDS, GROUND_TRUTH, MARKERS, MOTION_STATUS, REFERENCE, ROBOT_DESCRIPTION
 
 # History depth of the streams (reliable, keep-last), in samples. Volatile: no late subscriber
 # ever receives it; it is how far a matched reliable reader (bringup, the recorder) may fall
@@ -30,6 +30,14 @@ LATCHED_DEPTHS = {
     REFERENCE: CHUNK_QOS_DEPTH,  # the plan ahead of /clock, for a controller that matches late
 }
 LATCHED_TOPICS = tuple(LATCHED_DEPTHS)
+# Streams whose writers are transient-local and readers volatile (a volatile reader matches a
+# writer of either durability, as `ros2 topic pub`'s): the commands. A lockstep plant and a
+# controller started by hand (no bringup, so no start gate) match each other's endpoints one side
+# at a time; the controller answers each state once, so a first answer sent before the controller's
+# writer had matched the plant's reader was lost for good and the run waited forever (the plant
+# resends the state, the controller does not answer a state twice). Transient-local, the plant
+# gets that answer when the match completes.
+WRITER_LATCHED_TOPICS = (EFFORT_COMMANDS,)
 
 
 def qos_depth(topic: str | None) -> int:
@@ -39,9 +47,10 @@ def qos_depth(topic: str | None) -> int:
     return CHUNK_QOS_DEPTH if topic in CHUNKED_TOPICS else QOS_DEPTH
 
 
-def latched(topic: str | None) -> bool:
-    """Whether ``topic`` is state (transient-local) rather than a stream (volatile)."""
-    return topic in LATCHED_DEPTHS
+def latched(topic: str | None, publisher: bool = False) -> bool:
+    """Whether ``topic`` is state (transient-local) rather than a stream (volatile), for its
+    ``publisher`` or its subscribers."""
+    return topic in LATCHED_DEPTHS or (publisher and topic in WRITER_LATCHED_TOPICS)
 
 
 def header_stamp_ns(cdr: bytes) -> int:
@@ -52,11 +61,11 @@ def header_stamp_ns(cdr: bytes) -> int:
             + int.from_bytes(cdr[8:12], 'little'))
 
 
-def stack_qos(topic: str | None = None):
-    """The QoS of one of the stack's topics, for its publishers and its subscribers alike
-    (the recorder and the bag player too): reliable, keep-last ``qos_depth(topic)``;
-    transient-local for the state topics (``LATCHED_TOPICS``), volatile for every stream
-    (``topic=None``: a stream)."""
+def stack_qos(topic: str | None = None, publisher: bool = False):
+    """The QoS of one of the stack's topics, for its subscribers or (``publisher``) its
+    publishers (the recorder and the bag player too): reliable, keep-last ``qos_depth(topic)``;
+    transient-local for the state topics (``LATCHED_TOPICS``) and the commands' publishers
+    (``WRITER_LATCHED_TOPICS``), volatile for every other stream (``topic=None``: a stream)."""
     from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
     return QoSProfile(depth=qos_depth(topic), history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE,
-                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched(topic) else DurabilityPolicy.VOLATILE)
+                      durability=DurabilityPolicy.TRANSIENT_LOCAL if latched(topic, publisher) else DurabilityPolicy.VOLATILE)
