@@ -23,11 +23,6 @@
   host in a network namespace.
 
   The reliable-protocol timers are those of fastdds_network.xml (see there why).
-
-  Start-up announcements: ten, 200 ms apart (Fast DDS: five, 100 ms apart). A
-  participant whose five announcements all went out before its peers listened
-  was found only at the next periodic one, 3 s later: half the nodes of a
-  bringup were (docs/performance.md, "Start-up").
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -45,9 +40,6 @@
   <participant profile_name="delta_loopback_participant" is_default_profile="true">
     <rtps>
       <builtin>
-        <discovery_config>
-          <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>200000000</nanosec></period></initialAnnouncements>
-        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </metatrafficUnicastLocatorList>

@@ -19,21 +19,8 @@
   against 2,087 steps/s. Cost: a sample lost on the wire is
   repaired up to 100 ms later instead of ~5 ms (on this host's shared-memory
   transport samples are not lost; across a network, lower these).
-
-  Start-up announcements: ten, 200 ms apart (Fast DDS: five, 100 ms apart), as in
-  fastdds_loopback.xml: a participant whose announcements all went out before its
-  peers listened is otherwise found only at the next periodic one, 3 s later.
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="delta_network_participant" is_default_profile="true">
-    <rtps>
-      <builtin>
-        <discovery_config>
-          <initialAnnouncements><count>10</count><period><sec>0</sec><nanosec>200000000</nanosec></period></initialAnnouncements>
-        </discovery_config>
-      </builtin>
-    </rtps>
-  </participant>
   <data_writer profile_name="delta_default_writer" is_default_profile="true">
     <times>
       <nackSupressionDuration><sec>0</sec><nanosec>100000000</nanosec></nackSupressionDuration>
