@@ -18,7 +18,6 @@ The latency histograms (cyclictest style, 10 us bins) of the rounds are summed p
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
 import pathlib
 import statistics
@@ -26,6 +25,7 @@ import subprocess
 import sys
 import tempfile
 
+from delta_experiments.observer_study import busy_cpu
 from delta_node_common.host_stalls import cpu_times, steal_share
 from delta_sim.latency import missed_share
 
@@ -34,16 +34,8 @@ FLOOR = REPO / 'benchmarks' / 'floor_loop.py'
 LOADS = ('quiet', 'busy')
 
 
-@contextlib.contextmanager
-def load(kind: str):
-    """``busy``: one CPU kept busy by another process for the duration of the block."""
-    spinner = subprocess.Popen([sys.executable, '-c', 'while True:\n    pass\n']) if kind == 'busy' else None
-    try:
-        yield
-    finally:
-        if spinner is not None:
-            spinner.kill()
-            spinner.wait()
+# one CPU kept busy by another process for a block ('busy'; 'quiet': nothing): the study's own
+load = busy_cpu
 
 
 def stack(period: float, duration: float, options: list[str]) -> dict:
