@@ -52,7 +52,7 @@ def test_bad_commands_dropped_then_watchdog_zeroes_the_torque(ros_graph):
     ros_graph.wait_for_nodes('delta_plant')
     from delta_node_common.qos import stack_qos
     from rosutil import spin_until as spin
-    pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos())
+    pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos('/effort_controller/commands', publisher=True))
     from delta_bringup.graph import wait_for_topic
     wait_for_topic(ros_graph.node, '/effort_controller/commands', publishers=1, subscribers=1)
     for bad in ([float('nan'), 0.0, 0.0], [1.0, 2.0], [], [float('inf')] * 3):
@@ -95,7 +95,7 @@ def test_a_diverging_simulation_stops_the_node_with_a_clear_error(ros_graph):
     ros_graph.wait_for_nodes('delta_plant')
     from delta_node_common.qos import stack_qos
     from delta_bringup.graph import wait_for_topic
-    pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos())
+    pub = ros_graph.node.create_publisher(Float64MultiArray, '/effort_controller/commands', stack_qos('/effort_controller/commands', publisher=True))
     wait_for_topic(ros_graph.node, '/effort_controller/commands', publishers=1, subscribers=1)
 
     def push():

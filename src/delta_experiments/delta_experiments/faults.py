@@ -106,7 +106,7 @@ def fault_malformed_commands() -> FaultResult:
         steps = lambda: sum(len(c) for c in chunks)
         plant = _plant(group)
         wait_for_nodes(node, ['delta_plant'])
-        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(EFFORT_COMMANDS, publisher=True))
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
         bad = [[math.nan, 0.0, 0.0], [math.inf, 0.0, 0.0], [-math.inf, 0.0, 0.0], [1.0, 2.0], [], [0.0] * 4]
         for data in bad:
@@ -197,7 +197,7 @@ def fault_plant_commands_stop() -> FaultResult:
     torque = [-0.3, -0.3, -0.3]
     with graph('wdog') as (group, node, spin_until):
         states = []                 # (stamp ns, effort, wall arrival)
-        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(EFFORT_COMMANDS, publisher=True))
         last = [-0.31, -0.31, -0.31]           # the last command differs: its periods can be counted
         answering = {'on': True, 'last_sent': None}
 
@@ -586,7 +586,7 @@ def fault_diverging_plant() -> FaultResult:
     with graph('div') as (group, node, spin_until):
         plant = _plant(group, 'realtime', '-p', 'limit_effort:=false', '-p', 'max_loop_error:=0.0001')
         wait_for_nodes(node, ['delta_plant'])
-        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos())
+        pub = node.create_publisher(Float64MultiArray, EFFORT_COMMANDS, stack_qos(EFFORT_COMMANDS, publisher=True))
         wait_for_topic(node, EFFORT_COMMANDS, publishers=1, subscribers=1)
         t0 = time.monotonic()
 
