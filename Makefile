@@ -28,7 +28,7 @@ BUILD := build
 MSG_PKG := src/delta_msgs
 MSG_INPUTS := $(wildcard $(MSG_PKG)/msg/*.msg) $(wildcard $(MSG_PKG)/srv/*.srv) $(MSG_PKG)/CMakeLists.txt \
               $(MSG_PKG)/package.xml $(wildcard $(MSG_PKG)/cmake/*.cmake)
-PY_PKGS := delta_description delta_node_common delta_control delta_sim delta_ident delta_viz delta_bringup delta_experiments
+PY_PKGS := delta_description delta_node_common delta_control delta_sim delta_hardware delta_ident delta_viz delta_bringup delta_experiments
 PY_PKG_INPUTS := $(foreach p,$(PY_PKGS),src/$(p)/setup.py src/$(p)/setup.cfg src/$(p)/package.xml) scripts/index_venv.py
 
 STAMP_VENV := $(VENV)/.stamp-venv

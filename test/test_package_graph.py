@@ -25,7 +25,7 @@ ROSDEP_KEYS = {
     'pybullet': 'python3-pybullet', 'distributed': 'python3-distributed', 'psutil': 'python3-psutil',
     'rosbags': 'python3-rosbags-pip', 'viser': 'python3-viser-pip', 'PIL': 'python3-pil',
     'playwright': 'python3-playwright-pip', 'mujoco': 'python3-mujoco-pip', 'toppra': 'python3-toppra-pip',
-    'hypothesis': 'python3-hypothesis',
+    'hypothesis': 'python3-hypothesis', 'can': 'python3-can', 'canopen': 'python3-canopen-pip',
 }
 # ROS packages imported by their own name
 ROS_PACKAGES = {'rclpy', 'rosidl_default_runtime', 'ament_index_python', 'rcl_interfaces', 'builtin_interfaces', 'rosgraph_msgs',

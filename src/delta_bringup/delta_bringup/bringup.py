@@ -25,7 +25,7 @@ import time
 
 from delta_control.metrics import format_table
 from delta_control.law_api import DEFAULT_LAW, law_names
-from delta_description.names import CONTROLLER_NODE, MARKERS, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
+from delta_description.names import CONTROLLER_NODE, HARDWARE_NODE, MARKERS, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
 from delta_node_common.qos import QOS_DEPTH
 from delta_description import exit_codes
 from delta_description.trajectories import MOTION_SOURCES, PICK_PLACE, resolve_name
@@ -75,8 +75,17 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--integrator', default='Euler', choices=INTEGRATORS,
                     help="MuJoCo's integrator (pybullet has one: semi-implicit Euler)")
     ap.add_argument('--duration', type=float, default=10.0, help='s of sim time')
-    ap.add_argument('--period', type=float, default=1e-3, help='control period, s')
+    ap.add_argument('--period', type=float, default=None,
+                    help=f'control period, s (default: {DEFAULT_PERIOD}; {HARDWARE_PERIOD} with --hardware: the '
+                         'bus carries ten frames a cycle)')
     ap.add_argument('--realtime', action='store_true', help='wall-clock paced plant (default: lockstep)')
+    ap.add_argument('--hardware', default='plant', choices=HARDWARE_CHOICES,
+                    help='plant: the physics engine as a node; sim-can: the whole stack through the fieldbus '
+                         '(delta_hardware, a CAN bus on this host, three simulated CiA 402 drives moving the '
+                         'plant); can: delta_hardware on the real bus of --hardware-file (docs/hardware.md). '
+                         'sim-can and can run in realtime')
+    ap.add_argument('--hardware-file', default='',
+                    help="the drives and the bus (default: the reference robot's, delta_hardware's config)")
     ap.add_argument('--record', metavar='DIR', help='record a bag into DIR (delta_recorder)')
     ap.add_argument('--metrics-json', metavar='FILE', help='write the metrics as JSON')
     ap.add_argument('--domain-id', type=int, help='ROS_DOMAIN_ID (default: a free private one)')
@@ -114,6 +123,12 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--stall-timeout', type=float, default=20.0,
                     help='give up when no sample arrived for this many s of wall time')
     args = ap.parse_args(argv)
+    if args.period is None:
+        args.period = HARDWARE_PERIOD if args.hardware != 'plant' else DEFAULT_PERIOD
+    if args.hardware != 'plant':
+        args.realtime = True            # drives keep the wall clock's time
+    if args.hardware == 'can' and not args.hardware_file:
+        ap.error('--hardware can needs --hardware-file (the drives, their node ids and units; docs/commissioning.md)')
     if not args.duration > 0:
         ap.error('--duration must be > 0 s')
     if args.trajectory == PICK_PLACE:
@@ -153,11 +168,47 @@ def pick_place_plan(args):
 
 
 # the module each node runs as (python -m): bringup's run-time dependencies (package.xml)
-NODE_MODULES = {PLANT_NODE: 'delta_sim.plant_node', CONTROLLER_NODE: 'delta_control.controller_node',
+NODE_MODULES = {PLANT_NODE: 'delta_sim.plant_node', HARDWARE_NODE: 'delta_hardware.hardware_node',
+                CONTROLLER_NODE: 'delta_control.controller_node',
                 TRAJECTORY_NODE: 'delta_control.trajectory_node', RECORDER_NODE: 'delta_ident.recorder_node',
                 MARKERS_NODE: 'delta_viz.markers_node', VIEW_NODE: 'delta_viz.view_node'}
 # the lifecycle nodes, in the order bringup activates them (the plant last: its first state starts the run)
 MANAGED_NODES = (CONTROLLER_NODE, TRAJECTORY_NODE, PLANT_NODE)
+HARDWARE_CHOICES = ('plant', 'sim-can', 'can')
+DEFAULT_PERIOD = 1e-3
+HARDWARE_PERIOD = 0.002          # delta_hardware.hardware_node.DEFAULT_PERIOD, without importing canopen here
+BUS_NAME, DRIVES_NAME = 'can_hub', 'sim_drives'     # the children of sim-can that are no ROS nodes
+
+
+def loop_node(args) -> str:
+    """The node in the plant's place: delta_plant, or delta_hardware with --hardware."""
+    return PLANT_NODE if args.hardware == 'plant' else HARDWARE_NODE
+
+
+def managed_nodes(args) -> tuple[str, ...]:
+    return tuple(loop_node(args) if n == PLANT_NODE else n for n in MANAGED_NODES)
+
+
+def bus_path(args) -> str:
+    """sim-can: the hub's socket, in a private folder of its own (a Unix socket's path is short)."""
+    if not getattr(args, 'bus_dir', None):
+        args.bus_dir = tempfile.mkdtemp(prefix='delta_can_')
+    return os.path.join(args.bus_dir, 'bus.sock')
+
+
+def device_commands(args) -> dict[str, list[str]]:
+    """sim-can: the bus and the simulated drives (processes, no ROS nodes), started before the nodes."""
+    if args.hardware != 'sim-can':
+        return {}
+    py, path = sys.executable, bus_path(args)
+    priority = str(args.rt_priority if args.rt_priority is not None else 50)
+    traj = args.trajectory if args.trajectory in MOTION_SOURCES else resolve_name(args.trajectory)
+    start = ['--start-position', ','.join(f'{v!r}' for v in start_point(args))] if traj in MOTION_SOURCES \
+        else ['--start-trajectory', traj]
+    return {BUS_NAME: [py, '-m', 'delta_hardware.bus', path, '--rt-priority', priority],
+            DRIVES_NAME: [py, '-m', 'delta_hardware.sim_drives', '--channel', path, '--period', str(args.period),
+                          '--engine', args.engine, '--scenario', args.scenario, *start, '--rt-priority', priority]
+                         + (['--hardware-file', args.hardware_file] if args.hardware_file else [])}
 DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
 VIEW_ANNOUNCEMENT = 'live view at '            # --view: the page's address follows
 LINGER_ANNOUNCEMENT = 'the live view stays up'   # --view: the run is over, the page is still served
@@ -200,6 +251,12 @@ def node_commands(args, period: float, managed: bool = True) -> dict[str, list[s
     motion = [] if traj != PICK_PLACE else \
         [a for name, v in pick_place_values(args).items() for a in ('-p', f'{name}:={v!r}' if isinstance(v, str)
                                                                     else f'{name}:={v}')]
+    if args.hardware != 'plant':
+        loop = [py, '-m', NODE_MODULES[HARDWARE_NODE], '--ros-args', '-p', f'period:={period}'] \
+            + (['-p', f'hardware_file:={args.hardware_file}'] if args.hardware_file else []) \
+            + (['-p', 'can_interface:=delta_hub', '-p', f'can_channel:={bus_path(args)}']
+               if args.hardware == 'sim-can' else []) \
+            + (['-p', f'stats_file:={args.realtime_stats}'] if args.realtime_stats else [])
     cmds = {
         PLANT_NODE: [py, '-m', NODE_MODULES[PLANT_NODE], '--ros-args', '-p', f'mode:={mode}',
                      '-p', f'period:={period}', '-p', f'scenario:={args.scenario}', '-p', f'seed:={args.seed}',
@@ -212,6 +269,8 @@ def node_commands(args, period: float, managed: bool = True) -> dict[str, list[s
         TRAJECTORY_NODE: [py, '-m', NODE_MODULES[TRAJECTORY_NODE], '--ros-args', '-p', f'trajectory:={traj}',
                           '-p', f'duration:={args.duration}', '-p', f'period:={period}', *motion],
     }
+    if args.hardware != 'plant':
+        cmds = {HARDWARE_NODE: loop, **{k: v for k, v in cmds.items() if k != PLANT_NODE}}
     if args.markers:
         cmds[MARKERS_NODE] = [py, '-m', NODE_MODULES[MARKERS_NODE]]
     if args.view:
@@ -220,7 +279,7 @@ def node_commands(args, period: float, managed: bool = True) -> dict[str, list[s
     if args.record:
         cmds[RECORDER_NODE] = [py, '-m', NODE_MODULES[RECORDER_NODE], '--ros-args', '-p', f'output:={args.record}']
     if args.rt_priority is not None:
-        for name in (PLANT_NODE, CONTROLLER_NODE):
+        for name in (loop_node(args), CONTROLLER_NODE):
             cmds[name] += ['-p', f'rt_priority:={args.rt_priority}']
     for name, argv in cmds.items():
         if '--ros-args' not in argv:
@@ -229,7 +288,7 @@ def node_commands(args, period: float, managed: bool = True) -> dict[str, list[s
         # a parameters file first: bringup's own options (given with -p after it) win over it
         if args.params_file:
             argv[at:at] = ['--params-file', str(args.params_file)]
-        if managed and name in MANAGED_NODES:
+        if managed and name in managed_nodes(args):
             argv += ['-p', 'autostart:=false']        # bringup drives their lifecycle
     return cmds
 
@@ -321,7 +380,9 @@ def report(args, metrics, rate: float, cycle: dict | None = None, first_publishe
     """Print the metrics table (and write --metrics-json; ``first_published``: the wall-clock time,
     s since the epoch, at which the plant published the run's first ground truth)."""
     name = args.trajectory if args.trajectory in MOTION_SOURCES else f'spiral{args.trajectory}'
-    title = (f'{args.controller} on {name}, scenario {args.scenario}, {args.engine} plant, '
+    plant = {'plant': f'{args.engine} plant', 'sim-can': f'{args.engine} plant through the bus (sim-can)',
+             'can': 'the robot on its bus'}[args.hardware]
+    title = (f'{args.controller} on {name}, scenario {args.scenario}, {plant}, '
              f'{args.duration} s, {"realtime" if args.realtime else "lockstep"}')
     print(format_table(metrics, title))
     if cycle:
@@ -329,7 +390,8 @@ def report(args, metrics, rate: float, cycle: dict | None = None, first_publishe
         print(format_cycle_metrics(cycle))
     print(f'  control steps per second of wall clock: {rate:.0f} ({rate * args.period:.2f}x real time)')
     if args.metrics_json:
-        payload = {'controller': args.controller, 'engine': args.engine, **(cycle or {}),
+        payload = {'controller': args.controller, 'engine': args.engine, 'hardware': args.hardware,
+                   'period': args.period, **(cycle or {}),
                    'trajectory': args.trajectory if args.trajectory in MOTION_SOURCES else resolve_name(args.trajectory),
                    'substeps': args.substeps,
                    'scenario': args.scenario, 'duration': args.duration,
@@ -377,8 +439,8 @@ def wind_down(supervisor, group: ProcessGroup, count: bool, stop: dict) -> dict 
     supervisor.abort = lambda: ('a node exited' if not all(c.alive() for c in group.children if c.name in alive)
                                 else 'interrupted again' if stop['count'] > signals else None)
     try:
-        for name in (PLANT_NODE, CONTROLLER_NODE, TRAJECTORY_NODE):
-            if name in alive and supervisor.state(name) == 'active':
+        for name in (PLANT_NODE, HARDWARE_NODE, CONTROLLER_NODE, TRAJECTORY_NODE):
+            if name in alive and name in supervisor.managed and supervisor.state(name) == 'active':
                 supervisor.transition(name, 'deactivate')
         if not count or RECORDER_NODE not in alive:
             return None
@@ -444,7 +506,8 @@ def run(args) -> int:
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
 
     plan = cpu_plan(default_cpus(args))
-    node_cpus = {PLANT_NODE: plan.plant, CONTROLLER_NODE: plan.controller}
+    node_cpus = {PLANT_NODE: plan.plant, HARDWARE_NODE: plan.plant, BUS_NAME: plan.plant, DRIVES_NAME: plan.plant,
+                 CONTROLLER_NODE: plan.controller}
     own_cpus = os.sched_getaffinity(0)
     if plan.others:
         os.sched_setaffinity(0, plan.others)       # bringup itself (and its middleware threads) too
@@ -465,7 +528,7 @@ def run(args) -> int:
         try:
             collector = Collector(node, args.period, args.duration)
             cmds = node_commands(args, args.period)
-            for name, argv in cmds.items():
+            for name, argv in {**device_commands(args), **cmds}.items():
                 group.start(name, argv, cpus=node_cpus.get(name, plan.others))
             print(f'bringup: {", ".join(cmds)} {DOMAIN_ANNOUNCEMENT}{domain} '
                   f'({"network" if args.network else "localhost only"}), logs in {args.log_dir}', file=sys.stderr)
@@ -477,7 +540,7 @@ def run(args) -> int:
                 return f'{dead.name} exited with status {dead.popen.returncode}' if dead else None
 
             wait_for_nodes(node, cmds, abort=abort_reason)
-            supervisor = Supervisor(node, MANAGED_NODES, cmds, abort_reason)
+            supervisor = Supervisor(node, managed_nodes(args), cmds, abort_reason)
             configure_all(supervisor, group)
             if args.view:
                 view_url = wait_for_view(node, group, args, abort_reason)
@@ -509,7 +572,12 @@ def run(args) -> int:
             node.destroy_node()
             rclpy.shutdown(context=context)
             lingering = view_url is not None and status == exit_codes.OK
-            exits = group.stop_all(timeout=5.0, keep=(VIEW_NODE,) if lingering else ())
+            # the nodes first, then the devices they talk to (the drives, then their bus)
+            devices = (DRIVES_NAME, BUS_NAME)
+            exits = group.stop_all(timeout=5.0, keep=((VIEW_NODE,) if lingering else ()) + devices)
+            for i, device in enumerate(devices):
+                exits.update(group.stop_all(timeout=5.0, keep=(VIEW_NODE,) + devices[i + 1:]) if any(
+                    c.name == device for c in group.children) else {})
             if result is not None:
                 report(args, *result)
                 sys.stdout.flush()
@@ -520,6 +588,8 @@ def run(args) -> int:
                     exits.update(group.stop_all(timeout=5.0))
             if lingering:
                 exits.update(linger_with_view(group, view_url, stop))
+            if getattr(args, 'bus_dir', None):
+                shutil.rmtree(args.bus_dir, ignore_errors=True)
             for s, h in old_handlers.items():
                 signal.signal(s, h)
             os.sched_setaffinity(0, own_cpus)

@@ -35,6 +35,7 @@ SAFE_STOP_LATCHED, SAFE_STOP_RELEASED = 'latched', 'released'
 
 # Node names
 PLANT_NODE = 'delta_plant'
+HARDWARE_NODE = 'delta_hardware'                    # the robot's drives on a fieldbus, in the plant's place
 CONTROLLER_NODE = 'delta_controller'
 TRAJECTORY_NODE = 'delta_trajectory'
 RECORDER_NODE = 'delta_recorder'

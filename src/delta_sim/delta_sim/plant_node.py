@@ -74,7 +74,7 @@ from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, E
 from delta_description.kinematics import ikine
 from delta_description.urdf import urdf
 from delta_node_common.qos import header_stamp_ns, stack_qos
-from delta_node_common.realtime import DEFAULT_PRIORITY, PRIORITY_HELP
+from delta_node_common.loop_params import BRAKE_PERIODS, MISS_WARN, RT_PRIORITY, STATS_FILE, WATCHDOG_PERIODS
 from delta_node_common.period_trace import COMMAND_TAKEN, STATE_SENT, TICK, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
@@ -112,14 +112,7 @@ PARAMETERS = (
     Param('truth_chunk', 20, 'ground-truth samples per message (20: 50 Hz at 1 kHz)', low=1, high=10_000),
     Param('limit_effort', True, "saturate commands at the robot file's effort limit"),
     Param('max_loop_error', 1e-3, 'stop as diverged above this loop-closure error', 'm', low=0.0, open_low=True),
-    Param('stats_file', '', 'realtime: write deadline and latency statistics (JSON) here at exit'),
-    Param('rt_priority', DEFAULT_PRIORITY, PRIORITY_HELP, low=0, high=99),
-    Param('watchdog_periods', 3, 'realtime: zero torque after this many periods without a valid command',
-          'periods', settable=True, low=1, high=100_000),
-    Param('brake_periods', 20, 'realtime: brakes on after this many periods without a valid command, never '
-          'before watchdog_periods (off again with the next one)', 'periods', settable=True, low=1, high=100_000),
-    Param('diagnostics.miss_warn', 0.25, 'realtime: WARN when more than this fraction of the last second\'s '
-          'periods went unanswered', settable=True, low=0.0, high=1.0),
+    STATS_FILE, RT_PRIORITY, WATCHDOG_PERIODS, BRAKE_PERIODS, MISS_WARN,
     Param('diagnostics.saturation_warn', 0.5, 'WARN when the command saturated in more than this fraction of '
           'the last second\'s periods', settable=True, low=0.0, high=1.0),
     Param('diagnostics.loop_error_warn', 0.5, 'WARN when the loop-closure error exceeds this fraction of '

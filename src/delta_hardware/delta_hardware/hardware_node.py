@@ -1,0 +1,441 @@
+"""ROS 2 node ``delta_hardware``: the robot's three CiA 402 drives on a CAN bus, in the plant's place.
+
+The ROS interface of ``delta_plant`` in realtime, so that the controller, the trajectory node, the
+recorder, bringup and the viewers change nothing: ``/joint_states`` (the drives' position, velocity
+and torque actual values in SI units at the joints), ``/clock``, ``/delta/ground_truth`` (on a
+robot, the measurement is the truth: platform pose from the forward kinematics, no disturbance, no
+loop-closure error), ``/robot_description``; the commands on ``/effort_controller/commands``;
+``/delta/stop``, ``/delta/reset``, ``/delta/stop_button``; ``/diagnostics`` with every drive's
+CiA 402 state, statusword, last EMCY, error register, PDOs missed, and the bus's SYNC jitter and
+frame counts.
+
+The cycle runs in a thread of its own (:class:`delta_hardware.master.CyclicLoop`) from configure to
+cleanup, because the drives' power state machine moves with the cyclic exchange: each period the
+RPDOs and the SYNC go out; when the six TPDOs are in, the state is published (from the bus's
+receive thread). The lifecycle:
+
+* configure: the hardware file read and checked, the bus opened, every drive booted and configured
+  (a drive that does not answer, or whose identity does not match its EDS, fails configure with
+  one line naming its node id); the drives stay disabled (SWITCH ON DISABLED).
+* activate: the drives switched on (SWITCHED ON: power stage ready, no torque, the brakes hold) and
+  the state published; the first valid command enables operation (torque).
+* the watchdog (``watchdog_periods`` without a valid command): target torque zero; after
+  ``brake_periods``: quick stop (QUICK STOP ACTIVE, the drive brakes) until the next valid command
+  (back to OPERATION ENABLED, transition 16), as the plant's brakes.
+* the safe stop (``/delta/stop``, the stop button, a drive's EMCY, FAULT, lost heartbeat or lost
+  PDOs, a state beyond the hardware file's position or velocity limits): every drive quick-stopped
+  at the next SYNC, latched until ``/delta/reset`` and a fresh valid command; a reset also resets a
+  drive's fault (controlword bit 7) and is refused while a drive is off the bus.
+* deactivate: quick stop, then disable voltage; cleanup: NMT pre-operational, the bus closed.
+
+A command with NaN/inf or the wrong length is dropped and counted, as the plant does; torques are
+saturated at each joint's torque limit before they become drive units: nothing else reaches a drive.
+"""
+from __future__ import annotations
+
+import delta_node_common  # noqa: F401 - first: an incomplete install then ends in one clear line
+
+import math
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy  # noqa: F401 - ROS node module
+from builtin_interfaces.msg import Time
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Bool, Float64MultiArray, String
+from std_srvs.srv import Trigger
+
+from delta_description import load_robot
+from delta_description.chunks import TRUTH_LAYOUT, ChunkBuilder, encode
+from delta_description.kinematics import fkine, jacob
+from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, GROUND_TRUTH, HARDWARE_NODE,
+                                     JOINT_STATES, RESET_SERVICE, ROBOT_DESCRIPTION, SAFE_STOP_KEY, SAFE_STOP_LATCHED,
+                                     SAFE_STOP_RELEASED, STOP_BUTTON, STOP_SERVICE)
+from delta_description.urdf import urdf
+from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
+from delta_node_common.loop_params import BRAKE_PERIODS, MISS_WARN, RT_PRIORITY, STATS_FILE, WATCHDOG_PERIODS
+from delta_node_common.main import run_node
+from delta_node_common.managed import ERROR, OK, WARN, Diagnostics, ManagedNode, StackPublisher, worst
+from delta_node_common.parameters import Param, declare
+from delta_node_common.qos import header_stamp_ns, stack_qos
+from delta_node_common.throttle import ThrottledLogger
+from delta_sim.latency import AnswerMatcher, LatencyStats
+
+from . import cia402
+from .hardware_file import load_hardware
+from .master import Cia402Master, CyclicLoop
+
+DEFAULT_PERIOD = 0.002          # s: the mapping's ten frames take ~0.9 ms of a 1 Mbit/s bus (docs/hardware.md)
+CLOCK_EVERY = 5                 # /clock every this many periods
+
+PARAMETERS = (
+    Param('period', DEFAULT_PERIOD, 'control period: the SYNC period of the bus', 's', low=1e-4, high=1.0),
+    Param('hardware_file', '', "the drives and the bus (YAML; empty: the reference robot's, "
+          'delta_hardware/config/reference_hardware.yaml)'),
+    Param('can_interface', '', "python-can interface (empty: the hardware file's)"),
+    Param('can_channel', '', "python-can channel (empty: the hardware file's)"),
+    Param('robot_file', '', 'robot YAML (empty: the reference robot)'),
+    Param('truth_chunk', 20, 'ground-truth samples per message', low=1, high=10_000),
+    Param('transition_timeout', 1.0, "how long activate and deactivate wait for the drives' power state", 's',
+          low=0.01, high=60.0),
+    STATS_FILE, RT_PRIORITY, WATCHDOG_PERIODS, BRAKE_PERIODS, MISS_WARN,
+)
+
+
+class HardwareNode(ManagedNode):
+    def __init__(self):
+        super().__init__(HARDWARE_NODE)
+        self._say = ThrottledLogger(self.log)
+        self.values = declare(self, PARAMETERS)
+        self.period = float(self.values['period'])
+        self.rt_priority = self.values['rt_priority']
+        self.stop_latched = False
+        self.stop_reason = ''
+        self.master: Cia402Master | None = None
+        self.loop: CyclicLoop | None = None
+        self.create_service(Trigger, STOP_SERVICE, self._on_stop)
+        self.create_service(Trigger, RESET_SERVICE, self._on_reset)
+        self.create_subscription(Bool, STOP_BUTTON, self._on_stop_button, 10)
+        self._state_changed = threading.Condition()
+        Diagnostics(self, 'hardware', self._diagnostics)
+
+    # -- lifecycle ---------------------------------------------------------------------------
+    def configure(self) -> None:
+        import can
+        np.percentile([0.0], [50, 99])          # numpy.ma's import, here and not in the loop
+        values = self.values
+        self.robot = load_robot(values['robot_file'] or None)
+        self.hardware = hw = load_hardware(values['hardware_file'] or None, self.robot.joint_names)
+        interface = values['can_interface'] or hw.interface
+        channel = values['can_channel'] or hw.channel
+        self.bus = can.Bus(interface=interface, channel=channel, bitrate=hw.bitrate)
+        self.period_ns = int(round(self.period * 1e9))
+        self.command = (0.0, 0.0, 0.0)
+        self.command_stamp = None
+        self.ticks_since_command = 0
+        self.received = self.dropped = self.watchdog_trips = 0
+        self.limit_stops = 0
+        self.output = 'brakes'
+        self.steps = 0                      # periods since the run started (the state's stamp)
+        self.running = False                # the first valid command of this activation came
+        self._restamp = False
+        self.stats = LatencyStats()
+        self._answers = AnswerMatcher(self.stats)
+        self._recent_latencies: list[float] = []
+        self._misses_before = 0
+        self._ticks = 0
+        self._js = JointState()
+        self._js.name = list(self.robot.joint_names)
+        self._truth = ChunkBuilder(TRUTH_LAYOUT, values['truth_chunk'], self.period_ns)
+        self._targets = [cia402.SWITCH_ON_DISABLED] * 3
+        description = self.create_publisher(String, ROBOT_DESCRIPTION, stack_qos(ROBOT_DESCRIPTION),
+                                            publisher_class=StackPublisher)
+        description.on_activate(None)
+        description.publish(String(data=urdf(self.robot)))
+        self._owned.append(description)
+        self.pub_state = self.publisher(JointState, JOINT_STATES, stack_qos())
+        self.pub_clock = self.publisher(Clock, CLOCK, stack_qos())
+        self.pub_truth = self.publisher(PlantGroundTruthChunk, GROUND_TRUTH, stack_qos(topic=GROUND_TRUTH))
+        self.subscription(Float64MultiArray, EFFORT_COMMANDS, self._on_command, stack_qos())
+        self.subscription(ControllerState, CONTROLLER_STATE, self._on_answer_seen, stack_qos(), raw=True)
+        try:
+            self.master = Cia402Master(hw, self.bus, self.period, on_feedback=self._on_feedback)
+            self.master.boot()
+        except Exception:
+            self._close_bus()
+            raise
+        self.loop = CyclicLoop(self.period, self._tick)
+        self.loop.start()
+        self.get_logger().info(f'drives {", ".join(str(j.node_id) for j in hw.joints)} configured on {interface} '
+                               f'{channel}: cyclic synchronous torque, period {self.period} s, bus load '
+                               f'{100 * self.bus_load():.0f} % at {hw.bitrate} bit/s')
+
+    def activate(self) -> None:
+        self.command_stamp = None
+        self.running = False
+        self._restamp = self.steps > 0
+        self._wait_for(cia402.SWITCHED_ON, 'switch on')
+
+    def deactivate(self) -> None:
+        """Quick stop, then disable voltage; the ground truth so far goes out."""
+        self.running = False
+        if self.master is None:
+            return
+        if any(link.state == cia402.OPERATION_ENABLED for link in self.master.links):
+            self._wait_for(cia402.QUICK_STOP, 'quick stop', only_from=(cia402.OPERATION_ENABLED,))
+        self._wait_for(cia402.SWITCH_ON_DISABLED, 'disable')
+        if self._truth.n:
+            self._publish_truth()
+
+    def cleanup(self) -> None:
+        if self.loop is not None:
+            self.loop.stop()
+            self.loop = None
+        self._close_bus()
+
+    def _close_bus(self) -> None:
+        if self.master is not None:
+            self.master.close()
+            self.master = None
+        elif getattr(self, 'bus', None) is not None:
+            self.bus.shutdown()
+        self.bus = None
+
+    def _wait_for(self, state: str, what: str, only_from=()) -> None:
+        """Steer every drive to ``state`` and wait (on their statuswords) up to transition_timeout."""
+        links = self.master.links
+        self._targets = [state if not only_from or link.state in only_from else link.state for link in links]
+        timeout = self.get_parameter('transition_timeout').value
+        deadline = time.monotonic() + timeout
+        with self._state_changed:
+            while not all(link.state == target for link, target in zip(links, self._targets)):
+                if self.master.faults():
+                    raise RuntimeError(f'{what}: {self.master.faults()[0]}')
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    late = [f'{link.name} in {link.state}' for link, t in zip(links, self._targets) if link.state != t]
+                    raise RuntimeError(f'{what}: not {state} within {timeout} s: {", ".join(late)}')
+                self._state_changed.wait(left)
+
+    # -- the safe stop -----------------------------------------------------------------------
+    def _latch_stop(self, why: str) -> str:
+        if not self.stop_latched:
+            self.stop_latched, self.stop_reason = True, why
+            self.log.warn(f'safe stop latched ({why}): every drive quick-stopped, commands ignored until '
+                          f'{RESET_SERVICE}')
+        return f'safe stop latched ({self.stop_reason}): drives quick-stopped until {RESET_SERVICE}'
+
+    def _on_stop(self, _request, response):
+        response.success, response.message = True, self._latch_stop(f'{STOP_SERVICE} called')
+        return response
+
+    def _on_stop_button(self, msg: Bool) -> None:
+        if msg.data:
+            self._latch_stop(f'{STOP_BUTTON} pressed')
+
+    def _on_reset(self, _request, response):
+        master = self.master
+        if master is not None:
+            now = time.monotonic()
+            gone = [link.name for link in master.links if master.monitoring and
+                    now - (link.last_heartbeat or now) > self.hardware.heartbeat_timeout]
+            if gone:
+                response.success = False
+                response.message = f'not released: {", ".join(gone)} silent (heartbeat lost)'
+                return response
+            master.clear_faults()
+        if self.stop_latched:
+            self.stop_latched, self.stop_reason = False, ''
+            self.log.info('safe stop released: drives stay quick-stopped until a fresh valid command')
+            response.message = 'safe stop released: drives stay quick-stopped until a fresh valid command'
+        else:
+            response.message = 'no safe stop was latched'
+        self.ticks_since_command = max(self.ticks_since_command, self.get_parameter('brake_periods').value,
+                                       self.get_parameter('watchdog_periods').value)
+        self.command_stamp = None if not self.running else self.command_stamp
+        self._fresh_needed = True
+        response.success = True
+        return response
+
+    # -- commands ----------------------------------------------------------------------------
+    def _on_command(self, msg: Float64MultiArray) -> None:
+        if not self.active:
+            return
+        self._answers.command_taken(time.monotonic())
+        data = msg.data
+        if len(data) != 3 or not all(map(math.isfinite, data)):
+            self.dropped += 1
+            self._say.warn('dropped command', f'dropped command #{self.dropped}: expected 3 finite torques, '
+                                              f'got {len(data)} value(s) {list(data)[:6]}')
+            return
+        self.command = (float(data[0]), float(data[1]), float(data[2]))
+        self.command_stamp = time.monotonic()
+        self.ticks_since_command = 0
+        self._fresh_needed = False
+        self.received += 1
+        if not self.running and not self.stop_latched:
+            self.running = True
+
+    # -- the cycle (the loop thread) -----------------------------------------------------------
+    def _tick(self) -> None:
+        master = self.master
+        if master is None:
+            return
+        faults = master.faults()
+        if faults and not self.stop_latched:
+            self._latch_stop(faults[0])
+        links = master.links
+        torques = (0.0, 0.0, 0.0)
+        if self.active and self.running:
+            self._answers.tick(time.monotonic())
+            self._ticks += 1
+            since = self.ticks_since_command
+            self.ticks_since_command += 1
+            if self.stop_latched or self._fresh_needed:
+                output = 'brakes'
+            elif since < self.get_parameter('watchdog_periods').value:
+                output = 'command'
+            else:
+                brake = since >= self.get_parameter('brake_periods').value
+                output = 'brakes' if brake else 'zero'
+                if self.output == 'command':
+                    self.watchdog_trips += 1
+                self._say.warn('watchdog', f'no valid command for {since} periods: '
+                                           f'{"quick stop" if brake else "zero torque"}')
+            self.output = output
+            if output == 'brakes':
+                targets = [self._braked(link) for link in links]
+            else:
+                targets = [cia402.OPERATION_ENABLED] * 3
+                if output == 'command':
+                    torques = self.command
+        elif self.active:
+            targets = [self._braked(link) for link in links]     # before the first command
+        else:
+            targets = self._targets
+        if self.stop_latched:
+            targets = [self._braked(link) for link in links]
+        master.cycle(targets, torques)
+
+    def _braked(self, link) -> str:
+        """The target of a drive that must hold still: quick stop from operation, else switched on
+        (a drive in FAULT stays there until a reset)."""
+        if link.state in (cia402.OPERATION_ENABLED, cia402.QUICK_STOP):
+            return cia402.QUICK_STOP
+        if link.state == cia402.FAULT and (self.stop_latched or link.fault):
+            return cia402.FAULT
+        return cia402.SWITCHED_ON if self.active else cia402.SWITCH_ON_DISABLED
+
+    def _on_feedback(self, master: Cia402Master) -> None:
+        """All six TPDOs of a cycle are in (the bus's receive thread)."""
+        with self._state_changed:
+            self._state_changed.notify_all()
+        if not self.active:
+            return
+        q, qd, tau = master.joint_state()
+        for joint, qi, qdi in zip(self.hardware.joints, q, qd):
+            lo, hi = joint.position_limits
+            if not (lo <= qi <= hi and abs(qdi) <= joint.velocity_limit) and not self.stop_latched:
+                self.limit_stops += 1
+                self._latch_stop(f'{joint.name} at {qi:.4f} rad, {qdi:.3f} rad/s: beyond the hardware file\'s '
+                                 f'limits [{lo}, {hi}] rad, {joint.velocity_limit} rad/s')
+        if self.running:
+            if self._restamp:
+                self.steps += 1
+                self._restamp = False
+            elif self._started_stepping:
+                self.steps += 1
+            self._started_stepping = True
+        else:
+            self._started_stepping = False
+        t_ns = self.steps * self.period_ns
+        sec, nanosec = divmod(t_ns, 1_000_000_000)
+        js = self._js
+        js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
+        js.position, js.velocity, js.effort = q, qd, tau
+        self.pub_state.publish(js)
+        self._answers.state_sent(t_ns, time.monotonic())
+        if self.steps % CLOCK_EVERY == 0:
+            self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
+        if self.running and (self._truth.n == 0 or t_ns > self._truth_last_ns):
+            self._truth_last_ns = t_ns
+            try:
+                p = fkine(self.robot, q)
+                pd = jacob(self.robot, q, p) @ np.asarray(qd)
+            except Exception:  # noqa: BLE001 - a pose the kinematics cannot close: said, not published
+                p = pd = np.full(3, math.nan)
+            self._truth.add(t_ns, q, qd, p, pd, (0.0, 0.0, 0.0), tau, 0.0)
+            if self._truth.full:
+                self._publish_truth()
+
+    _started_stepping = False
+    _truth_last_ns = -1
+    _fresh_needed = False
+
+    def _publish_truth(self) -> None:
+        start_ns, fields = self._truth.take()
+        msg = PlantGroundTruthChunk()
+        msg.header.frame_id = self.robot.base_frame
+        msg.payload_mass = 0.0
+        self.pub_truth.publish(encode(msg, start_ns, self.period_ns, fields, TRUTH_LAYOUT))
+
+    def _on_answer_seen(self, data: bytes) -> None:
+        latency = self._answers.answer_seen(header_stamp_ns(data), time.monotonic())
+        if latency is not None:
+            self._recent_latencies.append(latency)
+
+    # -- diagnostics ---------------------------------------------------------------------------
+    def bus_load(self) -> float:
+        """The cyclic frames' share of the bus at its bitrate (classic CAN frames, worst-case stuffing)."""
+        bits = frame_bits(0) + 3 * frame_bits(4) + 6 * frame_bits(6)
+        return bits / (self.hardware.bitrate * self.period)
+
+    def _diagnostics(self):
+        values = {SAFE_STOP_KEY: SAFE_STOP_LATCHED if self.stop_latched else SAFE_STOP_RELEASED}
+        master = self.master
+        if master is None:
+            return (ERROR if self.stop_latched else OK), ('not configured' if not self.stop_latched
+                                                          else f'safe stop latched ({self.stop_reason})'), values
+        rms, worst_late = self.loop.jitter() if self.loop else (math.nan, math.nan)
+        misses = self.stats.deadline_misses + self._answers.overdue()
+        missed = max(misses - self._misses_before, 0) / max(self._ticks, 1)
+        self._misses_before, self._ticks = misses, 0
+        recent, self._recent_latencies = self._recent_latencies, []
+        p50, p99 = np.percentile(recent, [50, 99]) if recent else (math.nan, math.nan)
+        values.update({'output': self.output, 'time (s)': self.steps * self.period, 'commands': self.received,
+                       'dropped commands': self.dropped, 'watchdog trips': self.watchdog_trips,
+                       'deadline misses': self.stats.deadline_misses, 'missed fraction': missed,
+                       'latency p50 (s)': float(p50), 'latency p99 (s)': float(p99),
+                       'SYNC jitter rms (s)': rms, 'SYNC jitter max (s)': worst_late,
+                       'cycles skipped': self.loop.skipped if self.loop else 0,
+                       'frames sent': master.network.frames_sent, 'frames received': master.network.frames_received,
+                       'bus load': self.bus_load()})
+        for link in master.links:
+            key = f'node {link.joint.node_id}'
+            values.update({f'{key} state': link.state, f'{key} statusword': f'0x{link.statusword:04X}',
+                           f'{key} last EMCY': link.last_emcy or 'none',
+                           f'{key} error register': f'0x{link.error_register:02X}',
+                           f'{key} PDOs missed': link.pdos_missed})
+        faults = master.faults()
+        return worst((ERROR, faults[0]) if faults else (OK, ''),
+                     (ERROR, f'safe stop latched ({self.stop_reason})') if self.stop_latched else (OK, ''),
+                     (WARN, f'{100 * missed:.1f} % of periods missed')
+                     if missed > self.get_parameter('diagnostics.miss_warn').value else (OK, '')) + (values,)
+
+    def realtime_stats(self) -> dict:
+        master = self.master
+        out = {**self.stats.summary(), 'unanswered_at_end': self._answers.unanswered(), 'commands': self.received,
+               'dropped_commands': self.dropped, 'watchdog_trips': self.watchdog_trips}
+        if master is not None:
+            out.update({'frames_sent': master.network.frames_sent, 'frames_received': master.network.frames_received,
+                        'pdos_missed': {link.joint.node_id: link.pdos_missed for link in master.links},
+                        'cycles': master.cycles, 'feedbacks': master.feedbacks})
+        if self.loop is not None:
+            out['sync_jitter_rms_s'], out['sync_jitter_max_s'] = self.loop.jitter()
+            out['cycles_skipped'] = self.loop.skipped
+        return out
+
+    def close(self) -> None:
+        path = self.get_parameter('stats_file').value
+        if path and hasattr(self, 'stats'):
+            import json
+            with open(path, 'w') as fh:
+                json.dump(self.realtime_stats(), fh, indent=2)
+        self.cleanup()
+
+
+def frame_bits(dlc: int) -> int:
+    """Bits of a classic CAN frame with an 11-bit id and ``dlc`` data bytes, with worst-case bit
+    stuffing (CAN 2.0A: 47 + 8 dlc bits, of which 34 + 8 dlc are stuffed, one bit per four)."""
+    return 47 + 8 * dlc + (34 + 8 * dlc - 1) // 4
+
+
+def main(args=None) -> int:
+    return run_node(HardwareNode, HARDWARE_NODE, args, on_close=lambda n: n.close())
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,329 @@
+"""The CiA 402 master of the robot's three drives on one CANopen network (no ROS import).
+
+Built on canopen (NMT, SDO, PDO, SYNC, EMCY, heartbeat; :class:`canopen.RemoteNode` per drive from
+its EDS) over python-can: the code is the same on the delta_hub test bus and on a real one.
+
+* :meth:`Cia402Master.boot` (the node's configure): each drive's identity (0x1018) read and checked
+  against its EDS, then by SDO: mode of operation cyclic synchronous torque (0x6060 = 10), rated
+  torque 0x6076, max torque 0x6072 (the joint's torque limit), the communication cycle 0x1006, the
+  producer heartbeat 0x1017, and the PDO mapping: RPDO1 controlword 0x6040 + target torque 0x6071;
+  TPDO1 statusword 0x6041 + position actual 0x6064; TPDO2 velocity actual 0x606C + torque actual
+  0x6077 (a classic CAN frame holds 8 bytes: the four actual values need two), all synchronous
+  (transmission type 1). Then NMT start.
+* :meth:`Cia402Master.cycle`, once per period: the RPDOs (each drive's controlword one transition
+  toward the wanted power state, :func:`delta_hardware.cia402.controlword_toward`, and its target
+  torque), then the SYNC. The drives apply the RPDOs at the SYNC and answer with their TPDOs; when
+  all six have arrived, ``on_feedback`` gets the joint state in SI units.
+* Faults, checked every cycle: a drive's EMCY, its statusword in FAULT, its heartbeat silent for
+  ``heartbeat_timeout``, its TPDOs missing for ``MISSED_CYCLES_FAULT`` cycles in a row (a drive that
+  left the bus). Each is one line naming the drive (:attr:`DriveLink.fault`).
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+from typing import Callable
+
+import can
+import canopen
+
+from . import cia402
+from .hardware_file import HardwareFile, JointDrive
+
+MISSED_CYCLES_FAULT = 3         # a drive whose TPDOs miss this many cycles in a row is lost
+IDENTITY = ((1, 'vendor_number', 'vendor'), (2, 'product_number', 'product code'),
+            (3, 'revision_number', 'revision'))
+
+
+class DriveError(RuntimeError):
+    """A drive did not boot or configure; the message names its node id."""
+
+
+class CountingNetwork(canopen.Network):
+    """canopen's network, counting the frames it sends (its documented override point) and receives."""
+
+    def __init__(self, bus):
+        super().__init__(bus)
+        self.frames_sent = 0
+        self.listeners.append(_FrameCounter())
+
+    @property
+    def frames_received(self) -> int:
+        return self.listeners[-1].frames
+
+    def send_message(self, can_id: int, data: bytes, remote: bool = False) -> None:
+        super().send_message(can_id, data, remote)
+        self.frames_sent += 1
+
+
+class _FrameCounter(can.Listener):
+    def __init__(self):
+        self.frames = 0
+
+    def on_message_received(self, msg) -> None:
+        self.frames += 1
+
+
+class DriveLink:
+    """The master's view of one drive: its last TPDO values, power state and faults."""
+
+    def __init__(self, joint: JointDrive, node: canopen.RemoteNode):
+        self.joint = joint
+        self.node = node
+        self.statusword = 0
+        self.state = 'UNKNOWN'
+        self.controlword = 0
+        self.target_units = 0
+        self.position = self.velocity = self.torque = 0     # drive units, from the TPDOs
+        self.got = 0                    # TPDOs of this cycle received: bit 0 TPDO1, bit 1 TPDO2
+        self.missed_in_row = 0
+        self.pdos_missed = 0
+        self.last_heartbeat: float | None = None
+        self.last_emcy: str = ''
+        self.error_register = 0
+        self.fault: str | None = None
+
+    @property
+    def name(self) -> str:
+        return f'drive node {self.joint.node_id} ({self.joint.name})'
+
+
+class Cia402Master:
+    """The three drives of ``hardware`` on ``bus`` (a python-can bus), cycled at ``period``."""
+
+    def __init__(self, hardware: HardwareFile, bus, period: float,
+                 on_feedback: Callable[['Cia402Master'], None] | None = None):
+        self.hardware = hardware
+        self.period = period
+        self.on_feedback = on_feedback
+        self.network = CountingNetwork(bus)
+        self.links: list[DriveLink] = []
+        for joint in hardware.joints:
+            node = canopen.RemoteNode(joint.node_id, canopen.import_od(str(hardware.eds), joint.node_id))
+            self.network.add_node(node)
+            link = DriveLink(joint, node)
+            node.tpdo[1].add_callback(lambda _m, link=link: self._on_tpdo1(link))
+            node.tpdo[2].add_callback(lambda _m, link=link: self._on_tpdo2(link))
+            node.emcy.add_callback(lambda e, link=link: self._on_emcy(link, e))
+            node.nmt.add_heartbeat_callback(lambda _s, link=link: setattr(link, 'last_heartbeat', time.monotonic()))
+            self.links.append(link)
+        self.cycles = 0
+        self.feedbacks = 0
+        self.monitoring = False         # heartbeats are watched once the drives are started,
+        self.pdos_seen = False          # the TPDOs once a cycle's first full set arrived
+        self._lock = threading.Lock()
+        self.network.connect()
+
+    # -- boot ------------------------------------------------------------------------
+    def boot(self) -> None:
+        """Identity, configuration and NMT start of every drive; DriveError naming the first that fails."""
+        deadline = time.monotonic() + self.hardware.boot_timeout
+        for link in self.links:
+            self._check_identity(link, deadline)
+        for link in self.links:
+            try:
+                self._configure(link)
+            except (canopen.SdoAbortedError, canopen.SdoCommunicationError) as exc:
+                raise DriveError(f'{link.name}: configuration refused: {exc}') from None
+        now = time.monotonic()
+        for link in self.links:
+            link.last_heartbeat = now
+            link.node.nmt.state = 'OPERATIONAL'
+        self.monitoring = True
+
+    def _check_identity(self, link: DriveLink, deadline: float) -> None:
+        node, info = link.node, link.node.object_dictionary.device_information
+        while True:
+            try:
+                got = {key: node.sdo[0x1018][sub].raw for sub, key, _ in IDENTITY}
+                break
+            except canopen.SdoCommunicationError:
+                if time.monotonic() > deadline:
+                    raise DriveError(f'{link.name} does not answer (no SDO response within '
+                                     f'{self.hardware.boot_timeout} s)') from None
+            except canopen.SdoAbortedError as exc:
+                raise DriveError(f'{link.name}: identity 0x1018 unreadable: {exc}') from None
+        for _sub, key, label in IDENTITY:
+            want = getattr(info, key)
+            if want is not None and got[key] != want:
+                raise DriveError(f'{link.name}: {label} 0x{got[key]:08X} does not match its EDS '
+                                 f'({self.hardware.eds.name}: 0x{want:08X})')
+
+    def _configure(self, link: DriveLink) -> None:
+        node, joint = link.node, link.joint
+        node.nmt.state = 'PRE-OPERATIONAL'
+        sdo = node.sdo
+        sdo[0x6060].raw = cia402.CYCLIC_SYNCHRONOUS_TORQUE
+        if sdo[0x6061].raw != cia402.CYCLIC_SYNCHRONOUS_TORQUE:
+            raise DriveError(f'{link.name}: cyclic synchronous torque (0x6060 = 10) not taken')
+        sdo[0x6076].raw = int(round(joint.rated_torque * 1000))     # mN m
+        sdo[0x6072].raw = joint.max_torque_units
+        sdo[0x6071].raw = 0
+        sdo[0x1006].raw = int(round(self.period * 1e6))             # us
+        sdo[0x1017].raw = int(round(self.hardware.heartbeat_period * 1000))
+        layout = {('rpdo', 1): (0x6040, 0x6071), ('tpdo', 1): (0x6041, 0x6064), ('tpdo', 2): (0x606C, 0x6077)}
+        for kind, pdos in (('rpdo', node.rpdo), ('tpdo', node.tpdo)):
+            for number, pdo in pdos.map.items():
+                entries = layout.get((kind, number))
+                pdo.clear()
+                pdo.cob_id = pdo.predefined_cob_id
+                pdo.enabled = entries is not None
+                pdo.trans_type = 1
+                for index in entries or ():
+                    pdo.add_variable(index)
+                pdo.save()
+        # the mapped variables, looked up once (by name each cycle costs as much as the encoding)
+        link.cw, link.target = node.rpdo[1][0x6040], node.rpdo[1][0x6071]
+        link.sw, link.pos = node.tpdo[1][0x6041], node.tpdo[1][0x6064]
+        link.vel, link.tq = node.tpdo[2][0x606C], node.tpdo[2][0x6077]
+
+    # -- the cycle -------------------------------------------------------------------------
+    def cycle(self, targets, torques_nm=(0.0, 0.0, 0.0)) -> None:
+        """One period: faults checked, the RPDOs (each drive's controlword one transition toward its
+        target power state; its target torque, zero unless the target is OPERATION ENABLED: a drive
+        applies it once enabled), then the SYNC."""
+        self.check()
+        for link, target, tau in zip(self.links, targets, torques_nm):
+            link.controlword = cia402.controlword_toward(link.state, target, link.controlword)
+            link.target_units = link.joint.torque_units(tau) \
+                if target == cia402.OPERATION_ENABLED and math.isfinite(tau) else 0
+            link.cw.raw = link.controlword
+            link.target.raw = link.target_units
+            link.node.rpdo[1].transmit()
+            link.got = 0
+        self.cycles += 1
+        self.network.sync.transmit()
+
+    def check(self) -> None:
+        """Missed TPDOs of the last cycle and silent heartbeats become faults (named per drive)."""
+        if not self.monitoring:
+            return
+        failed = self.network.notifier.exception if self.network.notifier is not None else None
+        if failed is not None:
+            for link in self.links:
+                link.fault = link.fault or f'{link.name}: the bus failed ({failed})'
+            return
+        now = time.monotonic()
+        for link in self.links:
+            if self.pdos_seen and link.got != 3:
+                link.pdos_missed += 1
+                link.missed_in_row += 1
+                if link.missed_in_row >= MISSED_CYCLES_FAULT and link.fault is None:
+                    link.fault = f'{link.name}: no PDOs for {link.missed_in_row} cycles (off the bus?)'
+            elif self.pdos_seen:
+                link.missed_in_row = 0
+            silent = now - (link.last_heartbeat or now)
+            if silent > self.hardware.heartbeat_timeout and link.fault is None:
+                link.fault = f'{link.name}: heartbeat lost (silent for {1000 * silent:.0f} ms)'
+            if link.state == cia402.FAULT and link.fault is None:
+                link.fault = f'{link.name}: in FAULT (statusword 0x{link.statusword:04X})'
+
+    def _on_tpdo1(self, link: DriveLink) -> None:
+        link.statusword = link.sw.raw
+        link.state = cia402.state_of(link.statusword)
+        link.position = link.pos.raw
+        self._received(link, 1)
+
+    def _on_tpdo2(self, link: DriveLink) -> None:
+        link.velocity = link.vel.raw
+        link.torque = link.tq.raw
+        self._received(link, 2)
+
+    def _received(self, link: DriveLink, bit: int) -> None:
+        before = link.got
+        link.got |= bit
+        if before != 3 and link.got == 3 and all(other.got == 3 for other in self.links):
+            self.feedbacks += 1
+            self.pdos_seen = True           # from now on a missing TPDO counts
+            if self.on_feedback is not None:
+                self.on_feedback(self)
+
+    def _on_emcy(self, link: DriveLink, error) -> None:
+        if error.code & 0xFF00 == 0:
+            return                      # an error reset
+        link.last_emcy = f'0x{error.code:04X} {error.get_desc()}'.strip()
+        link.error_register = error.register
+        if link.fault is None:
+            link.fault = f'{link.name}: EMCY {link.last_emcy} (error register 0x{error.register:02X})'
+
+    # -- what it reads --------------------------------------------------------------------
+    def joint_state(self) -> tuple[list[float], list[float], list[float]]:
+        """q (rad), qd (rad/s), tau (N m) at the joints, from the last TPDOs."""
+        links = self.links
+        return ([lk.joint.position(lk.position) for lk in links], [lk.joint.velocity(lk.velocity) for lk in links],
+                [lk.joint.torque(lk.torque) for lk in links])
+
+    def faults(self) -> list[str]:
+        return [link.fault for link in self.links if link.fault]
+
+    def clear_faults(self) -> None:
+        """After a reset: the faults are forgotten (a drive still in FAULT gets its fault reset by
+        :meth:`cycle`; one still silent faults again)."""
+        now = time.monotonic()
+        for link in self.links:
+            link.fault = None
+            link.missed_in_row = 0
+            link.last_heartbeat = max(link.last_heartbeat or now, now - self.hardware.heartbeat_timeout / 2)
+
+    def close(self) -> None:
+        """NMT pre-operational for every drive (their PDOs stop), then the bus closed; a bus already
+        gone is no error here."""
+        try:
+            for link in self.links:
+                link.node.nmt.state = 'PRE-OPERATIONAL'
+        except (can.CanError, RuntimeError):
+            pass
+        try:
+            self.network.disconnect()
+        except (can.CanError, RuntimeError):
+            pass
+
+
+class CyclicLoop:
+    """Calls ``tick`` every ``period`` s in a thread of its own, at absolute deadlines (a late tick
+    does not shift the later ones; ticks more than one period late are skipped and counted). Records
+    each tick's lateness for the SYNC jitter."""
+
+    def __init__(self, period: float, tick: Callable[[], None], name: str = 'delta_bus_cycle'):
+        self.period = period
+        self.tick = tick
+        self.skipped = 0
+        self.ticks = 0
+        self.lateness_max = 0.0
+        self._lateness_sum = self._lateness_sq = 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def _run(self) -> None:
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if next_t > now:
+                time.sleep(next_t - now)
+                now = time.monotonic()
+            late = now - next_t
+            if late > self.period:
+                missed = int(late // self.period)
+                self.skipped += missed
+                next_t += missed * self.period
+                late -= missed * self.period
+            self.ticks += 1
+            self.lateness_max = max(self.lateness_max, late)
+            self._lateness_sum += late
+            self._lateness_sq += late * late
+            self.tick()
+            next_t += self.period
+
+    def jitter(self) -> tuple[float, float]:
+        """(rms, max) lateness of the ticks, s."""
+        n = max(self.ticks, 1)
+        return math.sqrt(self._lateness_sq / n), self.lateness_max
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
