@@ -84,6 +84,9 @@ def parse_args(argv=None) -> argparse.Namespace:
                          '(delta_hardware, a CAN bus on this host, three simulated CiA 402 drives moving the '
                          'plant); can: delta_hardware on the real bus of --hardware-file (docs/hardware.md). '
                          'sim-can and can run in realtime')
+    ap.add_argument('--drive-fault', action='append', default=[], metavar='NODE:KIND@T',
+                    help='sim-can: a fault a simulated drive raises at T s (KIND: heartbeat, overcurrent, '
+                         'following, drop, leave; delta_hardware.sim_drives)')
     ap.add_argument('--hardware-file', default='',
                     help="the drives and the bus (default: the reference robot's, delta_hardware's config)")
     ap.add_argument('--record', metavar='DIR', help='record a bag into DIR (delta_recorder)')
@@ -127,6 +130,8 @@ def parse_args(argv=None) -> argparse.Namespace:
         args.period = HARDWARE_PERIOD if args.hardware != 'plant' else DEFAULT_PERIOD
     if args.hardware != 'plant':
         args.realtime = True            # drives keep the wall clock's time
+    if args.drive_fault and args.hardware != 'sim-can':
+        ap.error('--drive-fault needs --hardware sim-can (the simulated drives raise it)')
     if args.hardware == 'can' and not args.hardware_file:
         ap.error('--hardware can needs --hardware-file (the drives, their node ids and units; docs/commissioning.md)')
     if not args.duration > 0:
@@ -208,7 +213,8 @@ def device_commands(args) -> dict[str, list[str]]:
     return {BUS_NAME: [py, '-m', 'delta_hardware.bus', path, '--rt-priority', priority],
             DRIVES_NAME: [py, '-m', 'delta_hardware.sim_drives', '--channel', path, '--period', str(args.period),
                           '--engine', args.engine, '--scenario', args.scenario, *start, '--rt-priority', priority]
-                         + (['--hardware-file', args.hardware_file] if args.hardware_file else [])}
+                         + (['--hardware-file', args.hardware_file] if args.hardware_file else [])
+                         + [a for fault in args.drive_fault for a in ('--fault', fault)]}
 DOMAIN_ANNOUNCEMENT = 'on ROS_DOMAIN_ID='    # bringup's start line names the domain after this
 VIEW_ANNOUNCEMENT = 'live view at '            # --view: the page's address follows
 LINGER_ANNOUNCEMENT = 'the live view stays up'   # --view: the run is over, the page is still served

@@ -94,6 +94,9 @@ class HardwareNode(ManagedNode):
         self.rt_priority = self.values['rt_priority']
         self.stop_latched = False
         self.stop_reason = ''
+        self.stops = 0
+        self.stop_reaction_periods: int | None = None   # SYNCs from the latch to every drive out of operation
+        self._stop_cycle = 0
         self.master: Cia402Master | None = None
         self.loop: CyclicLoop | None = None
         self.create_service(Trigger, STOP_SERVICE, self._on_stop)
@@ -173,7 +176,9 @@ class HardwareNode(ManagedNode):
     def cleanup(self) -> None:
         if self.loop is not None:
             self.loop.stop()
-            self.loop = None
+        if self.master is not None:
+            self._bus_record = self._bus_counts()       # the statistics file is written after cleanup
+        self.loop = None
         self._close_bus()
 
     def _close_bus(self) -> None:
@@ -204,6 +209,9 @@ class HardwareNode(ManagedNode):
     def _latch_stop(self, why: str) -> str:
         if not self.stop_latched:
             self.stop_latched, self.stop_reason = True, why
+            self.stops += 1
+            self._stop_cycle = self.master.cycles if self.master is not None else 0
+            self.stop_reaction_periods = None
             self.log.warn(f'safe stop latched ({why}): every drive quick-stopped, commands ignored until '
                           f'{RESET_SERVICE}')
         return f'safe stop latched ({self.stop_reason}): drives quick-stopped until {RESET_SERVICE}'
@@ -313,6 +321,9 @@ class HardwareNode(ManagedNode):
         """All six TPDOs of a cycle are in (the bus's receive thread)."""
         with self._state_changed:
             self._state_changed.notify_all()
+        if self.stop_latched and self.stop_reaction_periods is None \
+                and not any(link.state == cia402.OPERATION_ENABLED for link in master.links):
+            self.stop_reaction_periods = master.cycles - self._stop_cycle
         if not self.active:
             return
         q, qd, tau = master.joint_state()
@@ -385,6 +396,8 @@ class HardwareNode(ManagedNode):
         self._misses_before, self._ticks = misses, 0
         recent, self._recent_latencies = self._recent_latencies, []
         p50, p99 = np.percentile(recent, [50, 99]) if recent else (math.nan, math.nan)
+        if self.stop_reaction_periods is not None:
+            values['stop reaction (periods)'] = self.stop_reaction_periods
         values.update({'output': self.output, 'time (s)': self.steps * self.period, 'commands': self.received,
                        'dropped commands': self.dropped, 'watchdog trips': self.watchdog_trips,
                        'deadline misses': self.stats.deadline_misses, 'missed fraction': missed,
@@ -408,11 +421,19 @@ class HardwareNode(ManagedNode):
     def realtime_stats(self) -> dict:
         master = self.master
         out = {**self.stats.summary(), 'unanswered_at_end': self._answers.unanswered(), 'commands': self.received,
-               'dropped_commands': self.dropped, 'watchdog_trips': self.watchdog_trips}
-        if master is not None:
-            out.update({'frames_sent': master.network.frames_sent, 'frames_received': master.network.frames_received,
-                        'pdos_missed': {link.joint.node_id: link.pdos_missed for link in master.links},
-                        'cycles': master.cycles, 'feedbacks': master.feedbacks})
+               'dropped_commands': self.dropped, 'watchdog_trips': self.watchdog_trips,
+               'stops': self.stops, 'stop_reason': self.stop_reason, 'stop_reaction_periods': self.stop_reaction_periods}
+        out.update(self._bus_counts() if master is not None else self._bus_record)
+        return out
+
+    _bus_record: dict = {}
+
+    def _bus_counts(self) -> dict:
+        master, out = self.master, {}
+        out.update({'faults': master.faults(), 'frames_sent': master.network.frames_sent,
+                    'frames_received': master.network.frames_received,
+                    'pdos_missed': {link.joint.node_id: link.pdos_missed for link in master.links},
+                    'cycles': master.cycles, 'feedbacks': master.feedbacks})
         if self.loop is not None:
             out['sync_jitter_rms_s'], out['sync_jitter_max_s'] = self.loop.jitter()
             out['cycles_skipped'] = self.loop.skipped

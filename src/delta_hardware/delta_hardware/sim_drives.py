@@ -35,6 +35,7 @@ from .bus import INTERFACE
 from .hardware_file import HardwareFile, JointDrive, load_hardware
 
 READY = 'sim drives: ready'         # the start line on stderr once the boot-up messages are out
+COUNTS = 'sim drives: done: '        # the last line: SYNCs, TPDOs, the bus's frames at this end
 EMCY_CODES = {'overcurrent': 0x2310, 'following': 0x8611}   # CiA 301/402: continuous over-current, following error
 ERROR_REGISTER = {'overcurrent': 0x03, 'following': 0x21}    # generic + current; generic + device profile
 FAULT_KINDS = ('heartbeat', 'overcurrent', 'following', 'drop', 'leave')
@@ -281,12 +282,12 @@ def main(argv=None) -> int:
         if network.notifier.exception is not None:
             print(f'sim drives: the bus failed: {network.notifier.exception}', file=sys.stderr)
             break
-    sent = sum(d.tpdo_sent for d in drives.drives)
-    print(f'sim drives: {drives.syncs} SYNCs, {sent} TPDOs sent; bus frames sent {bus.sent}, received '
-          f'{bus.received}' if hasattr(bus, 'sent') else f'sim drives: {drives.syncs} SYNCs', file=sys.stderr)
     failed = network.notifier.exception
     for drive in drives.drives:
         drive.node.nmt.stop_heartbeat()
+    sent = sum(d.tpdo_sent for d in drives.drives)
+    print(f'{COUNTS}{drives.syncs} SYNCs, {sent} TPDOs; frames sent {getattr(bus, "sent", -1)}, received '
+          f'{getattr(bus, "received", -1)}', file=sys.stderr, flush=True)
     try:
         network.disconnect()
     except (can.CanError, RuntimeError):
