@@ -10,6 +10,7 @@
   <exec_depend>delta_bringup</exec_depend>
   <exec_depend>delta_control</exec_depend>
   <exec_depend>delta_description</exec_depend>
+  <exec_depend>delta_hardware</exec_depend>
   <exec_depend>delta_ident</exec_depend>
   <exec_depend>delta_msgs</exec_depend>
   <exec_depend>delta_node_common</exec_depend>

@@ -405,7 +405,8 @@ class HardwareNode(ManagedNode):
                        'SYNC jitter rms (s)': rms, 'SYNC jitter max (s)': worst_late,
                        'cycles skipped': self.loop.skipped if self.loop else 0,
                        'frames sent': master.network.frames_sent, 'frames received': master.network.frames_received,
-                       'bus load': self.bus_load()})
+                       'bus load': self.bus_load(),
+                       'SYNC to feedback p99 (s)': master.feedback_latency.percentile(99)})
         for link in master.links:
             key = f'node {link.joint.node_id}'
             values.update({f'{key} state': link.state, f'{key} statusword': f'0x{link.statusword:04X}',
@@ -433,7 +434,10 @@ class HardwareNode(ManagedNode):
         out.update({'faults': master.faults(), 'frames_sent': master.network.frames_sent,
                     'frames_received': master.network.frames_received,
                     'pdos_missed': {link.joint.node_id: link.pdos_missed for link in master.links},
-                    'cycles': master.cycles, 'feedbacks': master.feedbacks})
+                    'cycles': master.cycles, 'feedbacks': master.feedbacks,
+                    'feedback_latency_p50_s': master.feedback_latency.percentile(50),
+                    'feedback_latency_p99_s': master.feedback_latency.percentile(99),
+                    'feedback_latency_max_s': master.feedback_latency.max})
         if self.loop is not None:
             out['sync_jitter_rms_s'], out['sync_jitter_max_s'] = self.loop.jitter()
             out['cycles_skipped'] = self.loop.skipped

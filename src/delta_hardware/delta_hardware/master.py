@@ -110,6 +110,8 @@ class Cia402Master:
             self.links.append(link)
         self.cycles = 0
         self.feedbacks = 0
+        self.feedback_latency = Histogram()     # from the SYNC sent to the cycle's last TPDO taken
+        self._sync_sent = 0.0
         self.monitoring = False         # heartbeats are watched once the drives are started,
         self.pdos_seen = False          # the TPDOs once a cycle's first full set arrived
         self._lock = threading.Lock()
@@ -193,6 +195,7 @@ class Cia402Master:
             link.node.rpdo[1].transmit()
             link.got = 0
         self.cycles += 1
+        self._sync_sent = time.monotonic()
         self.network.sync.transmit()
 
     def check(self) -> None:
@@ -235,6 +238,7 @@ class Cia402Master:
         link.got |= bit
         if before != 3 and link.got == 3 and all(other.got == 3 for other in self.links):
             self.feedbacks += 1
+            self.feedback_latency.add(time.monotonic() - self._sync_sent)
             self.pdos_seen = True           # from now on a missing TPDO counts
             if self.on_feedback is not None:
                 self.on_feedback(self)
@@ -278,6 +282,35 @@ class Cia402Master:
             self.network.disconnect()
         except (can.CanError, RuntimeError):
             pass
+
+
+class Histogram:
+    """Durations in 10 us bins up to 50 ms (bounded memory for any run length; a later one counts in the
+    last bin); percentiles to the bin."""
+
+    BIN_S, BINS = 1e-5, 5000
+
+    def __init__(self):
+        self.counts = [0] * self.BINS
+        self.n = 0
+        self.max = 0.0
+
+    def add(self, seconds: float) -> None:
+        self.counts[min(int(seconds / self.BIN_S), self.BINS - 1)] += 1
+        self.n += 1
+        if seconds > self.max:
+            self.max = seconds
+
+    def percentile(self, q: float) -> float:
+        """The upper edge of the bin holding the q-th percentile (s); nan when empty."""
+        if not self.n:
+            return math.nan
+        need, seen = q / 100.0 * self.n, 0
+        for i, c in enumerate(self.counts):
+            seen += c
+            if seen >= need:
+                return (i + 1) * self.BIN_S
+        return self.BINS * self.BIN_S
 
 
 class CyclicLoop:
