@@ -208,7 +208,7 @@ def device_commands(args) -> dict[str, list[str]]:
     py, path = sys.executable, bus_path(args)
     priority = str(args.rt_priority if args.rt_priority is not None else 50)
     traj = args.trajectory if args.trajectory in MOTION_SOURCES else resolve_name(args.trajectory)
-    start = ['--start-position', ','.join(f'{v!r}' for v in start_point(args))] if traj in MOTION_SOURCES \
+    start = ['--start-position=' + ','.join(f'{v!r}' for v in start_point(args))] if traj in MOTION_SOURCES \
         else ['--start-trajectory', traj]
     return {BUS_NAME: [py, '-m', 'delta_hardware.bus', path, '--rt-priority', priority],
             DRIVES_NAME: [py, '-m', 'delta_hardware.sim_drives', '--channel', path, '--period', str(args.period),
