@@ -17,7 +17,7 @@ import subprocess
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 # the API reference: one page per package, every module of it in turn (written here, at each build,
 # so that a new module is documented without a list to keep)
-API_PACKAGES = ('delta_description', 'delta_control', 'delta_sim', 'delta_ident', 'delta_node_common', 'delta_viz',
+API_PACKAGES = ('delta_description', 'delta_control', 'delta_sim', 'delta_hardware', 'delta_ident', 'delta_node_common', 'delta_viz',
                 'delta_bringup', 'delta_experiments')
 
 

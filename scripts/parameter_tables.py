@@ -22,7 +22,8 @@ def tables() -> dict[str, str]:
     """{node name: Markdown table} for every node of the stack."""
     from delta_control.controller_node import CONFIG_PARAMETERS, run_parameters
     from delta_control.trajectory_node import PARAMETERS as TRAJECTORY
-    from delta_description.names import CONTROLLER_NODE, MARKERS_NODE, PLANT_NODE, RECORDER_NODE, TRAJECTORY_NODE, VIEW_NODE
+    from delta_description.names import CONTROLLER_NODE, HARDWARE_NODE, MARKERS_NODE, PLANT_NODE, RECORDER_NODE, TRAJECTORY_NODE, VIEW_NODE
+    from delta_hardware.hardware_node import PARAMETERS as HARDWARE
     from delta_ident.recorder_node import PARAMETERS as RECORDER
     from delta_node_common.managed import AUTOSTART
     from delta_node_common.parameters import markdown_table
@@ -30,7 +31,7 @@ def tables() -> dict[str, str]:
     from delta_viz.markers_node import PARAMETERS as MARKERS
     from delta_viz.view_node import PARAMETERS as VIEW
     # the lifecycle nodes' autostart (delta_node_common.managed) comes first
-    return {PLANT_NODE: markdown_table((AUTOSTART, *PLANT)),
+    return {PLANT_NODE: markdown_table((AUTOSTART, *PLANT)), HARDWARE_NODE: markdown_table((AUTOSTART, *HARDWARE)),
             CONTROLLER_NODE: markdown_table((AUTOSTART, *CONFIG_PARAMETERS, *run_parameters())),
             TRAJECTORY_NODE: markdown_table((AUTOSTART, *TRAJECTORY)), RECORDER_NODE: markdown_table(RECORDER),
             MARKERS_NODE: markdown_table(MARKERS), VIEW_NODE: markdown_table(VIEW)}

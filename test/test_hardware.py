@@ -475,6 +475,36 @@ def test_a_drive_whose_identity_differs_from_its_eds_fails_the_boot(rig_factory,
         rig.master.boot()
 
 
+@pytest.mark.parametrize('direction', [1, -1])
+def test_commissioning_reads_each_joints_angle_through_the_bus(bus_dir, tmp_path, direction):
+    """The read-only check a user makes first: the angles the hardware file computes from the drives'
+    encoders are the simulated robot's (spiral 1's start pose), with the file's direction."""
+    from delta_description import load_robot
+    from delta_description.trajectories import sample
+    tree = reference_tree()
+    tree['eds'] = str(load_hardware().eds)
+    tree['bus'] = {'interface': 'delta_hub', 'channel': str(bus_dir / 'bus.sock'), 'bitrate': 1000000}
+    # the drives count with the reference's direction; the commissioning file may have it wrong on joint 2
+    drives_file = tmp_path / 'drives.yaml'
+    drives_file.write_text(yaml.safe_dump(tree))
+    tree['joints'][1]['direction'] = direction
+    hw_file = tmp_path / 'hw.yaml'
+    hw_file.write_text(yaml.safe_dump(tree))
+    rig = Rig(bus_dir, '--hardware-file', str(drives_file))        # its own master stays unbooted
+    try:
+        res = subprocess.run([sys.executable, str(REPO / 'scripts' / 'commission.py'), '--hardware-file', str(hw_file),
+                              '--duration', '0.2', '--json'], capture_output=True, text=True, timeout=HANG_S)
+    finally:
+        rig.close()
+    assert res.returncode == 0, res.stderr
+    rows = json.loads(res.stdout)
+    q0 = sample(load_robot(), 'spiral1', [0.0]).q[0]
+    step = load_hardware(hw_file).joints[0].rad_per_increment
+    expected = [q0[0], direction * q0[1], q0[2]]
+    assert [r['node_id'] for r in rows] == [1, 2, 3] and all(r['state'] == SWITCH_ON_DISABLED for r in rows)
+    assert [r['angle_rad'] for r in rows] == pytest.approx(expected, abs=step)
+
+
 # -- the stack through the bus ---------------------------------------------------------------------
 BRINGUP = [sys.executable, str(REPO / 'scripts' / 'bringup.py')]
 
@@ -533,9 +563,17 @@ def test_bringup_names_the_drive_that_does_not_answer(tmp_path, bus_dir):
     assert 'drive node 1 (delta_joint_1) does not answer' in res.stderr
 
 
-def test_bringup_refuses_can_without_a_hardware_file():
+def test_bringup_refuses_can_without_a_hardware_file_and_a_bad_one_by_name(tmp_path):
     res = subprocess.run(BRINGUP + ['--hardware', 'can'], capture_output=True, text=True, timeout=120)
     assert res.returncode == exit_codes.USAGE and '--hardware-file' in res.stderr
+    tree = reference_tree()
+    tree['eds'] = str(load_hardware().eds)
+    tree['joints'][1]['direction'] = 2
+    bad = tmp_path / 'hw.yaml'
+    bad.write_text(yaml.safe_dump(tree))
+    res = subprocess.run(BRINGUP + ['--hardware', 'sim-can', '--hardware-file', str(bad)], capture_output=True,
+                         text=True, timeout=120)
+    assert res.returncode == exit_codes.USAGE and 'joints[1].direction = 2: must be 1 or -1' in res.stderr
 
 
 if __name__ == '__main__':

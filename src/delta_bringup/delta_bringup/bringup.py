@@ -134,6 +134,13 @@ def parse_args(argv=None) -> argparse.Namespace:
         ap.error('--drive-fault needs --hardware sim-can (the simulated drives raise it)')
     if args.hardware == 'can' and not args.hardware_file:
         ap.error('--hardware can needs --hardware-file (the drives, their node ids and units; docs/commissioning.md)')
+    if args.hardware_file:
+        from delta_description import load_robot
+        from delta_hardware.hardware_file import HardwareFileError, load_hardware
+        try:
+            load_hardware(args.hardware_file, load_robot().joint_names)
+        except HardwareFileError as exc:
+            ap.error(f'--hardware-file: {exc}')
     if not args.duration > 0:
         ap.error('--duration must be > 0 s')
     if args.trajectory == PICK_PLACE:
