@@ -90,7 +90,9 @@ def run_case(case: Case) -> dict:
             return row
         m = json.loads(metrics.read_text())
         s = json.loads(stats.read_text())
-    row.update({'global_norm_mm': m['global_norm_mm'], 'rmse_xyz_mm': m.get('rmse_xyz_mm'),
+    row.update({'global_norm_mm': m['global_norm_mm'], 'rmse_position_mm': m.get('rmse_position_mm'),
+                'rmse_joint': m.get('rmse_joint'), 'individual_norm': m.get('individual_norm'),
+                'rms_torque': m.get('rms_torque'),
                 'deadline_misses': s.get('deadline_misses'), 'ticks': s.get('ticks'),
                 'latency_p99_s': s.get('latency_p99_s'),
                 'feedback_p50_s': s.get('feedback_latency_p50_s'), 'feedback_p99_s': s.get('feedback_latency_p99_s'),
@@ -98,6 +100,10 @@ def run_case(case: Case) -> dict:
                 'pdos_missed': sum((s.get('pdos_missed') or {}).values()) if 'pdos_missed' in s else None,
                 'stops': s.get('stops')})
     return row
+
+
+def _rms(values) -> float:
+    return (sum(v * v for v in values) / len(values)) ** 0.5
 
 
 def _fmt(v, spec='.3f'):
@@ -112,42 +118,52 @@ def report(rows: list[dict], command: str, stamp: str) -> str:
              '(`--hardware sim-can`: delta_hardware, the delta_hub bus, three simulated CiA 402 drives moving '
              f'the same pybullet plant). Spiral 1 for {SPIRAL_S:g} s; the pick-and-place cycle {PICK_PLACE_CYCLES} '
              'times. Global norm (Eq. 35) in mm, mm/s.', '',
+             'Through the bus the platform is the forward kinematics of the drives\' encoders, as on a robot '
+             'without an external tracker; the direct plant\'s is the simulated platform, whose parallelograms '
+             'close with the plant\'s own small error. So the joint-space figures compare like with like (the '
+             'RMS over the three joints of Eq. 32\'s joint RMSE, and of Eq. 34\'s individual norm); the global '
+             'norm (Eq. 35) is shown for each path as it is.', '',
              '## Each law, direct and through the bus', '',
-             '| law | trajectory | direct: global norm | bus: global norm | bus / direct | bus: misses | '
-             'bus: SYNC to feedback p50 / p99 (ms) | bus: frames sent / received | bus: PDOs missed |',
+             '| law | trajectory | joint RMSE (mrad): direct / bus | individual norm: direct / bus | '
+             'global norm (mm): direct / bus | bus: misses | bus: SYNC to feedback p50 / p99 (ms) | '
+             'bus: frames sent / received | bus: PDOs missed |',
              '|---|---|---|---|---|---|---|---|---|']
     for law in laws:
         for traj in ('1', 'pick_place'):
             mine = [r for r in rows if r['law'] == law and r['trajectory'] == traj and r['variant'] == 'reference']
-            direct = [r['global_norm_mm'] for r in mine if r['path'] == 'plant' and 'global_norm_mm' in r]
+            direct_rows = [r for r in mine if r['path'] == 'plant' and 'global_norm_mm' in r]
             bus_rows = [r for r in mine if r['path'] == 'sim-can' and 'global_norm_mm' in r]
-            bus = [r['global_norm_mm'] for r in bus_rows]
-            if not direct or not bus:
+            if not direct_rows or not bus_rows:
                 errors = '; '.join(r.get('error', '') for r in mine if 'error' in r)
                 lines.append(f'| {law} | {traj} | failed: {errors} | | | | | | |')
                 continue
-            d, b = statistics.median(direct), statistics.median(bus)
 
-            def spread(xs):
-                return f' ({min(xs):.3f}-{max(xs):.3f}, {len(xs)} runs)' if len(xs) > 1 else ''
+            def med(rows_, key, scale=1.0):
+                xs = [scale * _rms(r[key]) if isinstance(r[key], list) else scale * r[key] for r in rows_]
+                text = f'{statistics.median(xs):.3g}'
+                return text + (f' ({min(xs):.3g}-{max(xs):.3g}, {len(xs)} runs)' if len(xs) > 1 else '')
             last = bus_rows[-1]
             misses = '/'.join(f'{r["deadline_misses"]}' for r in bus_rows)
-            lines.append(f'| {law} | {"spiral 1" if traj == "1" else "pick and place"} | {d:.3f}{spread(direct)} | '
-                         f'{b:.3f}{spread(bus)} | {b / d:.2f} | {misses} of {last["ticks"]} | '
+            lines.append(f'| {law} | {"spiral 1" if traj == "1" else "pick and place"} | '
+                         f'{med(direct_rows, "rmse_joint", 1e3)} / {med(bus_rows, "rmse_joint", 1e3)} | '
+                         f'{med(direct_rows, "individual_norm")} / {med(bus_rows, "individual_norm")} | '
+                         f'{med(direct_rows, "global_norm_mm")} / {med(bus_rows, "global_norm_mm")} | '
+                         f'{misses} of {last["ticks"]} | '
                          f'{_fmt(last["feedback_p50_s"] and last["feedback_p50_s"] * 1e3, ".2f")} / '
                          f'{_fmt(last["feedback_p99_s"] and last["feedback_p99_s"] * 1e3, ".2f")} | '
                          f'{last["frames_sent"]} / {last["frames_received"]} | {last["pdos_missed"]} |')
     lines += ['', '## What the drives\' units do (FOSMC, spiral 1, through the bus)', '',
               '| hardware file | encoder increments per motor turn | joint rad per increment | joint N m per torque unit '
-              '| global norm |', '|---|---|---|---|---|']
+              '| joint RMSE (mrad) | global norm (mm) |', '|---|---|---|---|---|---|']
     for variant, (inc, rated) in QUANTIZATION.items():
         mine = [r for r in rows if r['variant'] == variant and r['law'] == 'fosmc' and r['trajectory'] == '1'
                 and r['path'] == 'sim-can' and 'global_norm_mm' in r]
         if not mine:
             continue
         g = statistics.median(r['global_norm_mm'] for r in mine)
+        j = statistics.median(1e3 * _rms(r['rmse_joint']) for r in mine)
         lines.append(f'| {variant} | {inc} | {2 * 3.141592653589793 / (inc * 10):.3g} | {10 * rated / 1000:.4g} | '
-                     f'{g:.3f} |')
+                     f'{j:.4f} | {g:.3f} |')
     lines += ['', 'The bus adds no period to the loop: the answer to the state sampled at SYNC k reaches the drives '
               'with the RPDO before SYNC k+1, as the direct realtime plant applies the answer to state k at its '
               'tick k+1; a deadline miss (the answer later than the next SYNC) is one more period. Frames sent and '
