@@ -22,6 +22,7 @@ from delta_hardware import cia402
 from delta_hardware.cia402 import (FAULT, FAULT_REACTION, NOT_READY, OPERATION_ENABLED, QUICK_STOP, READY,
                                    SWITCH_ON_DISABLED, SWITCHED_ON, DriveStateMachine, controlword_toward, state_of)
 from delta_hardware.hardware_file import HardwareFileError, JointDrive, load_hardware, reference_path
+from delta_hardware import loopback
 from delta_hardware.hardware_node import frame_bits
 
 from conftest import REPO
@@ -134,13 +135,30 @@ def test_the_masters_controlwords_bring_a_drive_to_the_target(start, target):
     m = machine_in(start)
     word = 0
     for _ in range(6):
-        word = controlword_toward(state_of(m.statusword), target, word)
+        word = controlword_toward(state_of(m.statusword), target, word, reset_fault=True)
         m.controlword(word)
         if m.state == target:
             break
     assert m.state == target
     # and the target held: the next controlword keeps it
     assert m.controlword(controlword_toward(m.state, target, word)) == target
+
+
+@pytest.mark.parametrize('target', [OPERATION_ENABLED, SWITCHED_ON, QUICK_STOP])
+def test_a_fault_is_reset_only_when_asked(target):
+    m = machine_in(FAULT)
+    word = 0
+    for _ in range(6):
+        word = controlword_toward(m.state, target, word)
+        assert m.controlword(word) == FAULT and not word & cia402.CW_FAULT_RESET
+
+
+@pytest.mark.parametrize('start', [SWITCH_ON_DISABLED, READY, SWITCHED_ON])
+def test_a_quick_stop_target_never_passes_through_operation(start):
+    m = machine_in(start)
+    for _ in range(4):
+        m.controlword(controlword_toward(m.state, QUICK_STOP, 0))
+        assert m.state == start and not m.torque_enabled
 
 
 # -- units -------------------------------------------------------------------------------------
@@ -256,23 +274,8 @@ def bus_dir():
     shutil.rmtree(folder, ignore_errors=True)
 
 
-def start_hub(folder: pathlib.Path) -> tuple[subprocess.Popen, str]:
-    from delta_hardware.bus import READY
-    path = str(folder / 'bus.sock')
-    hub = subprocess.Popen([sys.executable, '-m', 'delta_hardware.bus', path], stderr=subprocess.PIPE, text=True)
-    line = hub.stderr.readline()            # the hub's own signal: it listens
-    assert READY in line, line
-    return hub, path
-
-
-def stop(proc: subprocess.Popen) -> str:
-    proc.terminate()
-    try:
-        _out, err = proc.communicate(timeout=HANG_S)
-    except subprocess.TimeoutExpired:
-        proc.kill()
-        _out, err = proc.communicate()
-    return err or ''
+start_hub = loopback.start_hub
+stop = loopback.stop_process
 
 
 SENDER = '''
@@ -326,14 +329,8 @@ class Rig:
     def __init__(self, folder: pathlib.Path, *drive_args: str, hardware_file=None):
         import can
         from delta_hardware.master import Cia402Master, CyclicLoop
-        from delta_hardware.sim_drives import READY
         self.hub, path = start_hub(folder)
-        self.drives = subprocess.Popen([sys.executable, '-m', 'delta_hardware.sim_drives', '--channel', path,
-                                        '--period', str(PERIOD), *drive_args], stderr=subprocess.PIPE, text=True)
-        line = self.drives.stderr.readline()
-        while line and READY not in line:
-            line = self.drives.stderr.readline()
-        assert READY in line, 'the simulated drives did not start'
+        self.drives = loopback.start_drives(path, PERIOD, *drive_args)
         self.hardware = load_hardware(hardware_file)
         self.changed = threading.Condition()
         self.feedback_cycles: list[tuple[int, tuple[str, ...]]] = []
@@ -408,15 +405,14 @@ def test_boot_enable_quick_stop_and_no_frame_lost(rig_factory):
     n = len(rig.feedback_cycles)
     rig.wait(lambda: len(rig.feedback_cycles) > n + 50, '50 more cycles')
     assert rig.master.joint_state()[0] == pytest.approx(held, abs=2 * rig.hardware.joints[0].rad_per_increment)
-    assert rig.master.faults() == [] and sum(link.pdos_missed for link in rig.master.links) <= 3
+    assert rig.master.faults() == []
     rig.loop.stop()
     # the drives have taken every frame the master sent once they answered its last SYNC
     rig.wait(lambda: rig.feedback_cycles[-1][0] == rig.master.cycles, 'the last cycle answered')
     sent_by_master = rig.master.network.frames_sent
     err = stop(rig.drives)
-    counts = next(ln for ln in err.splitlines() if COUNTS in ln)
-    drives_sent = int(counts.split('frames sent ')[1].split(',')[0])
-    drives_received = int(counts.split('received ')[1])
+    counts = loopback.DriveCounts.parse(next(ln for ln in err.splitlines() if COUNTS in ln))
+    drives_sent, drives_received = counts.frames_sent, counts.frames_received
     # counted at both ends: every frame one end sent the other received
     assert drives_received == sent_by_master
     # the drives' three boot-up messages went out before the master joined the bus (no one to take them)
@@ -432,16 +428,45 @@ def test_boot_enable_quick_stop_and_no_frame_lost(rig_factory):
                                         ('heartbeat', 'heartbeat lost'), ('leave', 'drive node 2'),
                                         ('drop', 'no PDOs for')])
 def test_each_drive_fault_is_seen_and_named(rig_factory, kind, named):
-    rig = rig_factory('--fault', f'2:{kind}@0.1', '--drop-cycles', '10')
+    rig = rig_factory('--fault', f'2:{kind}@0.1', '--drop-cycles', '40')
     rig.start()
     rig.targets = [OPERATION_ENABLED] * 3
     rig.wait(lambda: rig.master.faults(), f'the {kind} fault')
     faults = rig.master.faults()
     assert len(faults) == 1 and faults[0].startswith('drive node 2 (delta_joint_2)') and named in faults[0], faults
+    # a fault quick-stops every drive in the cycle it is seen, whatever the target
+    # (a drive that left the bus reports nothing more: the other two are watched)
+    watched = [lk for lk in rig.master.links if not (kind == 'leave' and lk.joint.node_id == 2)]
+    rig.wait(lambda: all(lk.state != OPERATION_ENABLED for lk in watched), 'no drive in operation')
     if kind in ('overcurrent', 'following'):
         link = rig.master.links[1]
         assert link.last_emcy.startswith(named.split()[1]) and link.error_register != 0
         rig.wait(lambda: link.state == FAULT, 'the drive in FAULT')
+        # it stays there until a reset is asked for; then it comes back to operation, no new fault
+        n = len(rig.feedback_cycles)
+        rig.wait(lambda: len(rig.feedback_cycles) > n + 20, '20 more cycles')
+        assert link.state == FAULT
+        rig.master.clear_faults()
+        rig.wait_states(OPERATION_ENABLED)
+        assert rig.master.faults() == []
+
+
+def test_the_drives_fault_when_the_masters_heartbeat_stops(rig_factory):
+    """Each drive consumes the master's heartbeat (0x1016): a master that stops cycling leaves no
+    drive in operation."""
+    rig = rig_factory()
+    rig.start()
+    rig.targets = [OPERATION_ENABLED] * 3
+    rig.wait_states(OPERATION_ENABLED)
+    rig.loop.stop()                 # no SYNC, no heartbeat from the master any more
+    deadline = time.monotonic() + HANG_S
+    states = []
+    while time.monotonic() < deadline:
+        states = [state_of(link.node.sdo[0x6041].raw) for link in rig.master.links]     # by SDO: no PDOs now
+        if all(s == FAULT for s in states):
+            break
+    assert states == [FAULT] * 3
+    assert all(link.last_emcy.startswith('0x8130') for link in rig.master.links)
 
 
 def test_a_drive_that_does_not_answer_fails_the_boot_naming_its_node(bus_dir, tmp_path):
@@ -561,6 +586,61 @@ def test_bringup_names_the_drive_that_does_not_answer(tmp_path, bus_dir):
     assert res.returncode == exit_codes.NODE_FAILED, res.stderr[-2000:]
     assert 'node delta_hardware failed to configure' in res.stderr
     assert 'drive node 1 (delta_joint_1) does not answer' in res.stderr
+
+
+def start_drives(path: str, *args: str) -> subprocess.Popen:
+    return loopback.start_drives(path, PERIOD, *args)
+
+
+@pytest.mark.ros
+def test_the_lifecycle_drives_the_power_states_and_the_safe_stop_latches(ros_graph, bus_dir):
+    """What `ros2 lifecycle set` and `ros2 service call` do, through the same services."""
+    from diagnostic_msgs.msg import DiagnosticArray
+    from lifecycle_msgs.msg import Transition
+    from std_srvs.srv import Trigger
+    from rosutil import spin_until
+    from test_lifecycle import _call, _change_state, _get_state
+    hub, path = start_hub(bus_dir)
+    drives = start_drives(path)
+    try:
+        latest = {}
+
+        def on_diag(msg):
+            for status in msg.status:
+                if status.name == 'delta_hardware: hardware':
+                    latest.clear()
+                    latest.update({kv.key: kv.value for kv in status.values}, level=status.level[0],
+                                  message=status.message)
+        ros_graph.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
+        ros_graph.start_module('hardware', 'delta_hardware.hardware_node', '--ros-args', '-p', 'autostart:=false',
+                               '-p', 'can_interface:=delta_hub', '-p', f'can_channel:={path}', '-p', 'rt_priority:=0')
+        ros_graph.wait_for_nodes('delta_hardware')
+
+        def drives_in(state, lifecycle):
+            return lambda: latest.get('lifecycle state') == lifecycle and all(
+                latest.get(f'node {n} state') == state for n in (1, 2, 3))
+        assert _get_state(ros_graph, 'delta_hardware') == 'unconfigured'
+        assert _change_state(ros_graph, 'delta_hardware', Transition.TRANSITION_CONFIGURE)
+        spin_until(ros_graph, drives_in(SWITCH_ON_DISABLED, 'inactive'), what='configured, drives disabled')
+        assert _change_state(ros_graph, 'delta_hardware', Transition.TRANSITION_ACTIVATE)
+        spin_until(ros_graph, drives_in(SWITCHED_ON, 'active'), what='active, drives switched on')
+        stop_client = ros_graph.node.create_client(Trigger, '/delta/stop')
+        reset = ros_graph.node.create_client(Trigger, '/delta/reset')
+        assert _call(ros_graph, stop_client, Trigger.Request()).success
+        spin_until(ros_graph, lambda: latest.get('safe stop') == 'latched' and latest['level'] == 2,
+                   what='ERROR diagnostics with the stop latched')
+        assert '/delta/stop called' in latest['message']
+        assert _call(ros_graph, reset, Trigger.Request()).success
+        spin_until(ros_graph, lambda: latest.get('safe stop') == 'released' and latest['level'] == 0,
+                   what='OK again once released')
+        assert _change_state(ros_graph, 'delta_hardware', Transition.TRANSITION_DEACTIVATE)
+        spin_until(ros_graph, drives_in(SWITCH_ON_DISABLED, 'inactive'), what='deactivated, drives disabled')
+        assert _change_state(ros_graph, 'delta_hardware', Transition.TRANSITION_CLEANUP)
+        assert _get_state(ros_graph, 'delta_hardware') == 'unconfigured'
+    finally:
+        ros_graph.group.stop_all()
+        stop(drives)
+        stop(hub)
 
 
 def test_bringup_refuses_can_without_a_hardware_file_and_a_bad_one_by_name(tmp_path):

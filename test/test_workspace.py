@@ -26,6 +26,7 @@ COLCON = VENV / 'bin' / 'colcon'
 # package -> {executable: extra ROS arguments it needs to start}
 NODES = {
     'delta_sim': {'delta_plant': []},
+    'delta_hardware': {'delta_hardware': ['-p', 'autostart:=false']},
     'delta_control': {'delta_controller': [], 'delta_trajectory': []},
     'delta_ident': {'delta_recorder': ['-p', 'output:={tmp}/bag']},
     'delta_viz': {'delta_markers': [], 'delta_view': ['-p', 'port:=0']},

@@ -73,8 +73,13 @@ class HubBus(can.BusABC):
         super().__init__(channel=channel, can_filters=can_filters, **kwargs)
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Send one frame; wait up to ``timeout`` s (None: for ever) while the hub's buffer is full."""
         datagram = encode(msg)
         with self._send_lock:
+            if timeout is not None:
+                _, ready, _ = select.select([], [self._sock], [], timeout)
+                if not ready:
+                    raise can.CanOperationError(f'the CAN hub took no frame for {timeout} s')
             try:
                 self._sock.send(datagram)
             except OSError as exc:

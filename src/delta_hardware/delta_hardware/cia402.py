@@ -38,16 +38,22 @@ def state_of(statusword: int) -> str:
     return 'UNKNOWN'
 
 
-def controlword_toward(state: str, target: str, last_controlword: int = 0) -> int:
+def controlword_toward(state: str, target: str, last_controlword: int = 0, reset_fault: bool = False) -> int:
     """The controlword that takes a drive in ``state`` one transition toward ``target``.
 
-    FAULT: the fault reset is a rising edge of bit 7, so after a controlword with bit 7 set the
-    next one clears it (and the one after sets it again). States the master cannot command
+    FAULT is left only when ``reset_fault`` (a reset was asked for): the fault reset is a rising edge
+    of bit 7, so after a controlword with bit 7 set the next one clears it. A QUICK STOP target is
+    reached from OPERATION ENABLED only; from any other state the drive is held where it is (its power
+    stage gives no torque there), never moved through operation. States the master cannot command
     (not ready, fault reaction: the drive leaves them by itself) get 'disable voltage'."""
     if state == target:
         return _hold(state)
     if state == FAULT:
+        if not reset_fault:
+            return State402.CW_DISABLE_VOLTAGE
         return 0x0000 if last_controlword & CW_FAULT_RESET else CW_FAULT_RESET
+    if target == QUICK_STOP and state != OPERATION_ENABLED:
+        return _hold(state)
     if (state, target) in State402.TRANSITIONTABLE:
         return State402.TRANSITIONTABLE[(state, target)]
     step = State402.next_state_indirect(state)

@@ -76,7 +76,8 @@ class JointDrive:
     def torque_units(self, tau: float) -> int:
         """The drive's target torque for a joint torque (N m), saturated at ``torque_limit`` first."""
         tau = max(-self.torque_limit, min(self.torque_limit, tau))
-        return int(round(self.direction * tau / self.nm_per_unit))
+        limit = self.max_torque_units           # rounding must not pass the drive's max torque (or INT16)
+        return max(-limit, min(limit, int(round(self.direction * tau / self.nm_per_unit))))
 
     @property
     def max_torque_units(self) -> int:

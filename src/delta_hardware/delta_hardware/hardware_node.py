@@ -70,6 +70,7 @@ from .master import Cia402Master, CyclicLoop
 
 DEFAULT_PERIOD = 0.002          # s: the mapping's ten frames take ~0.9 ms of a 1 Mbit/s bus (docs/hardware.md)
 CLOCK_EVERY = 5                 # /clock every this many periods
+STANDSTILL_RAD_S = 0.01         # deactivate disables the drives once every joint is slower than this
 
 PARAMETERS = (
     Param('period', DEFAULT_PERIOD, 'control period: the SYNC period of the bus', 's', low=1e-4, high=1.0),
@@ -99,10 +100,13 @@ class HardwareNode(ManagedNode):
         self._stop_cycle = 0
         self.master: Cia402Master | None = None
         self.loop: CyclicLoop | None = None
+        # one lock for what the cycle thread, the bus's receive thread and the executor share: the
+        # command and its watchdog, the safe stop, the stamps and the latency statistics
+        self._lock = threading.RLock()
+        self._state_changed = threading.Condition()
         self.create_service(Trigger, STOP_SERVICE, self._on_stop)
         self.create_service(Trigger, RESET_SERVICE, self._on_reset)
         self.create_subscription(Bool, STOP_BUTTON, self._on_stop_button, 10)
-        self._state_changed = threading.Condition()
         Diagnostics(self, 'hardware', self._diagnostics)
 
     # -- lifecycle ---------------------------------------------------------------------------
@@ -120,11 +124,13 @@ class HardwareNode(ManagedNode):
         self.command_stamp = None
         self.ticks_since_command = 0
         self.received = self.dropped = self.watchdog_trips = 0
-        self.limit_stops = 0
+        self.longest_command_gap = self.brake_episodes = 0
+        self._gap_is_stop = False
+        self._fresh_needed = False
         self.output = 'brakes'
-        self.steps = 0                      # periods since the run started (the state's stamp)
+        self.steps = 0                      # the published state's stamp, in periods
+        self._last_sent_ns = -1
         self.running = False                # the first valid command of this activation came
-        self._restamp = False
         self.stats = LatencyStats()
         self._answers = AnswerMatcher(self.stats)
         self._recent_latencies: list[float] = []
@@ -133,6 +139,7 @@ class HardwareNode(ManagedNode):
         self._js = JointState()
         self._js.name = list(self.robot.joint_names)
         self._truth = ChunkBuilder(TRUTH_LAYOUT, values['truth_chunk'], self.period_ns)
+        self._truth_last_ns = -1
         self._targets = [cia402.SWITCH_ON_DISABLED] * 3
         description = self.create_publisher(String, ROBOT_DESCRIPTION, stack_qos(ROBOT_DESCRIPTION),
                                             publisher_class=StackPublisher)
@@ -150,26 +157,40 @@ class HardwareNode(ManagedNode):
         except Exception:
             self._close_bus()
             raise
-        self.loop = CyclicLoop(self.period, self._tick)
+        self.loop = CyclicLoop(self.period, self._tick, on_error=self._on_cycle_error)
         self.loop.start()
         self.get_logger().info(f'drives {", ".join(str(j.node_id) for j in hw.joints)} configured on {interface} '
                                f'{channel}: cyclic synchronous torque, period {self.period} s, bus load '
                                f'{100 * self.bus_load():.0f} % at {hw.bitrate} bit/s')
 
     def activate(self) -> None:
-        self.command_stamp = None
-        self.running = False
-        self._restamp = self.steps > 0
-        self._wait_for(cia402.SWITCHED_ON, 'switch on')
+        with self._lock:
+            self.command_stamp = None
+            self.running = False
+            if self._last_sent_ns >= 0:
+                self.steps += 1             # a new stamp: the controller answers each stamp once
+        self._wait_for(cia402.SWITCHED_ON, 'switch on', fail_on_fault=True)
+
+    def on_deactivate(self, state):
+        # the quick stop is the target before the node stops being active (no cycle in between
+        # sends the inactive state's target to a drive in operation)
+        if self.master is not None:
+            self._targets = [cia402.QUICK_STOP if link.state in (cia402.OPERATION_ENABLED, cia402.QUICK_STOP)
+                             else link.state for link in self.master.links]
+        return super().on_deactivate(state)
 
     def deactivate(self) -> None:
-        """Quick stop, then disable voltage; the ground truth so far goes out."""
+        """Quick stop, standstill, then disable voltage (a drive in FAULT stays there); the ground
+        truth so far goes out."""
         self.running = False
         if self.master is None:
             return
-        if any(link.state == cia402.OPERATION_ENABLED for link in self.master.links):
+        links = self.master.links
+        if any(link.state == cia402.OPERATION_ENABLED for link in links):
             self._wait_for(cia402.QUICK_STOP, 'quick stop', only_from=(cia402.OPERATION_ENABLED,))
-        self._wait_for(cia402.SWITCH_ON_DISABLED, 'disable')
+        self._wait_until(lambda: all(abs(v) < STANDSTILL_RAD_S for v in self.master.joint_state()[1]),
+                         'standstill before disabling')
+        self._wait_for(cia402.SWITCH_ON_DISABLED, 'disable', accept=(cia402.FAULT,))
         if self._truth.n:
             self._publish_truth()
 
@@ -189,32 +210,41 @@ class HardwareNode(ManagedNode):
             self.bus.shutdown()
         self.bus = None
 
-    def _wait_for(self, state: str, what: str, only_from=()) -> None:
-        """Steer every drive to ``state`` and wait (on their statuswords) up to transition_timeout."""
+    def _wait_for(self, state: str, what: str, only_from=(), accept=(), fail_on_fault: bool = False) -> None:
+        """Steer every drive to ``state`` (those in ``only_from``, if given; those in ``accept`` stay)
+        and wait on their statuswords, up to transition_timeout."""
         links = self.master.links
-        self._targets = [state if not only_from or link.state in only_from else link.state for link in links]
+        self._targets = [link.state if (only_from and link.state not in only_from) or link.state in accept
+                         else state for link in links]
+
+        def reached():
+            if fail_on_fault and self.master.faults():
+                raise RuntimeError(f'{what}: {self.master.faults()[0]}')
+            return all(link.state == target or link.state in accept for link, target in zip(links, self._targets))
+        self._wait_until(reached, f'{what}: not {state}', lambda: ', '.join(
+            f'{link.name} in {link.state}' for link, t in zip(links, self._targets) if link.state != t))
+
+    def _wait_until(self, done, what: str, detail=lambda: '') -> None:
         timeout = self.get_parameter('transition_timeout').value
         deadline = time.monotonic() + timeout
         with self._state_changed:
-            while not all(link.state == target for link, target in zip(links, self._targets)):
-                if self.master.faults():
-                    raise RuntimeError(f'{what}: {self.master.faults()[0]}')
+            while not done():
                 left = deadline - time.monotonic()
                 if left <= 0:
-                    late = [f'{link.name} in {link.state}' for link, t in zip(links, self._targets) if link.state != t]
-                    raise RuntimeError(f'{what}: not {state} within {timeout} s: {", ".join(late)}')
-                self._state_changed.wait(left)
+                    raise RuntimeError(f'{what} within {timeout} s' + (f': {detail()}' if detail() else ''))
+                self._state_changed.wait(left)      # notified at each cycle's feedback
 
     # -- the safe stop -----------------------------------------------------------------------
     def _latch_stop(self, why: str) -> str:
-        if not self.stop_latched:
-            self.stop_latched, self.stop_reason = True, why
-            self.stops += 1
-            self._stop_cycle = self.master.cycles if self.master is not None else 0
-            self.stop_reaction_periods = None
-            self.log.warn(f'safe stop latched ({why}): every drive quick-stopped, commands ignored until '
-                          f'{RESET_SERVICE}')
-        return f'safe stop latched ({self.stop_reason}): drives quick-stopped until {RESET_SERVICE}'
+        with self._lock:
+            if not self.stop_latched:
+                self.stop_latched, self.stop_reason = True, why
+                self.stops += 1
+                self._stop_cycle = self.master.cycles if self.master is not None else 0
+                self.stop_reaction_periods = None
+                self.log.warn(f'safe stop latched ({why}): every drive quick-stopped, commands ignored until '
+                              f'{RESET_SERVICE}')
+            return f'safe stop latched ({self.stop_reason}): drives quick-stopped until {RESET_SERVICE}'
 
     def _on_stop(self, _request, response):
         response.success, response.message = True, self._latch_stop(f'{STOP_SERVICE} called')
@@ -226,25 +256,27 @@ class HardwareNode(ManagedNode):
 
     def _on_reset(self, _request, response):
         master = self.master
-        if master is not None:
-            now = time.monotonic()
-            gone = [link.name for link in master.links if master.monitoring and
-                    now - (link.last_heartbeat or now) > self.hardware.heartbeat_timeout]
-            if gone:
-                response.success = False
-                response.message = f'not released: {", ".join(gone)} silent (heartbeat lost)'
-                return response
-            master.clear_faults()
-        if self.stop_latched:
-            self.stop_latched, self.stop_reason = False, ''
-            self.log.info('safe stop released: drives stay quick-stopped until a fresh valid command')
-            response.message = 'safe stop released: drives stay quick-stopped until a fresh valid command'
-        else:
-            response.message = 'no safe stop was latched'
-        self.ticks_since_command = max(self.ticks_since_command, self.get_parameter('brake_periods').value,
-                                       self.get_parameter('watchdog_periods').value)
-        self.command_stamp = None if not self.running else self.command_stamp
-        self._fresh_needed = True
+        with self._lock:
+            if master is not None:
+                gone = [link.name for link in master.links if master.monitoring and
+                        master.cycles - link.last_heartbeat_cycle > master.liveness_cycles]
+                if gone:
+                    response.success = False
+                    response.message = f'not released: {", ".join(gone)} silent (heartbeat lost)'
+                    return response
+            # a fresh command is needed first: set before the latch is released (the cycle reads both)
+            self._fresh_needed = True
+            self._gap_is_stop = True
+            self.ticks_since_command = max(self.ticks_since_command, self.get_parameter('brake_periods').value,
+                                           self.get_parameter('watchdog_periods').value)
+            if master is not None:
+                master.clear_faults()
+            if self.stop_latched:
+                self.stop_latched, self.stop_reason = False, ''
+                self.log.info('safe stop released: drives stay quick-stopped until a fresh valid command')
+                response.message = 'safe stop released: drives stay quick-stopped until a fresh valid command'
+            else:
+                response.message = 'no safe stop was latched'
         response.success = True
         return response
 
@@ -252,119 +284,140 @@ class HardwareNode(ManagedNode):
     def _on_command(self, msg: Float64MultiArray) -> None:
         if not self.active:
             return
-        self._answers.command_taken(time.monotonic())
         data = msg.data
-        if len(data) != 3 or not all(map(math.isfinite, data)):
-            self.dropped += 1
-            self._say.warn('dropped command', f'dropped command #{self.dropped}: expected 3 finite torques, '
-                                              f'got {len(data)} value(s) {list(data)[:6]}')
-            return
-        self.command = (float(data[0]), float(data[1]), float(data[2]))
-        self.command_stamp = time.monotonic()
-        self.ticks_since_command = 0
-        self._fresh_needed = False
-        self.received += 1
-        if not self.running and not self.stop_latched:
-            self.running = True
+        with self._lock:
+            self._answers.command_taken(time.monotonic())
+            if len(data) != 3 or not all(map(math.isfinite, data)):
+                self.dropped += 1
+                self._say.warn('dropped command', f'dropped command #{self.dropped}: expected 3 finite torques, '
+                                                  f'got {len(data)} value(s) {list(data)[:6]}')
+                return
+            if self.running and self.command_stamp is not None and not self.stop_latched and not self._gap_is_stop:
+                gap = self.ticks_since_command
+                self.longest_command_gap = max(self.longest_command_gap, gap)
+                self.brake_episodes += gap > self.get_parameter('brake_periods').value
+            self._gap_is_stop = self.stop_latched
+            self.command = (float(data[0]), float(data[1]), float(data[2]))
+            self.command_stamp = time.monotonic()
+            self.ticks_since_command = 0
+            if not self.stop_latched:
+                self._fresh_needed = False
+            self.received += 1
+            if not self.running and not self.stop_latched:
+                self.running = True
 
     # -- the cycle (the loop thread) -----------------------------------------------------------
     def _tick(self) -> None:
         master = self.master
         if master is None:
             return
+        links = master.links
+        torques = (0.0, 0.0, 0.0)
+        with self._lock:
+            if not self.active:
+                targets = self._targets
+            elif self.stop_latched or not self.running:
+                targets = [self._braked(link) for link in links]
+            else:
+                self._answers.tick(time.monotonic())
+                self._ticks += 1
+                since = self.ticks_since_command
+                self.ticks_since_command += 1
+                if self._fresh_needed:
+                    output = 'brakes'
+                elif since < self.get_parameter('watchdog_periods').value:
+                    output = 'command'
+                else:
+                    brake = since >= self.get_parameter('brake_periods').value
+                    output = 'brakes' if brake else 'zero'
+                    if self.output == 'command':
+                        self.watchdog_trips += 1
+                    self._say.warn('watchdog', f'no valid command for {since} periods: '
+                                               f'{"quick stop" if brake else "zero torque"}')
+                self.output = output
+                if output == 'brakes':
+                    targets = [self._braked(link) for link in links]
+                else:
+                    targets = [cia402.OPERATION_ENABLED] * 3
+                    if output == 'command':
+                        torques = self.command
+        master.cycle(targets, torques)          # a drive's fault makes it quick-stop all three, here
         faults = master.faults()
         if faults and not self.stop_latched:
             self._latch_stop(faults[0])
-        links = master.links
-        torques = (0.0, 0.0, 0.0)
-        if self.active and self.running:
-            self._answers.tick(time.monotonic())
-            self._ticks += 1
-            since = self.ticks_since_command
-            self.ticks_since_command += 1
-            if self.stop_latched or self._fresh_needed:
-                output = 'brakes'
-            elif since < self.get_parameter('watchdog_periods').value:
-                output = 'command'
-            else:
-                brake = since >= self.get_parameter('brake_periods').value
-                output = 'brakes' if brake else 'zero'
-                if self.output == 'command':
-                    self.watchdog_trips += 1
-                self._say.warn('watchdog', f'no valid command for {since} periods: '
-                                           f'{"quick stop" if brake else "zero torque"}')
-            self.output = output
-            if output == 'brakes':
-                targets = [self._braked(link) for link in links]
-            else:
-                targets = [cia402.OPERATION_ENABLED] * 3
-                if output == 'command':
-                    torques = self.command
-        elif self.active:
-            targets = [self._braked(link) for link in links]     # before the first command
-        else:
-            targets = self._targets
-        if self.stop_latched:
-            targets = [self._braked(link) for link in links]
-        master.cycle(targets, torques)
+
+    def _on_cycle_error(self, exc: BaseException) -> None:
+        """The cycle raised (the bus refused a frame, a driver error): the stop latches, the cycle goes
+        on trying (its next frames carry the quick stop)."""
+        if not self.stop_latched:
+            self._latch_stop(f'the bus cycle failed: {type(exc).__name__}: {exc}')
+        self._say.warn('cycle error', f'the bus cycle failed: {type(exc).__name__}: {exc}', every_s=5.0)
 
     def _braked(self, link) -> str:
-        """The target of a drive that must hold still: quick stop from operation, else switched on
-        (a drive in FAULT stays there until a reset)."""
+        """The target of a drive that must hold still while active: quick stop from operation, else
+        switched on (a drive in FAULT stays there: the master resets it only when asked)."""
         if link.state in (cia402.OPERATION_ENABLED, cia402.QUICK_STOP):
             return cia402.QUICK_STOP
-        if link.state == cia402.FAULT and (self.stop_latched or link.fault):
-            return cia402.FAULT
-        return cia402.SWITCHED_ON if self.active else cia402.SWITCH_ON_DISABLED
+        return cia402.SWITCHED_ON
 
     def _on_feedback(self, master: Cia402Master) -> None:
         """All six TPDOs of a cycle are in (the bus's receive thread)."""
         with self._state_changed:
             self._state_changed.notify_all()
-        if self.stop_latched and self.stop_reaction_periods is None \
-                and not any(link.state == cia402.OPERATION_ENABLED for link in master.links):
-            self.stop_reaction_periods = master.cycles - self._stop_cycle
-        if not self.active:
-            return
-        q, qd, tau = master.joint_state()
-        for joint, qi, qdi in zip(self.hardware.joints, q, qd):
-            lo, hi = joint.position_limits
-            if not (lo <= qi <= hi and abs(qdi) <= joint.velocity_limit) and not self.stop_latched:
-                self.limit_stops += 1
-                self._latch_stop(f'{joint.name} at {qi:.4f} rad, {qdi:.3f} rad/s: beyond the hardware file\'s '
-                                 f'limits [{lo}, {hi}] rad, {joint.velocity_limit} rad/s')
-        if self.running:
-            if self._restamp:
+        with self._lock:
+            if self.stop_latched and self.stop_reaction_periods is None \
+                    and not any(link.state == cia402.OPERATION_ENABLED for link in master.links):
+                self.stop_reaction_periods = master.cycles - self._stop_cycle
+            if not self.active:
+                return
+            q, qd, tau = master.joint_state()
+            for joint, qi, qdi in zip(self.hardware.joints, q, qd):
+                lo, hi = joint.position_limits
+                if not (lo <= qi <= hi and abs(qdi) <= joint.velocity_limit) and not self.stop_latched:
+                    self._latch_stop(f'{joint.name} at {qi:.4f} rad, {qdi:.3f} rad/s: beyond the hardware '
+                                     f'file\'s limits [{lo}, {hi}] rad, {joint.velocity_limit} rad/s')
+            # time runs once the run has started, and while the stop is latched (the controller answers
+            # a new stamp after the reset): one period per state received, as the plant counts the
+            # periods it stepped (a cycle whose TPDOs came after the next SYNC is counted in
+            # 'PDOs missed' and its state goes out with the next; the ground truth stays contiguous)
+            advancing = self.running or self.stop_latched
+            if advancing:
                 self.steps += 1
-                self._restamp = False
-            elif self._started_stepping:
-                self.steps += 1
-            self._started_stepping = True
-        else:
-            self._started_stepping = False
-        t_ns = self.steps * self.period_ns
+            t_ns = self.steps * self.period_ns
+            new = t_ns > self._last_sent_ns
+            if new:
+                self._last_sent_ns = t_ns
+                self._answers.state_sent(t_ns, time.monotonic())
         sec, nanosec = divmod(t_ns, 1_000_000_000)
         js = self._js
         js.header.stamp.sec, js.header.stamp.nanosec = sec, nanosec
         js.position, js.velocity, js.effort = q, qd, tau
         self.pub_state.publish(js)
-        self._answers.state_sent(t_ns, time.monotonic())
-        if self.steps % CLOCK_EVERY == 0:
+        if new and self.steps % CLOCK_EVERY == 0:
             self.pub_clock.publish(Clock(clock=Time(sec=sec, nanosec=nanosec)))
-        if self.running and (self._truth.n == 0 or t_ns > self._truth_last_ns):
-            self._truth_last_ns = t_ns
-            try:
-                p = fkine(self.robot, q)
-                pd = jacob(self.robot, q, p) @ np.asarray(qd)
-            except Exception:  # noqa: BLE001 - a pose the kinematics cannot close: said, not published
-                p = pd = np.full(3, math.nan)
-            self._truth.add(t_ns, q, qd, p, pd, (0.0, 0.0, 0.0), tau, 0.0)
-            if self._truth.full:
-                self._publish_truth()
+        if not advancing:
+            self._held = (t_ns, q, qd, tau)     # the state the run will start from (the robot is braked)
+            return
+        if self._held is not None:
+            self._add_truth(*self._held)
+            self._held = None
+        self._add_truth(t_ns, q, qd, tau)
 
-    _started_stepping = False
-    _truth_last_ns = -1
-    _fresh_needed = False
+    _held = None
+
+    def _add_truth(self, t_ns: int, q, qd, tau) -> None:
+        if t_ns <= self._truth_last_ns:
+            return
+        self._truth_last_ns = t_ns
+        try:
+            p = fkine(self.robot, q)
+            pd = jacob(self.robot, q, p) @ np.asarray(qd)
+        except Exception:  # noqa: BLE001 - a pose the kinematics cannot close: published as NaN
+            p = pd = np.full(3, math.nan)
+        self._truth.add(t_ns, q, qd, p, pd, (0.0, 0.0, 0.0), tau, 0.0)
+        if self._truth.full:
+            self._publish_truth()
+
 
     def _publish_truth(self) -> None:
         start_ns, fields = self._truth.take()
@@ -374,7 +427,8 @@ class HardwareNode(ManagedNode):
         self.pub_truth.publish(encode(msg, start_ns, self.period_ns, fields, TRUTH_LAYOUT))
 
     def _on_answer_seen(self, data: bytes) -> None:
-        latency = self._answers.answer_seen(header_stamp_ns(data), time.monotonic())
+        with self._lock:
+            latency = self._answers.answer_seen(header_stamp_ns(data), time.monotonic())
         if latency is not None:
             self._recent_latencies.append(latency)
 
@@ -391,7 +445,8 @@ class HardwareNode(ManagedNode):
             return (ERROR if self.stop_latched else OK), ('not configured' if not self.stop_latched
                                                           else f'safe stop latched ({self.stop_reason})'), values
         rms, worst_late = self.loop.jitter() if self.loop else (math.nan, math.nan)
-        misses = self.stats.deadline_misses + self._answers.overdue()
+        with self._lock:
+            misses = self.stats.deadline_misses + self._answers.overdue()
         missed = max(misses - self._misses_before, 0) / max(self._ticks, 1)
         self._misses_before, self._ticks = misses, 0
         recent, self._recent_latencies = self._recent_latencies, []
@@ -421,9 +476,12 @@ class HardwareNode(ManagedNode):
 
     def realtime_stats(self) -> dict:
         master = self.master
-        out = {**self.stats.summary(), 'unanswered_at_end': self._answers.unanswered(), 'commands': self.received,
+        with self._lock:
+            out = {**self.stats.summary(), 'unanswered_at_end': self._answers.unanswered()}
+        out.update({'commands': self.received,
                'dropped_commands': self.dropped, 'watchdog_trips': self.watchdog_trips,
-               'stops': self.stops, 'stop_reason': self.stop_reason, 'stop_reaction_periods': self.stop_reaction_periods}
+               'brake_episodes': self.brake_episodes, 'longest_command_gap_periods': self.longest_command_gap,
+               'stops': self.stops, 'stop_reason': self.stop_reason, 'stop_reaction_periods': self.stop_reaction_periods})
         out.update(self._bus_counts() if master is not None else self._bus_record)
         return out
 

@@ -14,9 +14,11 @@ its EDS) over python-can: the code is the same on the delta_hub test bus and on 
   toward the wanted power state, :func:`delta_hardware.cia402.controlword_toward`, and its target
   torque), then the SYNC. The drives apply the RPDOs at the SYNC and answer with their TPDOs; when
   all six have arrived, ``on_feedback`` gets the joint state in SI units.
-* Faults, checked every cycle: a drive's EMCY, its statusword in FAULT, its heartbeat silent for
-  ``heartbeat_timeout``, its TPDOs missing for ``MISSED_CYCLES_FAULT`` cycles in a row (a drive that
-  left the bus). Each is one line naming the drive (:attr:`DriveLink.fault`).
+* Faults, checked every cycle: a drive's EMCY, its statusword in FAULT, no heartbeat or no TPDO from
+  it for ``heartbeat_timeout`` (a drive that left the bus, or stopped its cyclic data). The silence is
+  counted in the master's own cycles, not in wall time: when this process is held up, no cycle runs
+  and no drive is blamed for the frames it could not take. Each is one line naming the drive
+  (:attr:`DriveLink.fault`).
 """
 from __future__ import annotations
 
@@ -31,7 +33,9 @@ import canopen
 from . import cia402
 from .hardware_file import HardwareFile, JointDrive
 
-MISSED_CYCLES_FAULT = 3         # a drive whose TPDOs miss this many cycles in a row is lost
+SEND_TIMEOUT_S = 0.1            # a frame the bus does not take within this is an error, not a hang
+RESET_WINDOW_CYCLES = 10        # after a fault reset is asked, FAULT is expected for this many cycles
+MASTER_NODE_ID = 0x7F           # the heartbeat the drives consume (0x1016) comes from this id
 IDENTITY = ((1, 'vendor_number', 'vendor'), (2, 'product_number', 'product code'),
             (3, 'revision_number', 'revision'))
 
@@ -53,7 +57,13 @@ class CountingNetwork(canopen.Network):
         return self.listeners[-1].frames
 
     def send_message(self, can_id: int, data: bytes, remote: bool = False) -> None:
-        super().send_message(can_id, data, remote)
+        # canopen's own send re-raises the receive thread's failure after every frame: here that is
+        # the master's check (a fault), so that the cycle can still send the quick stop
+        if not self.bus:
+            raise RuntimeError('not connected to a CAN bus')
+        msg = can.Message(is_extended_id=can_id > 0x7FF, arbitration_id=can_id, data=data, is_remote_frame=remote)
+        with self.send_lock:
+            self.bus.send(msg, timeout=SEND_TIMEOUT_S)
         self.frames_sent += 1
 
 
@@ -77,12 +87,14 @@ class DriveLink:
         self.target_units = 0
         self.position = self.velocity = self.torque = 0     # drive units, from the TPDOs
         self.got = 0                    # TPDOs of this cycle received: bit 0 TPDO1, bit 1 TPDO2
-        self.missed_in_row = 0
-        self.pdos_missed = 0
+        self.pdos_missed = 0            # cycles whose TPDOs were not all in when the next one began
+        self.last_tpdo_cycle = 0        # the master's cycle count at the last TPDO, and heartbeat
+        self.last_heartbeat_cycle = 0
         self.last_heartbeat: float | None = None
         self.last_emcy: str = ''
         self.error_register = 0
         self.fault: str | None = None
+        self.reset_until = -1           # a fault reset asked: the master's cycle until which FAULT is expected
 
     @property
     def name(self) -> str:
@@ -106,15 +118,20 @@ class Cia402Master:
             node.tpdo[1].add_callback(lambda _m, link=link: self._on_tpdo1(link))
             node.tpdo[2].add_callback(lambda _m, link=link: self._on_tpdo2(link))
             node.emcy.add_callback(lambda e, link=link: self._on_emcy(link, e))
-            node.nmt.add_heartbeat_callback(lambda _s, link=link: setattr(link, 'last_heartbeat', time.monotonic()))
+            node.nmt.add_heartbeat_callback(lambda _s, link=link: self._on_heartbeat(link))
             self.links.append(link)
         self.cycles = 0
+        # silence longer than this many of the master's cycles is a lost drive
+        self.liveness_cycles = max(1, math.ceil(hardware.heartbeat_timeout / period))
         self.feedbacks = 0
         self.feedback_latency = Histogram()     # from the SYNC sent to the cycle's last TPDO taken
         self._sync_sent = 0.0
         self.monitoring = False         # heartbeats are watched once the drives are started,
         self.pdos_seen = False          # the TPDOs once a cycle's first full set arrived
         self._lock = threading.Lock()
+        # the master's heartbeat goes out from the cycle, so it stops when the cycle does: a drive
+        # that consumes it (0x1016) stops when the master is gone
+        self._heartbeat_every = max(1, round(hardware.heartbeat_period / period))
         self.network.connect()
 
     # -- boot ------------------------------------------------------------------------
@@ -131,6 +148,7 @@ class Cia402Master:
         now = time.monotonic()
         for link in self.links:
             link.last_heartbeat = now
+            link.last_heartbeat_cycle = link.last_tpdo_cycle = self.cycles
             link.node.nmt.state = 'OPERATIONAL'
         self.monitoring = True
 
@@ -164,6 +182,14 @@ class Cia402Master:
         sdo[0x6071].raw = 0
         sdo[0x1006].raw = int(round(self.period * 1e6))             # us
         sdo[0x1017].raw = int(round(self.hardware.heartbeat_period * 1000))
+        od = node.object_dictionary
+        if 0x605A in od:
+            sdo[0x605A].raw = 6         # quick stop: decelerate, then stay in QUICK STOP ACTIVE (transition 16)
+        if 0x1016 in od:
+            # consume the master's heartbeat: a master silent for heartbeat_timeout is a drive's fault
+            sdo[0x1016][1].raw = (MASTER_NODE_ID << 16) | int(round(self.hardware.heartbeat_timeout * 1000))
+        if 0x6007 in od:
+            sdo[0x6007].raw = 3         # abort connection option: quick stop
         layout = {('rpdo', 1): (0x6040, 0x6071), ('tpdo', 1): (0x6041, 0x6064), ('tpdo', 2): (0x606C, 0x6077)}
         for kind, pdos in (('rpdo', node.rpdo), ('tpdo', node.tpdo)):
             for number, pdo in pdos.map.items():
@@ -184,22 +210,31 @@ class Cia402Master:
     def cycle(self, targets, torques_nm=(0.0, 0.0, 0.0)) -> None:
         """One period: faults checked, the RPDOs (each drive's controlword one transition toward its
         target power state; its target torque, zero unless the target is OPERATION ENABLED: a drive
-        applies it once enabled), then the SYNC."""
+        applies it once enabled), then the SYNC. While any drive has a fault every drive is steered to
+        QUICK STOP with zero torque, whatever was asked: a fault stops all three in this cycle."""
         self.check()
+        if any(link.fault for link in self.links):
+            targets, torques_nm = [cia402.QUICK_STOP] * len(self.links), (0.0,) * len(self.links)
+        with self._lock:
+            for link in self.links:
+                link.got = 0
+            self.cycles += 1
         for link, target, tau in zip(self.links, targets, torques_nm):
-            link.controlword = cia402.controlword_toward(link.state, target, link.controlword)
+            link.controlword = cia402.controlword_toward(link.state, target, link.controlword,
+                                                         reset_fault=self.cycles <= link.reset_until)
             link.target_units = link.joint.torque_units(tau) \
                 if target == cia402.OPERATION_ENABLED and math.isfinite(tau) else 0
             link.cw.raw = link.controlword
             link.target.raw = link.target_units
             link.node.rpdo[1].transmit()
-            link.got = 0
-        self.cycles += 1
         self._sync_sent = time.monotonic()
         self.network.sync.transmit()
+        if self.monitoring and self.cycles % self._heartbeat_every == 0:
+            self.network.send_message(0x700 + MASTER_NODE_ID, bytes([0x05]))     # 0x05: operational
 
     def check(self) -> None:
-        """Missed TPDOs of the last cycle and silent heartbeats become faults (named per drive)."""
+        """Incomplete TPDOs of the last cycle are counted; silent drives and the bus's failure become
+        faults (named per drive)."""
         if not self.monitoring:
             return
         failed = self.network.notifier.exception if self.network.notifier is not None else None
@@ -207,20 +242,23 @@ class Cia402Master:
             for link in self.links:
                 link.fault = link.fault or f'{link.name}: the bus failed ({failed})'
             return
-        now = time.monotonic()
+        limit = self.liveness_cycles
         for link in self.links:
             if self.pdos_seen and link.got != 3:
                 link.pdos_missed += 1
-                link.missed_in_row += 1
-                if link.missed_in_row >= MISSED_CYCLES_FAULT and link.fault is None:
-                    link.fault = f'{link.name}: no PDOs for {link.missed_in_row} cycles (off the bus?)'
-            elif self.pdos_seen:
-                link.missed_in_row = 0
-            silent = now - (link.last_heartbeat or now)
-            if silent > self.hardware.heartbeat_timeout and link.fault is None:
-                link.fault = f'{link.name}: heartbeat lost (silent for {1000 * silent:.0f} ms)'
-            if link.state == cia402.FAULT and link.fault is None:
+            if link.fault is not None:
+                continue
+            if self.cycles - link.last_heartbeat_cycle > limit:
+                link.fault = (f'{link.name}: heartbeat lost (none for {self.cycles - link.last_heartbeat_cycle} '
+                              f'cycles, {1e3 * self.hardware.heartbeat_timeout:.0f} ms allowed)')
+            elif self.pdos_seen and self.cycles - link.last_tpdo_cycle > limit:
+                link.fault = f'{link.name}: no PDOs for {self.cycles - link.last_tpdo_cycle} cycles (off the bus?)'
+            elif link.state == cia402.FAULT and self.cycles > link.reset_until:
                 link.fault = f'{link.name}: in FAULT (statusword 0x{link.statusword:04X})'
+
+    def _on_heartbeat(self, link: DriveLink) -> None:
+        link.last_heartbeat = time.monotonic()
+        link.last_heartbeat_cycle = self.cycles
 
     def _on_tpdo1(self, link: DriveLink) -> None:
         link.statusword = link.sw.raw
@@ -234,9 +272,14 @@ class Cia402Master:
         self._received(link, 2)
 
     def _received(self, link: DriveLink, bit: int) -> None:
-        before = link.got
-        link.got |= bit
-        if before != 3 and link.got == 3 and all(other.got == 3 for other in self.links):
+        # a TPDO later than the next SYNC counts toward that cycle (a TPDO carries no cycle number);
+        # the cycle it missed was counted in pdos_missed
+        with self._lock:
+            link.last_tpdo_cycle = self.cycles
+            before = link.got
+            link.got |= bit
+            complete = before != 3 and link.got == 3 and all(other.got == 3 for other in self.links)
+        if complete:
             self.feedbacks += 1
             self.feedback_latency.add(time.monotonic() - self._sync_sent)
             self.pdos_seen = True           # from now on a missing TPDO counts
@@ -262,22 +305,23 @@ class Cia402Master:
         return [link.fault for link in self.links if link.fault]
 
     def clear_faults(self) -> None:
-        """After a reset: the faults are forgotten (a drive still in FAULT gets its fault reset by
-        :meth:`cycle`; one still silent faults again)."""
-        now = time.monotonic()
+        """After a reset: the faults are forgotten and a drive in FAULT gets its fault reset in the
+        next cycles (bit 7's rising edge); one still in FAULT after RESET_WINDOW_CYCLES, or still
+        silent, faults again."""
         for link in self.links:
             link.fault = None
-            link.missed_in_row = 0
-            link.last_heartbeat = max(link.last_heartbeat or now, now - self.hardware.heartbeat_timeout / 2)
+            link.reset_until = self.cycles + RESET_WINDOW_CYCLES
+            link.last_tpdo_cycle = max(link.last_tpdo_cycle, self.cycles - self.liveness_cycles // 2)
+            link.last_heartbeat_cycle = max(link.last_heartbeat_cycle, self.cycles - self.liveness_cycles // 2)
 
     def close(self) -> None:
         """NMT pre-operational for every drive (their PDOs stop), then the bus closed; a bus already
         gone is no error here."""
-        try:
-            for link in self.links:
+        for link in self.links:
+            try:
                 link.node.nmt.state = 'PRE-OPERATIONAL'
-        except (can.CanError, RuntimeError):
-            pass
+            except (can.CanError, RuntimeError):
+                pass
         try:
             self.network.disconnect()
         except (can.CanError, RuntimeError):
@@ -316,11 +360,15 @@ class Histogram:
 class CyclicLoop:
     """Calls ``tick`` every ``period`` s in a thread of its own, at absolute deadlines (a late tick
     does not shift the later ones; ticks more than one period late are skipped and counted). Records
-    each tick's lateness for the SYNC jitter."""
+    each tick's lateness for the SYNC jitter. A tick that raises is handed to ``on_error`` and the
+    cycle goes on (without ``on_error`` it ends the thread)."""
 
-    def __init__(self, period: float, tick: Callable[[], None], name: str = 'delta_bus_cycle'):
+    def __init__(self, period: float, tick: Callable[[], None], name: str = 'delta_bus_cycle',
+                 on_error: Callable[[BaseException], None] | None = None):
         self.period = period
         self.tick = tick
+        self.on_error = on_error
+        self.errors = 0
         self.skipped = 0
         self.ticks = 0
         self.lateness_max = 0.0
@@ -348,7 +396,13 @@ class CyclicLoop:
             self.lateness_max = max(self.lateness_max, late)
             self._lateness_sum += late
             self._lateness_sq += late * late
-            self.tick()
+            try:
+                self.tick()
+            except Exception as exc:  # noqa: BLE001 - the cycle must go on (its next frames stop the drives)
+                self.errors += 1
+                if self.on_error is None:
+                    raise
+                self.on_error(exc)
             next_t += self.period
 
     def jitter(self) -> tuple[float, float]:

@@ -21,6 +21,7 @@ import dataclasses
 import signal
 import sys
 import threading
+import time
 
 import canopen
 import numpy as np
@@ -32,12 +33,15 @@ from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sam
 
 from . import cia402
 from .bus import INTERFACE
+from .master import MASTER_NODE_ID
 from .hardware_file import HardwareFile, JointDrive, load_hardware
 
 READY = 'sim drives: ready'         # the start line on stderr once the boot-up messages are out
 COUNTS = 'sim drives: done: '        # the last line: SYNCs, TPDOs, the bus's frames at this end
-EMCY_CODES = {'overcurrent': 0x2310, 'following': 0x8611}   # CiA 301/402: continuous over-current, following error
-ERROR_REGISTER = {'overcurrent': 0x03, 'following': 0x21}    # generic + current; generic + device profile
+EMCY_CODES = {'overcurrent': 0x2310, 'following': 0x8611,      # CiA 301/402: continuous over-current, following error,
+              'master lost': 0x8130}                          # life guard or heartbeat error
+ERROR_REGISTER = {'overcurrent': 0x03, 'following': 0x21, 'master lost': 0x11}   # + current, profile, communication
+CONSUMER_CHECK_S = 0.005            # how often the heartbeat consumer looks at the master's heartbeat
 FAULT_KINDS = ('heartbeat', 'overcurrent', 'following', 'drop', 'leave')
 
 
@@ -79,6 +83,7 @@ class SimDrive:
         self.silent_cycles = 0          # 'drop': TPDOs left to drop
         self.on_bus = True
         self.tpdo_sent = 0
+        self.master_heartbeat: float | None = None      # when the consumed heartbeat (0x1016) last came
         self.node.add_write_callback(self._on_write)
         self.node.add_read_callback(self._on_read)
         network.subscribe(0, self._on_nmt)      # after the node's own NMT handler: the new state
@@ -101,6 +106,20 @@ class SimDrive:
         elif index == 0x1006 and value and abs(value * 1e-6 - self.period) > 1e-9:
             # the master's cycle must be the plant's step
             raise canopen.SdoAbortedError(0x06090030)
+
+    def check_master(self, now: float) -> None:
+        """The heartbeat consumer (0x1016): a drive in operation or quick stop whose master is silent
+        for the consumer time faults (EMCY 0x8130): its power stage off, the brakes on."""
+        entry = self.node.sdo[0x1016][1].raw
+        timeout_s, producer = (entry & 0xFFFF) / 1000.0, (entry >> 16) & 0x7F
+        if not timeout_s or self.master_heartbeat is None or not self.on_bus:
+            return
+        if now - self.master_heartbeat > timeout_s and self.machine.state in (cia402.OPERATION_ENABLED,
+                                                                              cia402.QUICK_STOP):
+            print(f'sim drives: node {self.joint.node_id}: no heartbeat from node {producer} for '
+                  f'{1e3 * (now - self.master_heartbeat):.0f} ms: fault', file=sys.stderr, flush=True)
+            self.inject('master lost', 0)
+            self.machine.step_automatic()
 
     def boot(self) -> None:
         self.node.nmt.send_command(0x81)        # reset: the boot-up message
@@ -186,6 +205,17 @@ class SimDrives:
         self.syncs = 0
         self.failed: str | None = None
         network.subscribe(0x80, self.on_sync)
+        network.subscribe(0x700 + MASTER_NODE_ID, self._on_master_heartbeat)
+
+    def _on_master_heartbeat(self, can_id, data, timestamp) -> None:
+        now = time.monotonic()
+        for drive in self.drives:
+            drive.master_heartbeat = now
+
+    def check_master(self) -> None:
+        now = time.monotonic()
+        for drive in self.drives:
+            drive.check_master(now)
 
     def boot(self) -> None:
         for drive in self.drives:
@@ -278,7 +308,8 @@ def main(argv=None) -> int:
     drives.boot()
     print(f'{READY} on {args.channel}: nodes {", ".join(str(j.node_id) for j in hardware.joints)}, '
           f'{args.engine} plant, period {args.period} s', file=sys.stderr, flush=True)
-    while not done.wait(0.5):
+    while not done.wait(CONSUMER_CHECK_S):
+        drives.check_master()
         if network.notifier.exception is not None:
             print(f'sim drives: the bus failed: {network.notifier.exception}', file=sys.stderr)
             break
