@@ -519,8 +519,9 @@ def run(args) -> int:
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
 
     plan = cpu_plan(default_cpus(args))
-    node_cpus = {PLANT_NODE: plan.plant, HARDWARE_NODE: plan.plant, BUS_NAME: plan.plant, DRIVES_NAME: plan.plant,
-                 CONTROLLER_NODE: plan.controller}
+    # the bus and the simulated drives are other devices: not pinned (measured, docs/hardware.md: on
+    # the plant's CPU beside delta_hardware they missed 3-10x more periods)
+    node_cpus = {PLANT_NODE: plan.plant, HARDWARE_NODE: plan.plant, CONTROLLER_NODE: plan.controller}
     own_cpus = os.sched_getaffinity(0)
     if plan.others:
         os.sched_setaffinity(0, plan.others)       # bringup itself (and its middleware threads) too
@@ -542,7 +543,8 @@ def run(args) -> int:
             collector = Collector(node, args.period, args.duration)
             cmds = node_commands(args, args.period)
             for name, argv in {**device_commands(args), **cmds}.items():
-                group.start(name, argv, cpus=node_cpus.get(name, plan.others))
+                group.start(name, argv, cpus=node_cpus.get(name, None if name in (BUS_NAME, DRIVES_NAME)
+                                                           else plan.others))
             print(f'bringup: {", ".join(cmds)} {DOMAIN_ANNOUNCEMENT}{domain} '
                   f'({"network" if args.network else "localhost only"}), logs in {args.log_dir}', file=sys.stderr)
 
