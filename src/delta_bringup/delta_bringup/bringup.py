@@ -87,6 +87,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--drive-fault', action='append', default=[], metavar='NODE:KIND@T',
                     help='sim-can: a fault a simulated drive raises at T s (KIND: heartbeat, overcurrent, '
                          'following, drop, leave; delta_hardware.sim_drives)')
+    ap.add_argument('--device-cpus', default='none', choices=('none', 'plant', 'others'),
+                    help="sim-can: where the bus and the simulated drives run: none (unpinned), plant (delta_hardware's "
+                         'CPU), others (the CPUs of the other processes); docs/hardware.md')
     ap.add_argument('--hardware-file', default='',
                     help="the drives and the bus (default: the reference robot's, delta_hardware's config)")
     ap.add_argument('--record', metavar='DIR', help='record a bag into DIR (delta_recorder)')
@@ -519,9 +522,11 @@ def run(args) -> int:
     old_handlers = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
 
     plan = cpu_plan(default_cpus(args))
-    # the bus and the simulated drives are other devices: not pinned (measured, docs/hardware.md: on
-    # the plant's CPU beside delta_hardware they missed 3-10x more periods)
-    node_cpus = {PLANT_NODE: plan.plant, HARDWARE_NODE: plan.plant, CONTROLLER_NODE: plan.controller}
+    # the bus and the simulated drives are other devices: unpinned by default (docs/hardware.md: on the
+    # plant's CPU beside delta_hardware they missed more periods)
+    devices = {'none': None, 'plant': plan.plant, 'others': plan.others}[args.device_cpus]
+    node_cpus = {PLANT_NODE: plan.plant, HARDWARE_NODE: plan.plant, BUS_NAME: devices, DRIVES_NAME: devices,
+                 CONTROLLER_NODE: plan.controller}
     own_cpus = os.sched_getaffinity(0)
     if plan.others:
         os.sched_setaffinity(0, plan.others)       # bringup itself (and its middleware threads) too
@@ -543,8 +548,7 @@ def run(args) -> int:
             collector = Collector(node, args.period, args.duration)
             cmds = node_commands(args, args.period)
             for name, argv in {**device_commands(args), **cmds}.items():
-                group.start(name, argv, cpus=node_cpus.get(name, None if name in (BUS_NAME, DRIVES_NAME)
-                                                           else plan.others))
+                group.start(name, argv, cpus=node_cpus.get(name, plan.others))
             print(f'bringup: {", ".join(cmds)} {DOMAIN_ANNOUNCEMENT}{domain} '
                   f'({"network" if args.network else "localhost only"}), logs in {args.log_dir}', file=sys.stderr)
 
