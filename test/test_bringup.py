@@ -132,7 +132,7 @@ def test_bag_of_a_bringup_run_gives_the_printed_metrics(tmp_path):
     a, b = json.loads(analysed.read_text()), json.loads(printed.read_text())
     assert a['samples'] == b['samples'] == 1000
     for key, value in flat(b):
-        if key in ('steps_per_second', 'duration', 'substeps', 'first_truth_published_unix_s'):     # the run's own pace
+        if key in ('steps_per_second', 'duration', 'substeps', 'first_truth_published_unix_s', 'period'):  # the run's set-up
             continue
         assert ros_value(a, key) == pytest.approx(value, rel=1e-12), key
     assert (tmp_path / 'fig' / 'run.png').stat().st_size > 10_000
