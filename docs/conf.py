@@ -83,7 +83,7 @@ nitpick_ignore_regex = [(r'py:class', r'PPoly'),   # scipy's, as annotated
                         (r'py:.*', r'(numpy|np|pathlib|rclpy|subprocess|concurrent|os|random|argparse|typing|'
                                    r'collections|threading|io|enum|dataclasses|'
                                    r'[a-z_]+_msgs|builtin_interfaces|rosgraph_msgs|mujoco|pybullet|toppra|scipy|viser|'
-                                   r'rosbags|hypothesis|distributed|numba)(\..*)?')]
+                                   r'rosbags|hypothesis|distributed|numba|can|canopen)(\..*)?')]
 
 html_theme = 'furo'
 html_title = f'Delta robot control stack ({release})'

@@ -121,7 +121,7 @@ class DriveStateMachine:
 
     @property
     def torque_enabled(self) -> bool:
-        """The power stage drives the motor: only in OPERATION ENABLED (quick stop brakes)."""
+        """True only in OPERATION ENABLED, where the power stage drives the motor (quick stop brakes)."""
         return self.state == OPERATION_ENABLED
 
     def step_automatic(self) -> None:

@@ -81,7 +81,7 @@ class JointDrive:
 
     @property
     def max_torque_units(self) -> int:
-        """0x6072 (max torque, per mille of rated): the joint's torque limit in the drive's unit."""
+        """The joint's torque limit in the drive's unit, as written to 0x6072 (max torque, per mille of rated)."""
         return int(math.floor(self.torque_limit / self.nm_per_unit + 1e-9))
 
 

@@ -1,5 +1,5 @@
 """The simulated robot on its own bus, for checks and measurements: a delta_hub process and the
-simulated drives' process, each waited for by its own start line (no ROS import).
+simulated drives' process, each waited for by its own start line (no ROS import)::
 
     with SimulatedRobot(period=0.002) as robot:
         bus = can.Bus(interface='delta_hub', channel=robot.channel)

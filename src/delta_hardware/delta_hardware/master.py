@@ -18,7 +18,7 @@ its EDS) over python-can: the code is the same on the delta_hub test bus and on 
   it for ``heartbeat_timeout`` (a drive that left the bus, or stopped its cyclic data). The silence is
   counted in the master's own cycles, not in wall time: when this process is held up, no cycle runs
   and no drive is blamed for the frames it could not take. Each is one line naming the drive
-  (:attr:`DriveLink.fault`).
+  (``DriveLink.fault``).
 """
 from __future__ import annotations
 
@@ -105,7 +105,7 @@ class Cia402Master:
     """The three drives of ``hardware`` on ``bus`` (a python-can bus), cycled at ``period``."""
 
     def __init__(self, hardware: HardwareFile, bus, period: float,
-                 on_feedback: Callable[['Cia402Master'], None] | None = None):
+                 on_feedback: Callable[[Cia402Master], None] | None = None):
         self.hardware = hardware
         self.period = period
         self.on_feedback = on_feedback
