@@ -85,7 +85,7 @@ def parse_args(argv=None) -> argparse.Namespace:
                          'plant); can: delta_hardware on the real bus of --hardware-file (docs/hardware.md). '
                          'sim-can and can run in realtime')
     ap.add_argument('--drive-fault', action='append', default=[], metavar='NODE:KIND@T',
-                    help='sim-can: a fault a simulated drive raises at T s (KIND: heartbeat, overcurrent, '
+                    help='sim-can: a fault a simulated drive raises T s into operation (KIND: heartbeat, overcurrent, '
                          'following, drop, leave; delta_hardware.sim_drives)')
     ap.add_argument('--device-cpus', default='none', choices=('none', 'plant', 'others'),
                     help="sim-can: where the bus and the simulated drives run: none (unpinned), plant (delta_hardware's "

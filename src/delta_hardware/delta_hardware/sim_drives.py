@@ -9,7 +9,8 @@ advances one period with the three torques (or is held by its brakes when any dr
 off), and each drive sends its TPDOs: statusword and position actual (TPDO1), velocity actual and
 torque actual (TPDO2), position and velocity quantized by the encoder, torque by the per-mille unit.
 
-Faults to inject (``--fault NODE:KIND@T``, T in s of drive time, SYNC count times the period):
+Faults to inject (``--fault NODE:KIND@T``, T in s of drive time: SYNCs since
+the three drives first applied torque, times the period):
 ``heartbeat`` (the drive stops its heartbeat), ``overcurrent`` and ``following`` (an EMCY, 0x2310 or
 0x8611, and the fault reaction), ``drop`` (the drive sends no TPDO for ``--drop-cycles`` cycles),
 ``leave`` (the drive leaves the bus: nothing more from it). No ROS import.
@@ -203,6 +204,8 @@ class SimDrives:
         self.faults = sorted(faults, key=lambda f: f.at)
         self.drop_cycles = drop_cycles
         self.syncs = 0
+        self.running = False
+        self.run_syncs = 0      # the faults' clock
         self.failed: str | None = None
         network.subscribe(0x80, self.on_sync)
         network.subscribe(0x700 + MASTER_NODE_ID, self._on_master_heartbeat)
@@ -227,9 +230,13 @@ class SimDrives:
         drives = self.drives
         for drive in drives:
             drive.latch()
+        # drive time starts when all three first apply torque, then runs with the cyclic exchange:
+        # a fault at T lands T s into the run however long the start took
         if any(d.pdos_ready for d in drives):
-            self.syncs += 1         # drive time runs while the cyclic exchange does
-        t = self.syncs * self.period
+            self.syncs += 1
+            self.running = self.running or all(d.applying for d in drives)
+            self.run_syncs += self.running
+        t = self.run_syncs * self.period
         while self.faults and self.faults[0].at <= t:
             fault = self.faults.pop(0)
             for drive in drives:
