@@ -34,7 +34,7 @@ from delta_description import exit_codes
 
 from delta_node_common.fast_spin import spin_fast
 from delta_node_common.managed import ManagedNode
-from delta_node_common.realtime import enable_realtime
+from delta_node_common.realtime import enable_realtime, leave_realtime
 from delta_node_common.middleware import use_middleware_defaults
 from delta_node_common.parameters import ParameterError
 from delta_node_common.startup import DEBUG_ENV, debug, report_install_problem
@@ -123,6 +123,7 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     finally:
         if not own_signals:
             _ignore_signals()
+        leave_realtime()
         if node is not None:
             if isinstance(node, ManagedNode):
                 _shut_down(node)

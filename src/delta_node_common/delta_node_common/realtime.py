@@ -106,6 +106,18 @@ def enable_realtime(priority: int, lock: bool = True) -> tuple[bool, str]:
         + (f', {memory}' if memory else ', memory locked') + share
 
 
+def leave_realtime() -> None:
+    """Every thread of this process back under SCHED_OTHER (lowering needs no permission): a node's
+    way out (its lifecycle shutdown, the interpreter's finalization) then cannot hold a CPU from the
+    real-time processes that are still running, such as the simulated drives and their bus."""
+    for tid in process_threads():
+        try:
+            if os.sched_getscheduler(tid) == os.SCHED_FIFO:
+                os.sched_setscheduler(tid, os.SCHED_OTHER, os.sched_param(0))
+        except OSError:         # a thread that ended meanwhile
+            pass
+
+
 @contextlib.contextmanager
 def ordinary_policy():
     """The calling thread under SCHED_OTHER for the block when it runs under SCHED_FIFO, and back
