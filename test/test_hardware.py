@@ -556,10 +556,13 @@ def test_the_stack_tracks_spiral_1_through_the_bus(tmp_path):
 @pytest.mark.realtime
 def test_an_emcy_stops_all_three_drives_within_three_periods_and_names_the_drive(tmp_path):
     stats = tmp_path / 'stats.json'
-    res = subprocess.run(BRINGUP + ['--hardware', 'sim-can', '--duration', '1.5', '--drive-fault', '2:overcurrent@0.5',
+    res = subprocess.run(BRINGUP + ['--hardware', 'sim-can', '--duration', '1.5', '--drive-fault', '2:overcurrent@0.2',
                                     '--realtime-stats', str(stats), '--log-dir', str(tmp_path / 'logs')],
                          capture_output=True, text=True, timeout=300)
-    assert res.returncode == 0, res.stderr[-3000:]
+    # the run goes to its end with the robot held, and bringup says so: not a success
+    assert res.returncode == exit_codes.SAFE_STOPPED, res.stderr[-3000:]
+    assert 'bringup: the safe stop latched during the run (drive node 2 (delta_joint_2): EMCY 0x2310' in res.stderr
+    assert 'global norm' in res.stdout
     record = json.loads(stats.read_text())
     assert record['stops'] == 1 and record['stop_reason'].startswith('drive node 2 (delta_joint_2): EMCY 0x2310')
     assert record['stop_reaction_periods'] is not None and record['stop_reaction_periods'] <= 3

@@ -31,7 +31,7 @@ from delta_description import exit_codes
 from delta_description.trajectories import MOTION_SOURCES, PICK_PLACE, resolve_name
 from delta_viz.live_view import DEFAULT_PORT, LOOPBACK
 
-from .collector import Collector
+from .collector import Collector, SafeStopWatch
 from .processes import CPU_PLACEMENTS, DEFAULT_CPUS, ProcessGroup, cpu_latency_qos, cpu_plan, reserve_domain_id
 from delta_node_common.middleware import MIDDLEWARE_VARIABLES
 
@@ -546,6 +546,7 @@ def run(args) -> int:
         status = exit_codes.ERROR
         try:
             collector = Collector(node, args.period, args.duration)
+            safe_stop = SafeStopWatch(node)
             cmds = node_commands(args, args.period)
             for name, argv in {**device_commands(args), **cmds}.items():
                 group.start(name, argv, cpus=node_cpus.get(name, plan.others))
@@ -572,6 +573,11 @@ def run(args) -> int:
             if status == exit_codes.OK:
                 result = (collector.metrics()[0], collector.steps_per_second(), collector.cycle_metrics(args),
                           collector.first_published())
+                if safe_stop.latched is not None:
+                    # the run went to its end with the robot held: its metrics are not the law's
+                    print(f'bringup: the safe stop latched during the run ({safe_stop.latched}); the metrics '
+                          f'include the stopped part', file=sys.stderr)
+                    status = exit_codes.SAFE_STOPPED
         except StartFailed as exc:
             status = exit_codes.NODE_FAILED
             print(f'bringup: {exc}', file=sys.stderr)
@@ -586,7 +592,8 @@ def run(args) -> int:
             for child in dead:
                 print(_node_failed(child), file=sys.stderr)
         finally:
-            sent = wind_down(supervisor, group, bool(args.record) and status == exit_codes.OK, stop) \
+            completed = status in (exit_codes.OK, exit_codes.SAFE_STOPPED)     # the run went to its end
+            sent = wind_down(supervisor, group, bool(args.record) and completed, stop) \
                 if supervisor else None
             node.destroy_node()
             rclpy.shutdown(context=context)
@@ -600,9 +607,10 @@ def run(args) -> int:
             if result is not None:
                 report(args, *result)
                 sys.stdout.flush()
-            if status == exit_codes.OK and args.record:
-                status = check_recording(args.record, sent)
-                if status != exit_codes.OK and lingering:
+            if completed and args.record:
+                recorded = check_recording(args.record, sent)
+                status = recorded if recorded != exit_codes.OK else status
+                if recorded != exit_codes.OK and lingering:
                     lingering = False
                     exits.update(group.stop_all(timeout=5.0))
             if lingering:
@@ -613,7 +621,7 @@ def run(args) -> int:
                 signal.signal(s, h)
             os.sched_setaffinity(0, own_cpus)
     bad = {n: c for n, c in exits.items() if c not in (0, None, -signal.SIGINT)}
-    if status == exit_codes.OK and bad:
+    if status in (exit_codes.OK, exit_codes.SAFE_STOPPED) and bad:
         print(f'bringup: node(s) exited uncleanly: {bad}', file=sys.stderr)
         status = exit_codes.NODE_FAILED
     return status

@@ -7,7 +7,8 @@ import numpy as np
 
 from delta_control.metrics import tracking_metrics
 from delta_description.chunks import REFERENCE_LAYOUT, TRUTH_LAYOUT, ChunkError, Series, decode
-from delta_description.names import GROUND_TRUTH, REFERENCE
+from delta_description.names import (DIAGNOSTICS, GROUND_TRUTH, HARDWARE_NODE, PLANT_NODE, REFERENCE, SAFE_STOP_KEY,
+                                     SAFE_STOP_LATCHED)
 from delta_description.trajectories import PICK_PLACE
 from delta_node_common.qos import stack_qos
 
@@ -152,3 +153,25 @@ def metrics_from_series(truth, ref, n: int | None = None):
     return tracking_metrics(T('joint_position'), T('joint_velocity'), R('joint_position'), R('joint_velocity'),
                             T('ee_position'), T('ee_velocity'), R('ee_position'), R('ee_velocity'),
                             T('applied_effort', inext)), int(ks.size)
+
+
+class SafeStopWatch:
+    """The plant's (or delta_hardware's) safe stop as its /diagnostics say it (1 Hz): the first
+    status reporting it latched, so that bringup does not call a stopped run a success. A stop in
+    the run's last diagnostics period can end the run unseen here; the ``--realtime-stats`` file
+    counts every one (``stops``)."""
+
+    def __init__(self, node):
+        from diagnostic_msgs.msg import DiagnosticArray
+        self.latched: str | None = None      # the status message of the first latched report
+        node.create_subscription(DiagnosticArray, DIAGNOSTICS, self._on_diagnostics, 10)
+
+    def _on_diagnostics(self, msg) -> None:
+        if self.latched is not None:
+            return
+        for status in msg.status:
+            if status.name.split(':')[0].strip().lstrip('/') not in (PLANT_NODE, HARDWARE_NODE):
+                continue
+            if any(kv.key == SAFE_STOP_KEY and kv.value == SAFE_STOP_LATCHED for kv in status.values):
+                self.latched = status.message or 'safe stop latched'
+                return

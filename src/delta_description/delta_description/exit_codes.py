@@ -14,6 +14,7 @@ WRITE_FAILED = 6         # delta_recorder: the bag could not be created or writt
 NODE_FAILED = 7          # bringup: a node exited with an error (its name and log tail are printed)
 TIMED_OUT = 8            # bringup: the run made no progress or did not end in time
 RECORDING_INCOMPLETE = 9   # bringup --record: the bag holds fewer messages than the publishers sent
+SAFE_STOPPED = 10        # bringup: the safe stop latched during the run (the line says why; metrics still printed)
 INTERRUPTED = 130        # SIGINT/SIGTERM (128 + SIGINT, the shell's convention)
 
 MEANINGS = {
@@ -27,5 +28,6 @@ MEANINGS = {
     NODE_FAILED: 'bringup: a node failed',
     TIMED_OUT: 'bringup: no progress, or not done in time',
     RECORDING_INCOMPLETE: 'bringup: the recording holds fewer messages than were sent',
+    SAFE_STOPPED: 'bringup: the safe stop latched during the run (its metrics include the stopped part)',
     INTERRUPTED: 'interrupted (SIGINT/SIGTERM)',
 }
