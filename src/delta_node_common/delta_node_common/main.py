@@ -123,6 +123,8 @@ def run_node(factory: Callable[[], 'rclpy.node.Node'], name: str, args=None,
     finally:
         if not own_signals:
             _ignore_signals()
+        if isinstance(node, ManagedNode) and node.loop_audit is not None:
+            node.loop_audit.disarm()        # the spin is over: what follows is the way out, not the loop
         leave_realtime()
         if node is not None:
             if isinstance(node, ManagedNode):
