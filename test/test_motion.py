@@ -452,8 +452,9 @@ def test_bringup_pick_place_runs_the_cycles_within_the_limits_and_the_markers_dr
     from delta_description.names import MARKERS
     from delta_ident.bags import read_bag
     out, bag = tmp_path / 'metrics.json', tmp_path / 'bag'
+    # the smooth leg (pick_place.path fastest: the node and bringup plan the same leg)
     proc = subprocess.run([sys.executable, str(BRINGUP), '--trajectory', 'pick_place', '--cycles', '5',
-                           '--markers', '--record', str(bag), '--metrics-json', str(out)],
+                           '--path', 'fastest', '--markers', '--record', str(bag), '--metrics-json', str(out)],
                           capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert 'cycles/min' in proc.stdout and 'time-optimal bound' in proc.stdout
@@ -465,7 +466,9 @@ def test_bringup_pick_place_runs_the_cycles_within_the_limits_and_the_markers_dr
     # the markers' reference path (the viewers draw the chunks of /delta/reference whatever made
     # them) lies on the planned cycle and reaches both of its ends
     cycle = standard_cycle(ROBOT)
-    plan = plan_cycle(ROBOT, DeltaDynamics(ROBOT), cycle)
+    plan = plan_cycle(ROBOT, DeltaDynamics(ROBOT), cycle, path='fastest')
+    assert plan.path == 'smooth'
+    assert m['cycle_time_bound_s'] == pytest.approx(plan.cycle_time(), rel=1e-6)
     planned = plan.reference(ROBOT, np.arange(0.0, plan.cycle_time(), 1e-4)).p
     frame = {mk.ns: mk for mk in read_bag(bag, [MARKERS])[MARKERS].messages[-1].markers}
     drawn = np.array([[pt.x, pt.y, pt.z] for pt in frame['reference'].points])
@@ -479,16 +482,25 @@ def test_bringup_pick_place_runs_the_cycles_within_the_limits_and_the_markers_dr
 def test_the_pick_place_study_runs_a_case_and_names_the_fastest_law_within_tolerance():
     from delta_experiments import pick_place_study as S
     row = S.run_case(S.Case('pd', 0.5, 'nominal', 'pybullet'))
-    assert row['bound_s'] > 0 and len(S.cases()) == 2 * 2 * len(S.SPEEDS) * len(__import__(
+    assert row['bound_s'] > 0 and len(S.cases()) == len(S.STUDY_PATHS) * 2 * 2 * len(S.SPEEDS) * len(__import__(
         'delta_control.law_api', fromlist=['x']).law_names())
     assert row['peak_torque_nm'] < ROBOT.effort_limit and row['max_place_error_mm'] > 0
+    assert row['shape'] is None and row['path'] == 'blended'
+    with pytest.raises(ValueError, match="'curved' is not one of"):
+        S.cases(paths=('curved',))
     error = {('a', 0.5): 0.05, ('b', 0.5): 0.06, ('b', 0.75): 0.09}        # mm; 0.5 mm elsewhere
-    rows = [dict(row, law=law, speed=speed, engine=engine, scenario=scenario,
+    # the smooth leg: 30 % more cycles a minute at each speed
+    rows = [dict(row, law=law, speed=speed, engine=engine, scenario=scenario, path=path,
+                 shape=None if path == 'blended' else {'ratio': 0.05, 'inner': 0.5},
+                 bound_s=row['bound_s'] / (1.3 if path == 'smooth' else 1.0),
+                 cycles_per_minute=row['cycles_per_minute'] * speed / 0.5 * (1.3 if path == 'smooth' else 1.0),
                  max_place_error_mm=error.get((law, speed), 0.5))
-            for engine in S.ENGINES for scenario in S.SCENARIOS for law in 'ab' for speed in S.SPEEDS]
+            for path in S.STUDY_PATHS for engine in S.ENGINES for scenario in S.SCENARIOS for law in 'ab'
+            for speed in S.SPEEDS]
     assert all(v['law'] == 'b' and v['speed'] == 0.75 for v in S.verdicts(rows).values())
     text = S.report(rows, 'scripts/pick_place_study.py', 'commit x')
-    assert '**b** at speed 0.75' in text and text.count('## ') == 2 * 2 + 1
+    assert '**b** at speed 0.75' in text and text.count('## ') == len(S.STUDY_PATHS) * 2 * 2 + 2
+    assert '(23 % shorter)' in text         # 1 - 1/1.3
 
 
 def test_a_motion_too_long_for_one_message_is_refused_and_a_timeline_forgets_what_is_over():

@@ -25,6 +25,7 @@ import time
 
 from delta_control.metrics import format_table
 from delta_control.law_api import DEFAULT_LAW, law_names
+from delta_control.leg_shapes import PATHS
 from delta_description.names import CONTROLLER_NODE, HARDWARE_NODE, MARKERS, PLANT_NODE, MARKERS_NODE, RECORDER_NODE, SCENARIOS, TRAJECTORY_NODE, VIEW_NODE, ENGINES, INTEGRATORS
 from delta_node_common.qos import QOS_DEPTH
 from delta_description import exit_codes
@@ -69,6 +70,10 @@ def parse_args(argv=None) -> argparse.Namespace:
     ap.add_argument('--lift', type=float, default=0.0, help='pick_place: lift height, m (0: the standard cycle\'s)')
     ap.add_argument('--dwell', type=float, default=0.0, help='pick_place: rest at each end, s')
     ap.add_argument('--speed', type=float, default=1.0, help='pick_place: fraction of the time-optimal speed')
+    ap.add_argument('--path', default='blended', choices=PATHS,
+                    help='pick_place: the leg: blended (up, across, down, corners blended); smooth (the fastest '
+                         'smooth curve with the same ends and height: it reaches the full lift only mid-way, '
+                         'docs/motion.md); fastest (the faster of the two)')
     ap.add_argument('--scenario', default='nominal', choices=SCENARIOS)
     ap.add_argument('--engine', default='pybullet', choices=ENGINES, help="the plant's physics engine")
     ap.add_argument('--substeps', type=int, default=1, help='physics steps per control period')
@@ -171,7 +176,7 @@ def pick_place_values(args) -> dict:
     """The trajectory node's pick_place.* parameters from bringup's options."""
     from delta_control.timing import EFFORT_FRACTION
     return {'pick_place.pick': args.pick, 'pick_place.place': args.place, 'pick_place.lift': float(args.lift),
-            'pick_place.blend': 0.0, 'pick_place.dwell': float(args.dwell), 'pick_place.cycles': args.cycles,
+            'pick_place.blend': 0.0, 'pick_place.path': args.path, 'pick_place.dwell': float(args.dwell), 'pick_place.cycles': args.cycles,
             'pick_place.speed': float(args.speed), 'motion.effort_fraction': EFFORT_FRACTION}
 
 

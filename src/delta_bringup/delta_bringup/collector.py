@@ -110,7 +110,8 @@ class Collector:
         t = np.arange(self.n) * self.period_ns * 1e-9
         truth, ref = self.fields['truth'], self.fields['ref']
         robot = load_robot()
-        full = plan_cycle(robot, DeltaDynamics(robot), args.plan.cycle, effort_fraction=1.0).cycle_time()
+        full = plan_cycle(robot, DeltaDynamics(robot), args.plan.cycle, effort_fraction=1.0,
+                          path=args.plan.path).cycle_time()
         return cycle_metrics(args.plan, t, truth['ee_position'][:self.n], ref['ee_position'],
                              truth['applied_effort'][1:self.n + 1], args.speed, args.cycles, full)
 

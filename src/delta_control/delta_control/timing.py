@@ -46,6 +46,7 @@ from delta_description.kinematics import SingularityError, WorkspaceError, ikine
 from delta_description.robot import DeltaRobot
 from delta_description.trajectories import Reference
 
+from .leg_shapes import PATHS, LegShape
 from .motion import JOINT, Limits, Motion, MotionRefused, joint_reference
 
 STANDARD_ACROSS, STANDARD_LIFT, STANDARD_DIAMETER = 0.305, 0.025, 1.130   # m, ABB IRB 360-1/1130
@@ -54,6 +55,11 @@ STANDARD_ACROSS, STANDARD_LIFT, STANDARD_DIAMETER = 0.305, 0.025, 1.130   # m, A
 EFFORT_FRACTION = 0.8
 PATH_STEP = 5e-4            # m between the task-space samples of a path
 GRID_POINTS = 400           # TOPP-RA's grid along one path
+# the smooth legs searched: this grid of (ratio, inner), then REFINE rounds of its best point's
+# 8 neighbours at half the spacing (the durations vary by a few percent over the family). The
+# ratio stays >= its first value: below it the fastest curves barely leave vertically (they would
+# go to 0.02 for a 0.3 % shorter leg) and TOPP-RA failed on some of them
+SHAPE_RATIOS, SHAPE_INNERS, SHAPE_REFINE = (0.05, 0.2, 1.0), (0.25, 0.5), 2
 
 
 def blended_path(corners, blend: float, step: float = PATH_STEP) -> tuple[np.ndarray, np.ndarray]:
@@ -242,9 +248,15 @@ def standard_cycle(robot: DeltaRobot) -> PickPlace:
 
 @dataclasses.dataclass
 class CyclePlan:
-    """The timed leg pick -> place (its reversal is the way back) and the cycle built from it."""
+    """The timed leg pick -> place (its reversal is the way back) and the cycle built from it;
+    ``shape`` the smooth leg's (None: the blended leg)."""
     cycle: PickPlace
     leg: TimedPath
+    shape: LegShape | None = None
+
+    @property
+    def path(self) -> str:
+        return 'blended' if self.shape is None else 'smooth'
 
     @property
     def leg_time(self) -> float:
@@ -324,11 +336,75 @@ def time_path_through(robot: DeltaRobot, dynamics: DeltaDynamics, points, blend:
     return time_optimal(dynamics, s, q, Limits.of(robot, effort_fraction), payload)
 
 
+def time_leg_shape(robot: DeltaRobot, dynamics: DeltaDynamics, shape: LegShape, limits: Limits,
+                   payload: float = 0.0) -> TimedPath:
+    """The fastest timing of a smooth leg; MotionRefused where the curve leaves the workspace or
+    passes a joint limit."""
+    s, p = shape.sample(PATH_STEP)
+    where = f'the smooth leg (ratio {shape.ratio:g}, inner {shape.inner:g})'
+    try:
+        q = ikine(robot, p)
+    except WorkspaceError as exc:
+        kind = 'singularity' if isinstance(exc, SingularityError) else 'workspace'
+        raise MotionRefused(kind, f'{where}: {exc}') from None
+    if np.any(q < robot.joint_lower) or np.any(q > robot.joint_upper):
+        raise MotionRefused('joint_limit', f'{where} passes a joint limit')
+    return time_optimal(dynamics, s, q, limits, payload)
+
+
+def fastest_shape(robot: DeltaRobot, dynamics: DeltaDynamics, cycle: PickPlace,
+                  effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0):
+    """(shape, its timing, every candidate timed as (ratio, inner, duration s)): the fastest smooth
+    leg of ``cycle`` the search finds (module constants SHAPE_*); MotionRefused when none can be
+    timed."""
+    limits = Limits.of(robot, effort_fraction)
+    timed: dict[tuple[float, float], TimedPath | None] = {}
+
+    def duration(ratio, inner):
+        key = (round(max(float(ratio), SHAPE_RATIOS[0]), 6), round(float(np.clip(inner, 0.0, 0.5)), 6))
+        if key not in timed:
+            try:
+                timed[key] = time_leg_shape(robot, dynamics, LegShape(cycle.pick, cycle.place, cycle.lift, *key),
+                                            limits, payload)
+            except MotionRefused:
+                timed[key] = None
+        return math.inf if timed[key] is None else timed[key].duration, key
+
+    best = min(duration(r, w) for r in SHAPE_RATIOS for w in SHAPE_INNERS)
+    # the ratio on a log scale (a factor of 2 around the best, then of 2**0.5), inner on a line
+    factor, dw = 2.0, 0.125
+    for _ in range(SHAPE_REFINE):
+        r0, w0 = best[1]
+        best = min([best] + [duration(r0 * factor ** i, w0 + j * dw) for i in (-1, 0, 1) for j in (-1, 0, 1)])
+        factor, dw = factor ** 0.5, dw / 2
+    if not math.isfinite(best[0]):
+        raise MotionRefused('effort_limit', 'no smooth leg of this cycle can be timed within the limits')
+    candidates = sorted((k[0], k[1], v.duration) for k, v in timed.items() if v is not None)
+    return LegShape(cycle.pick, cycle.place, cycle.lift, *best[1]), timed[best[1]], candidates
+
+
 def plan_cycle(robot: DeltaRobot, dynamics: DeltaDynamics, cycle: PickPlace,
-               effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0) -> CyclePlan:
-    """The time-optimal pick -> place leg of ``cycle`` (MotionRefused where the path leaves the
-    workspace or no timing holds it)."""
-    return CyclePlan(cycle, time_path_through(robot, dynamics, cycle.corners(), cycle.blend, effort_fraction, payload))
+               effort_fraction: float = EFFORT_FRACTION, payload: float = 0.0, path: str = 'blended') -> CyclePlan:
+    """The time-optimal pick -> place leg of ``cycle`` along ``path`` (PATHS: ``fastest`` keeps the
+    blended leg when no smooth leg beats it); MotionRefused where the path leaves the workspace or
+    no timing holds it."""
+    if path not in PATHS:
+        raise ValueError(f'path {path!r} is not one of {", ".join(PATHS)}')
+    blended = None
+    if path != 'smooth':
+        blended = CyclePlan(cycle, time_path_through(robot, dynamics, cycle.corners(), cycle.blend,
+                                                     effort_fraction, payload))
+        if path == 'blended':
+            return blended
+    try:
+        shape, leg, _ = fastest_shape(robot, dynamics, cycle, effort_fraction, payload)
+    except MotionRefused:
+        if blended is None:
+            raise
+        return blended
+    if blended is not None and blended.leg_time <= leg.duration:
+        return blended
+    return CyclePlan(cycle, leg, shape)
 
 
 def cycle_from_options(robot: DeltaRobot, pick=(), place=(), lift: float = 0.0, blend: float = 0.0,
@@ -352,7 +428,8 @@ def plan_from_parameters(robot: DeltaRobot, values: dict) -> CyclePlan:
     cycle = cycle_from_options(robot, parse_point(values['pick_place.pick'], 'pick_place.pick'),
                                parse_point(values['pick_place.place'], 'pick_place.place'),
                                values['pick_place.lift'], values['pick_place.blend'], values['pick_place.dwell'])
-    return plan_cycle(robot, DeltaDynamics(robot), cycle, values['motion.effort_fraction'])
+    return plan_cycle(robot, DeltaDynamics(robot), cycle, values['motion.effort_fraction'],
+                      path=values['pick_place.path'])
 
 
 SETTLE_TOLERANCE = 1e-4     # m: "at the place point" (the study's 0.1 mm)
@@ -368,6 +445,7 @@ def cycle_metrics(plan: CyclePlan, t, p, p_ref, tau, speed: float = 1.0, cycles:
     * ``closest_place_mm``: the closest the platform comes to the place point in each cycle, and
       ``settle_time_s``: how long after the reference's arrival it first is within
       SETTLE_TOLERANCE of it (NaN: never, in that cycle);
+    * ``path``: the leg's shape, ``blended`` or ``smooth`` (:attr:`CyclePlan.path`);
     * ``cycle_time_s``: the mean interval between the platform's closest approaches to the place
       point (the planned cycle when there is one cycle); ``cycles_per_minute``;
       ``cycle_time_bound_s``: the planner's time-optimal cycle of the same path under the same
@@ -393,7 +471,7 @@ def cycle_metrics(plan: CyclePlan, t, p, p_ref, tau, speed: float = 1.0, cycles:
             inside = np.flatnonzero(window & (t >= t_a) & (d < SETTLE_TOLERANCE))
             settle.append(float(t[inside[0]] - t_a) if inside.size else float('nan'))
     measured = float(np.mean(np.diff(closest_t))) if len(closest_t) > 1 else cycle
-    return {'cycle_time_s': measured, 'cycles_per_minute': 60.0 / measured,
+    return {'path': plan.path, 'cycle_time_s': measured, 'cycles_per_minute': 60.0 / measured,
             'cycle_time_bound_s': plan.cycle_time(1.0), 'planned_cycle_time_s': cycle,
             **({'full_effort_bound_s': full_effort_bound_s} if full_effort_bound_s else {}),
             'peak_torque_nm': float(np.max(np.abs(tau))),
@@ -406,7 +484,7 @@ def cycle_metrics(plan: CyclePlan, t, p, p_ref, tau, speed: float = 1.0, cycles:
 def format_cycle_metrics(m: dict) -> str:
     """The cycle metrics as the lines bringup prints under the tracking table."""
     return '\n'.join([
-        f'  pick and place: cycle {m["cycle_time_s"]:.4f} s ({m["cycles_per_minute"]:.1f} cycles/min); '
+        f'  pick and place ({m["path"]} leg): cycle {m["cycle_time_s"]:.4f} s ({m["cycles_per_minute"]:.1f} cycles/min); '
         f'time-optimal bound {m["cycle_time_bound_s"]:.4f} s (planner), planned {m["planned_cycle_time_s"]:.4f} s'
         + (f'; with the whole effort limit {m["full_effort_bound_s"]:.4f} s' if 'full_effort_bound_s' in m else ''),
         f'  peak torque {m["peak_torque_nm"]:.2f} N m; max position error {m["max_position_error_mm"]:.3f} mm',
@@ -414,7 +492,7 @@ def format_cycle_metrics(m: dict) -> str:
         '  error on arrival at pick (mm): ' + ', '.join(f'{e:.3f}' for e in m['pick_errors_mm'])])
 
 
-__all__ = ['plan_from_parameters', 'cycle_metrics', 'format_cycle_metrics', 'SETTLE_TOLERANCE', 'blended_path', 'time_optimal', 'TimedPath', 'path_torque_terms', 'workspace_radius', 'PickPlace',
-           'standard_cycle', 'CyclePlan', 'plan_cycle', 'cycle_from_options', 'TimedPathMotion',
+__all__ = ['plan_from_parameters', 'plan_cycle', 'fastest_shape', 'time_leg_shape', 'cycle_metrics', 'format_cycle_metrics', 'SETTLE_TOLERANCE', 'blended_path', 'time_optimal', 'TimedPath', 'path_torque_terms', 'workspace_radius', 'PickPlace',
+           'standard_cycle', 'CyclePlan', 'cycle_from_options', 'TimedPathMotion',
            'time_path_through', 'EFFORT_FRACTION', 'STANDARD_ACROSS', 'STANDARD_LIFT',
            'STANDARD_DIAMETER']

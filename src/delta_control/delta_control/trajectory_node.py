@@ -45,6 +45,7 @@ from delta_description.trajectories import (DEFAULT_DURATION, EXTERNAL, MOTION_S
                                             resolve_name, sample)
 from delta_description.chunks import REFERENCE_LAYOUT, encode, stamp_ns
 from delta_control import motion as mo
+from delta_control.leg_shapes import PATHS
 from delta_control.timing import EFFORT_FRACTION, plan_from_parameters
 from delta_msgs.msg import MotionStatus, TrackingReferenceChunk
 
@@ -66,6 +67,9 @@ PARAMETERS = (
     Param('pick_place.lift', 0.0, "how high the platform lifts at each end (0: the standard cycle's)", 'm',
           low=0.0, high=0.5),
     Param('pick_place.blend', 0.0, 'corner blend length (0: half the lift)', 'm', low=0.0, high=0.5),
+    Param('pick_place.path', 'blended', 'the leg: blended (up, across, down, corners blended); smooth (the '
+          'fastest smooth curve with the same ends and height, delta_control.leg_shapes); fastest (the faster '
+          'of the two)', choices=PATHS),
     Param('pick_place.dwell', 0.0, 'rest at the pick and at the place point', 's', low=0.0, high=60.0),
     Param('pick_place.cycles', 5, 'cycles, then the platform holds at the pick point', low=1, high=100_000),
     Param('pick_place.speed', 1.0, 'fraction of the time-optimal speed (1: as fast as the limits allow)',
@@ -149,7 +153,7 @@ class TrajectoryNode(ManagedNode):
             except ValueError as exc:
                 raise ParameterError(f'pick_place: {exc}') from None
             speed, cycles = self.values['pick_place.speed'], self.values['pick_place.cycles']
-            self.get_logger().info(f'pick and place: {cycles} cycle(s) of {plan.cycle_time(speed):.4f} s '
+            self.get_logger().info(f'pick and place ({plan.path} leg): {cycles} cycle(s) of {plan.cycle_time(speed):.4f} s '
                                    f'at {speed:g} of the time-optimal speed (time-optimal cycle '
                                    f'{plan.cycle_time():.4f} s)')
             return lambda t: plan.reference(self.robot, t, speed, cycles)
