@@ -95,6 +95,43 @@ def test_payload_changes_the_holding_torque(engine):
         heavy.close()
 
 
+def test_a_payload_taken_at_run_time_is_the_one_built_in_from_the_start(engine):
+    """set_payload (a gripper taking an object): the holding torque becomes the model's with the
+    payload, and a plant that takes it at run time then moves as one built with it."""
+    q = ikine(ROBOT, [0.01, -0.02, -0.28])
+    light, heavy = new_plant(engine), new_plant(engine, payload=0.3)
+    try:
+        light.set_payload(0.3)
+        assert light.payload == 0.3 and heavy.payload == 0.3
+        # the same torques from the same state: the same motion, to the engines' round-off
+        for p in (light, heavy):
+            p.reset(q)
+        tau = MODEL.with_payload(0.3).gravload(q) + [0.2, -0.1, 0.05]
+        for _ in range(100):
+            a, b = light.step(tau), heavy.step(tau)
+        assert np.allclose(a[0], b[0], atol=1e-9) and np.allclose(a[1], b[1], atol=1e-7)
+        hold, _ = V.static_holding_torque(light, q, MODEL.gravload(q), periods=50)
+        expected = MODEL.with_payload(0.3).gravload(q)
+        assert np.max(np.abs(hold - expected)) / np.max(np.abs(expected)) < 1e-3
+        # taking it changes nothing of the state the plant is in
+        before = light.platform_state()
+        light.set_payload(0.3)
+        after = light.platform_state()
+        for x, y in zip(before, after):
+            np.testing.assert_array_equal(x, y)
+        # and let go: back to the bare platform's holding torque
+        light.set_payload(0.0)
+        hold, _ = V.static_holding_torque(light, q, MODEL.gravload(q), periods=50)
+        assert np.max(np.abs(hold - MODEL.gravload(q))) / np.max(np.abs(MODEL.gravload(q))) < 1e-3
+        for bad in (-0.1, float('nan'), float('inf')):
+            with pytest.raises(ValueError, match='payload must be a finite mass'):
+                light.set_payload(bad)
+        assert light.payload == 0.0
+    finally:
+        light.close()
+        heavy.close()
+
+
 def test_friction_from_the_robot_file(engine):
     robot = ROBOT.replace(viscous_friction=0.05)
     p = new_plant(engine, robot)

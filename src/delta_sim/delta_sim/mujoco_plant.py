@@ -76,6 +76,17 @@ class MujocoDeltaPlant(ClosedChainPlant):
         d.qvel[va:va + 3], d.qvel[va + 3:va + 6] = pd, 0.0
         mujoco.mj_forward(self.model, d)
 
+    def _set_platform_mass(self, mass: float) -> None:
+        # the inertia about the centre stays; mj_setConst recomputes what the compiler derived from
+        # the masses (the constraints' inverse weights scale their softness), at qpos0 in data: the
+        # state is put back after it
+        m, d = self.model, self.data
+        state = d.qpos.copy(), d.qvel.copy(), d.qacc_warmstart.copy(), d.time
+        m.body_mass[self._platform] = mass
+        mujoco.mj_setConst(m, d)
+        d.qpos[:], d.qvel[:], d.qacc_warmstart[:], d.time = state
+        mujoco.mj_forward(m, d)
+
     def _substep(self, total):
         d = self.data
         applied = d.qfrc_applied

@@ -156,9 +156,10 @@ class ClosedChainPlant:
     friction, per physics substep), the reset to a closed state, divergence detection.
 
     ``q``, ``qd`` (rad, rad/s) are the true actuated joint states after the last step; ``t`` the
-    sim time (s). Create, :meth:`ClosedChainPlant.reset`, then step. An engine implements ``_build``,
-    ``_set_state``, ``_substep``, ``loop_closure_error``, ``platform_state``,
-    ``platform_motion``, ``close``.
+    sim time (s); ``payload`` the mass riding on the platform now (kg: the configuration's, until
+    :meth:`set_payload` changes it). Create, :meth:`ClosedChainPlant.reset`, then step. An engine
+    implements ``_build``, ``_set_state``, ``_substep``, ``_set_platform_mass``,
+    ``loop_closure_error``, ``platform_state``, ``platform_motion``, ``close``.
     """
 
     engine = ''
@@ -167,6 +168,7 @@ class ClosedChainPlant:
         self.robot = robot
         self.config = config or PlantConfig(engine=self.engine)
         self.period = self.config.period
+        self.payload = self.config.payload
         self._build()
         self.t = 0.0
         self.steps = 0
@@ -188,6 +190,16 @@ class ClosedChainPlant:
         self.t, self.steps = 0.0, 0
         self._q_list, self._qd_list = q.tolist(), qd.tolist()
         self._applied = self._disturbance = [0.0, 0.0, 0.0]
+
+    def set_payload(self, mass: float) -> None:
+        """From the next step on, ``mass`` kg rides on the platform (a gripper took or let go of an
+        object): a point mass at the platform's centre, its velocity the platform's (the object is
+        taken without an impulse: a gripper that closes while it moves with the object)."""
+        mass = float(mass)
+        if not (math.isfinite(mass) and mass >= 0.0):
+            raise ValueError(f'payload must be a finite mass >= 0 kg, got {mass!r}')
+        self._set_platform_mass(self.robot.platform_mass + mass)
+        self.payload = mass
 
     def step(self, tau) -> tuple[np.ndarray, np.ndarray]:
         """Apply torque tau (N m, (3,)) for one period; return the true (q, qd) after it.
@@ -356,6 +368,11 @@ class DeltaPlant(ClosedChainPlant):
             w, x, y, z = quat_x_to(axis)
             pybullet.resetBasePositionAndOrientation(body, centre.tolist(), [x, y, z, w], physicsClientId=c)
             pybullet.resetBaseVelocity(body, vel.tolist(), omega.tolist(), physicsClientId=c)
+
+    def _set_platform_mass(self, mass: float) -> None:
+        # the inertia about the centre stays the platform's: the payload is a point mass there
+        pybullet.changeDynamics(self.platform, -1, mass=mass, localInertiaDiagonal=list(self.robot.platform_inertia_com),
+                                physicsClientId=self._client)
 
     def _substep(self, total):
         c = self._client
