@@ -43,7 +43,7 @@ def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1',
                 duration: float = 10.0, period: float = 1e-3, seed: int = 0, gains: dict | None = None,
                 robot: DeltaRobot | None = None, model=None, plant: ClosedChainPlant | None = None,
                 engine: str = 'pybullet', substeps: int = 1, integrator: str = 'Euler',
-                fused: bool = True, reference: Reference | None = None) -> OfflineResult:
+                fused: bool = True, reference: Reference | None = None, events=()) -> OfflineResult:
     """Run one experiment without ROS and return the signals and the Eq. 32-35 metrics.
 
     ``engine`` (delta_sim.plant.ENGINES), ``substeps`` (physics steps per control period) and
@@ -56,7 +56,10 @@ def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1',
     against (bitwise equal). Both raise the same errors.
 
     ``reference``: follow this one (on the control grid from t = 0; e.g. a pick-and-place
-    cycle, delta_control.timing) instead of ``trajectory`` for ``duration``."""
+    cycle, delta_control.timing) instead of ``trajectory`` for ``duration``.
+
+    ``events``: (period k, fn) pairs, k ascending; ``fn(plant)`` runs at the start of period k,
+    before the state is measured (a gripper taking an object: ``plant.set_payload``)."""
     robot = robot or load_robot()
     ref = reference if reference is not None else sample_grid(robot, resolve_name(trajectory), duration, period)
     plant_cfg, sensor_cfg = make_scenario(scenario, period, seed)
@@ -72,9 +75,9 @@ def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1',
         plant.reset(ref.q[0])
         started = time.perf_counter()
         if fused and core.law.runs_compiled_offline(core.memory) and not sensor_cfg.velocity_from_position:
-            _fused_loop(plant, sensor, core, ref, record)
+            _fused_loop(plant, sensor, core, ref, record, events)
         else:
-            _object_loop(plant, sensor, core, ref, record)
+            _object_loop(plant, sensor, core, ref, record, events)
         loop_seconds = time.perf_counter() - started
     finally:
         if own_plant:
@@ -86,11 +89,26 @@ def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1',
                          loop_seconds)
 
 
+def _event_queue(events):
+    queue = sorted(events, key=lambda e: e[0])
+    return queue, (queue[0][0] if queue else -1)
+
+
+def _fire(queue, k, plant):
+    """Run the events of period k; the period of the next one (-1: none)."""
+    while queue and queue[0][0] <= k:
+        queue.pop(0)[1](plant)
+    return queue[0][0] if queue else -1
+
+
 def _object_loop(plant: ClosedChainPlant, sensor: Sensor, core: ControllerCore, ref: Reference,
-                 record: np.ndarray) -> None:
+                 record: np.ndarray, events=()) -> None:
     """One period at a time through the plant's, the sensor's and the controller's own methods."""
     R = offline_kernel
+    queue, next_event = _event_queue(events)
     for k in range(record.shape[1]):
+        if k == next_event:
+            next_event = _fire(queue, k, plant)
         q, qd = plant.q, plant.qd
         p, pd, _ = plant.platform_state()
         qm, qdm = sensor.measure(q, qd)
@@ -101,7 +119,7 @@ def _object_loop(plant: ClosedChainPlant, sensor: Sensor, core: ControllerCore, 
 
 
 def _fused_loop(plant: ClosedChainPlant, sensor: Sensor, core: ControllerCore, ref: Reference,
-                record: np.ndarray) -> None:
+                record: np.ndarray, events=()) -> None:
     """The same periods with the measurement, the tick and the record in one compiled call each."""
     n = record.shape[1]
     noise = sensor.noise_draws(n)
@@ -111,7 +129,10 @@ def _fused_loop(plant: ClosedChainPlant, sensor: Sensor, core: ControllerCore, r
     constants = (noise, ref.q, ref.qd, ref.qdd, record, *kernel_args, *memory_arrays, state, qm, qdm, out)
     control_period, advance, platform_motion = type(core.law).compiled_period, plant.advance, plant.platform_motion
     q, qd = plant.q.tolist(), plant.qd.tolist()
+    queue, next_event = _event_queue(events)
     for k in range(n):
+        if k == next_event:
+            next_event = _fire(queue, k, plant)
         p, pd = platform_motion()
         status, t0, t1, t2 = control_period(k, q[0], q[1], q[2], qd[0], qd[1], qd[2], p[0], p[1], p[2],
                                             pd[0], pd[1], pd[2], *constants)
