@@ -1,0 +1,223 @@
+"""The picking cell run offline (no ROS): a picking program that sees only the camera's reports
+plans each pick (delta_control.intercept), the law follows the plan on the plant, and the gripper
+takes and lets go of the objects, whose mass then rides with the platform.
+
+The program: at rest over the place point, it takes the most downstream object the camera has
+reported and not yet handled, plans the approach from where the platform is to the object's
+predicted pick point (meeting it with the belt's velocity), waits first if the pick would land
+upstream of the pick window, and skips the object if it would land downstream of it (counted);
+then the gripper is switched on as the platform meets the object and tracks it for ``close_time``
+while it closes; at the end of that time the cup holds (the gripper judges the pick on the
+platform's position and velocity relative to the object then, and the mass rides with the
+platform from then on), and the loaded leg
+(the object's mass in the model) takes it to the place point, where the gripper opens and the
+platform rests ``release_time``. The plan is made from the reports before the run (the program
+does not see the plant: what it would do in a cell where the law keeps the platform on the plan);
+the gripper judges each pick on the plant's true state.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+from delta_control.intercept import ACCELERATE, DECELERATE, Hold, Schedule, Track, plan_frame_leg
+from delta_control.motion import MotionRefused, to_reference
+from delta_control.timing import EFFORT_FRACTION, STANDARD_ACROSS, STANDARD_DIAMETER, STANDARD_LIFT, workspace_radius
+from delta_description.dynamics import DeltaDynamics
+from delta_description.robot import DeltaRobot
+
+from .cell import FAILED, PICKED, PLACED, Belt, Camera, CellObject, Gripper, GripperEvent, object_stream
+
+WAIT_STEP = 0.01            # s: how often the program looks again while the camera sees nothing new
+WINDOW_FRACTION = 0.8       # of the belt's chord through the workspace: where picks may land
+WINDOW_SLACK = 1e-4         # m past the window's start a waiting program aims for
+TAIL_S = 0.2                # s the run goes on after the last motion
+
+
+@dataclasses.dataclass(frozen=True)
+class CellConfig:
+    """A cell (SI units): the belt, the objects, the camera, the gripper and the program's timing.
+    :func:`standard_cell` fills the geometry from the robot."""
+    belt: Belt
+    place: tuple[float, float, float]
+    window: tuple[float, float]            # x range (m) where picks may land
+    lift: float                            # m, the legs' height above their higher end
+    count: int = 10
+    interval: float = 0.5                  # s between objects
+    mass: float = 0.1                      # kg
+    height: float = 0.01                   # m
+    jitter: float = 0.2
+    lateral: float = 0.0                   # m
+    seed: int = 0
+    latency: float = 0.05                  # s, camera
+    noise: float = 1e-4                    # m, camera (standard deviation per axis)
+    tolerance: float = 0.002               # m, gripper
+    speed_tolerance: float = 0.05          # m/s, gripper
+    close_time: float = 0.03               # s the platform tracks the object while the gripper closes
+    release_time: float = 0.03             # s at rest at the place point while it opens
+    effort_fraction: float = EFFORT_FRACTION
+
+    def objects(self) -> list[CellObject]:
+        return object_stream(self.count, self.interval, self.mass, self.height, self.jitter, self.lateral, self.seed)
+
+    def camera(self) -> Camera:
+        return Camera(self.latency, self.noise, self.seed)
+
+
+def standard_cell(robot: DeltaRobot, belt_speed: float = 0.2, **options) -> CellConfig:
+    """The cell scaled to ``robot`` as the standard cycle is: belt and place point each half the
+    standard cycle's across (305/1130 of the working diameter at the home height) from the axis,
+    on either side, at the home height; the legs lift by the standard cycle's lift."""
+    home = np.asarray(robot.home_position, dtype=float)
+    radius = workspace_radius(robot, float(home[2]))
+    offset = STANDARD_ACROSS / STANDARD_DIAMETER * radius          # half of 305/1130 of the diameter
+    chord = math.sqrt(radius ** 2 - offset ** 2)
+    height = options.get('height', CellConfig.height)
+    belt = Belt(belt_speed, float(home[1] - offset), float(home[2] - height), float(home[0] - chord),
+                float(home[0] + chord))
+    window = (float(home[0] - WINDOW_FRACTION * chord), float(home[0] + WINDOW_FRACTION * chord))
+    lift = STANDARD_LIFT / STANDARD_DIAMETER * 2 * radius
+    return CellConfig(belt, (float(home[0]), float(home[1] + offset), float(home[2])), window, lift, **options)
+
+
+@dataclasses.dataclass
+class PlannedPick:
+    object_id: int
+    t_contact: float        # s: the platform meets the object, the gripper is switched on
+    t_grip: float           # s: it has closed: the pick is judged, the mass rides from here
+    t_open: float           # s: over the place point, it opens
+    mass: float
+
+
+@dataclasses.dataclass
+class CellPlan:
+    schedule: Schedule
+    picks: list[PlannedPick]
+    skipped: dict[int, str]          # object id -> why the program did not try it
+
+
+def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, objects, period: float = 1e-3) -> CellPlan:
+    """The program's plan from the camera's reports (module docstring)."""
+    belt, v, camera = cell.belt, cell.belt.velocity, cell.camera()
+    place = np.asarray(cell.place, dtype=float)
+    schedule, picks, skipped, handled = Schedule(), [], {}, set()
+    mass = {o.id: o.mass for o in objects}
+    # the program stops once every object has left the belt
+    horizon = max((o.t_enter for o in objects), default=0.0) + (
+        (belt.x_exit - belt.x_enter) / belt.speed if belt.speed > 0 else 0.0)
+    t, p = 0.0, place
+
+    def hold(until):
+        nonlocal t
+        if until > t:
+            schedule.append(Hold(p, t, until))
+            t = until
+    while t <= horizon and len(handled) < len(objects):
+        reports = [d for d in camera.detect(belt, objects, t) if d.id not in handled]
+        if not reports:
+            hold(t + WAIT_STEP)
+            continue
+        report = max(reports, key=lambda d: d.predict(belt, t)[0])      # the most downstream
+        handled.add(report.id)
+        try:
+            start = t
+            for _ in range(5):      # too early: wait until the pick lands in the window
+                leg = plan_frame_leg(robot, dynamics, p, lambda D, t0=start, seen=report: seen.predict(belt, t0 + D), ACCELERATE,
+                                     v, start, cell.lift, period, cell.effort_fraction)
+                early = cell.window[0] - leg.end[0]
+                if early <= 0 or belt.speed == 0:
+                    break
+                start += (early + WINDOW_SLACK) / belt.speed
+        except MotionRefused as exc:
+            skipped[report.id] = f'no approach: {exc}'
+            continue
+        if not cell.window[0] - WINDOW_SLACK <= leg.end[0] <= cell.window[1]:
+            skipped[report.id] = (f'the pick would land at x = {leg.end[0] * 1e3:.1f} mm, outside the window '
+                                  f'[{cell.window[0] * 1e3:.1f}, {cell.window[1] * 1e3:.1f}] mm')
+            continue
+        try:
+            track = Track(leg.end, v, leg.t_end, leg.t_end + cell.close_time)
+            depart = plan_frame_leg(robot, dynamics, track.end, lambda D: place, DECELERATE, v, track.t_end,
+                                    cell.lift, period, cell.effort_fraction, payload=mass[report.id])
+        except MotionRefused as exc:
+            skipped[report.id] = f'no loaded leg: {exc}'
+            continue
+        hold(start)
+        for motion in (leg, track, depart):
+            schedule.append(motion)
+        picks.append(PlannedPick(report.id, leg.t_end, track.t_end, depart.t_end, mass[report.id]))
+        t = depart.t_end
+        p = place
+        hold(t + cell.release_time)
+    return CellPlan(schedule, picks, skipped)
+
+
+@dataclasses.dataclass
+class CellResult:
+    """A cell run: the gripper's events, the plan, the offline run (delta_sim.offline) and the
+    metrics (:func:`cell_metrics`)."""
+    events: list[GripperEvent]
+    plan: CellPlan
+    run: object
+    metrics: dict
+
+
+def run_cell(law: str, cell: CellConfig, robot: DeltaRobot | None = None, engine: str = 'pybullet',
+             period: float = 1e-3) -> CellResult:
+    """The cell with ``law`` on ``engine``, offline."""
+    from delta_description import load_robot
+
+    from .offline import run_offline
+    robot = robot or load_robot()
+    objects = cell.objects()
+    plan = plan_cell(robot, DeltaDynamics(robot), cell, objects, period)
+    t = np.arange(int(round((plan.schedule.t_end + TAIL_S) / period)) + 1) * period
+    ref = dataclasses.replace(to_reference(robot, plan.schedule, t), name='cell')
+    gripper, events = Gripper(cell.tolerance, cell.speed_tolerance), []
+
+    def close(plant):
+        p, pd, _ = plant.platform_state()
+        event = gripper.close(plant.t, p, pd, cell.belt, objects)
+        if event.result == PICKED:
+            plant.set_payload(gripper.payload)
+        events.append(event)
+
+    def open_(plant):
+        if gripper.holding is None:      # the pick failed: nothing to let go of
+            return
+        p, _, _ = plant.platform_state()
+        events.append(gripper.open(plant.t, p, cell.place))
+        plant.set_payload(0.0)
+    hooks = []
+    for pick in plan.picks:
+        hooks += [(int(round(pick.t_grip / period)), close), (int(round(pick.t_open / period)), open_)]
+    run = run_offline(law, engine=engine, reference=ref, robot=robot, events=hooks, period=period)
+    return CellResult(events, plan, run, cell_metrics(cell, objects, plan, events, run))
+
+
+def cell_metrics(cell: CellConfig, objects, plan: CellPlan, events: list[GripperEvent], run) -> dict:
+    """picks per minute (objects placed per minute from the first object's entry to the last
+    place), placed, failed (the gripper closed out of tolerance), skipped (the program could not
+    reach them in the window), missed (every object not placed), the error at each pick relative
+    to the moving object (position mm, velocity mm/s) and the peak torque (N m)."""
+    picked = [e for e in events if e.result == PICKED]
+    placed = [e for e in events if e.result == PLACED]
+    failed = [e for e in events if e.result == FAILED]
+    first = min((o.t_enter for o in objects), default=0.0)
+    last = max((e.t for e in placed), default=first)
+    span = last - first
+    return {'objects': len(objects), 'placed': len(placed), 'picked': len(picked), 'failed': len(failed),
+            'skipped': len(plan.skipped), 'missed': len(objects) - len(placed),
+            'picks_per_minute': 60.0 * len(placed) / span if span > 0 else 0.0,
+            'pick_errors_mm': [e.distance * 1e3 for e in picked + failed],
+            'pick_speed_errors_mm_s': [e.relative_speed * 1e3 for e in picked + failed],
+            'max_pick_error_mm': max((e.distance * 1e3 for e in picked + failed), default=math.nan),
+            'peak_torque_nm': float(np.max(np.abs(run.tau))) if len(run.tau) else 0.0,
+            'saturated': bool(run.saturated.any()), 'belt_speed_m_s': cell.belt.speed, 'mass_kg': cell.mass,
+            'failures': [e.reason for e in failed], 'skips': list(plan.skipped.values())}
+
+
+__all__ = ['CellConfig', 'standard_cell', 'plan_cell', 'run_cell', 'cell_metrics', 'CellPlan', 'CellResult',
+           'PlannedPick']
