@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """The pick-and-place study (delta_experiments/pick_place_study.py): every law on the standard
 cycle at 50, 75, 90 and 100 % of the time-optimal speed, with and without the paper's payload,
-on pybullet and MuJoCo, along the blended leg and the fastest smooth leg.
+on pybullet and MuJoCo, along the blended leg and the fastest smooth leg; and FOSMC along smooth
+legs of several steepnesses (delta_experiments.pick_place_study.SWEEP_*).
 
     scripts/pick_place_study.py [--out results] [--laws pd,smc,...] [--paths blended,smooth]
 
@@ -30,12 +31,13 @@ def main(argv=None) -> int:
     rows = []
     paths = [p for p in args.paths.split(',') if p]
     try:
-        cases = S.cases(laws, args.effort_fraction, paths)
+        cases = S.cases(laws, args.effort_fraction, paths) + (S.sweep_cases(args.effort_fraction)
+                                                               if 'smooth' in paths else [])
     except ValueError as exc:
         ap.error(f'--paths: {exc}')
     for case in cases:
         rows.append(S.run_case(case))
-        print(f'pick_place_study: {case.path} {case.engine} {case.scenario} {case.law} speed {case.speed:g}: '
+        print(f'pick_place_study: {case.path}{"" if case.ratio is None else f" ratio {case.ratio:g}"} {case.engine} {case.scenario} {case.law} speed {case.speed:g}: '
               f'{rows[-1]["max_place_error_mm"]:.3f} mm', file=sys.stderr)
     stamp = provenance.stamp()
     command = 'scripts/pick_place_study.py' + (f' --laws {args.laws}' if args.laws else '') + \

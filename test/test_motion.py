@@ -497,9 +497,14 @@ def test_the_pick_place_study_runs_a_case_and_names_the_fastest_law_within_toler
                  max_place_error_mm=error.get((law, speed), 0.5))
             for path in S.STUDY_PATHS for engine in S.ENGINES for scenario in S.SCENARIOS for law in 'ab'
             for speed in S.SPEEDS]
+    # a row of the shape sweep: its own section, not in the verdicts
+    swept = S.run_case(S.sweep_cases()[0])
+    assert swept['shape'] == {'ratio': S.SWEEP_RATIOS[0], 'inner': S.SWEEP_INNER} and swept['bound_s'] < row['bound_s']
+    rows.append(dict(swept, max_place_error_mm=0.01))
     assert all(v['law'] == 'b' and v['speed'] == 0.75 for v in S.verdicts(rows).values())
     text = S.report(rows, 'scripts/pick_place_study.py', 'commit x')
-    assert '**b** at speed 0.75' in text and text.count('## ') == len(S.STUDY_PATHS) * 2 * 2 + 2
+    assert '**b** at speed 0.75' in text and text.count('## ') == len(S.STUDY_PATHS) * 2 * 2 + 3
+    assert f'| {S.SWEEP_RATIOS[0]:g} | {swept["bound_s"]:.4f} s |' in text
     assert '(23 % shorter)' in text         # 1 - 1/1.3
 
 

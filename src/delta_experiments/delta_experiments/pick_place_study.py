@@ -19,6 +19,9 @@ from delta_description.names import ENGINES
 SPEEDS = (0.5, 0.75, 0.9, 1.0)
 SCENARIOS = ('nominal', 'payload')
 STUDY_PATHS = ('blended', 'smooth')     # 'fastest' is one of the two
+# the smooth leg's steepness against the place error: fosmc, pybullet, nominal, at these speeds,
+# along the leg with each ratio (inner 0.5, timed, not searched)
+SWEEP_RATIOS, SWEEP_SPEEDS, SWEEP_INNER = (0.05, 0.3, 1.0, 3.0), (0.5, 1.0), 0.5
 TOLERANCE_MM = 0.1          # the place-point error the study asks for
 CYCLES = 5
 TAIL_S = 0.2
@@ -32,6 +35,7 @@ class Case:
     engine: str
     effort_fraction: float = EFFORT_FRACTION     # what the planner may use of the effort limit
     path: str = 'blended'                        # the leg's shape (delta_control.leg_shapes.PATHS)
+    ratio: float | None = None                   # smooth: this ratio at SWEEP_INNER, not the search's
 
 
 def cases(laws=None, effort_fraction: float = EFFORT_FRACTION, paths=STUDY_PATHS) -> list[Case]:
@@ -42,10 +46,26 @@ def cases(laws=None, effort_fraction: float = EFFORT_FRACTION, paths=STUDY_PATHS
             for scenario in SCENARIOS for law in (laws or law_names()) for speed in SPEEDS]
 
 
+def sweep_cases(effort_fraction: float = EFFORT_FRACTION) -> list[Case]:
+    return [Case('fosmc', speed, 'nominal', 'pybullet', effort_fraction, 'smooth', ratio)
+            for ratio in SWEEP_RATIOS for speed in SWEEP_SPEEDS]
+
+
+def _plan(robot, case: Case):
+    from delta_control.leg_shapes import LegShape
+    from delta_control.motion import Limits
+    from delta_control.timing import CyclePlan, time_leg_shape
+    dynamics, cycle = DeltaDynamics(robot), standard_cycle(robot)
+    if case.ratio is None:
+        return plan_cycle(robot, dynamics, cycle, case.effort_fraction, path=case.path)
+    shape = LegShape(cycle.pick, cycle.place, cycle.lift, case.ratio, SWEEP_INNER)
+    return CyclePlan(cycle, time_leg_shape(robot, dynamics, shape, Limits.of(robot, case.effort_fraction)), shape)
+
+
 def run_case(case: Case) -> dict:
     from delta_sim.offline import run_offline
     robot = load_robot()
-    plan = plan_cycle(robot, DeltaDynamics(robot), standard_cycle(robot), case.effort_fraction, path=case.path)
+    plan = _plan(robot, case)
     n = int(round((CYCLES * plan.cycle_time(case.speed) + TAIL_S) / 1e-3))
     t = np.arange(n + 1) * 1e-3
     ref = plan.reference(robot, t, case.speed, CYCLES)
@@ -64,9 +84,14 @@ def _paths(rows):
     return list(dict.fromkeys(r.get('path', 'blended') for r in rows))
 
 
+def _studied(rows):
+    """The rows of the main grid (not the shape sweep)."""
+    return [r for r in rows if r.get('ratio') is None]
+
+
 def verdicts(rows: list[dict]) -> dict:
     """(path, engine, scenario) -> the row of the fastest run within TOLERANCE_MM (None: no run)."""
-    out = {}
+    out, rows = {}, _studied(rows)
     for path in _paths(rows):
         for engine in ENGINES:
             for scenario in SCENARIOS:
@@ -84,6 +109,7 @@ def _row(rows, path, engine, scenario, law, speed):
 
 def report(rows: list[dict], command: str, stamp: str) -> str:
     from delta_control.leg_shapes import LegShape
+    rows, sweep = _studied(rows), [r for r in rows if r.get('ratio') is not None]
     laws, paths = list(dict.fromkeys(r['law'] for r in rows)), _paths(rows)
     first = rows[0]
     across = np.linalg.norm(np.subtract(first['place'], first['pick']))
@@ -136,6 +162,21 @@ def report(rows: list[dict], command: str, stamp: str) -> str:
                                      + (' *' if r['saturated'] else ''))
                     lines.append(f'| {law} | ' + ' | '.join(cells) + ' |')
                 lines.append('')
+    if sweep:
+        lines += ['## The smooth leg\'s steepness against the place error', '',
+                  f'fosmc, pybullet, nominal; the smooth leg with each ratio at inner {SWEEP_INNER:g}, timed by the '
+                  'same TOPP-RA (not searched): a taller start costs cycle time and arrives more gently.', '',
+                  '| ratio | cycle at speed 1 | height at 10 % | ' + ' | '.join(f'speed {v:g}' for v in SWEEP_SPEEDS)
+                  + ' |', '|---|---|---|' + '---|' * len(SWEEP_SPEEDS)]
+        for ratio in dict.fromkeys(r['ratio'] for r in sweep):
+            some = [r for r in sweep if r['ratio'] == ratio]
+            height = LegShape(tuple(some[0]['pick']), tuple(some[0]['place']), some[0]['lift'], ratio,
+                              SWEEP_INNER).height_at(0.1) * 1e3
+            cells = [next((f'{r["max_place_error_mm"]:.3f} mm, {r["cycles_per_minute"]:.0f} cycles/min'
+                           + (' *' if r['saturated'] else '') for r in some if r['speed'] == v), '')
+                     for v in SWEEP_SPEEDS]
+            lines.append(f'| {ratio:g} | {some[0]["bound_s"]:.4f} s | {height:.1f} mm | ' + ' | '.join(cells) + ' |')
+        lines.append('')
     lines += ['## Verdict', '', 'The most cycles a minute within the place tolerance, per leg:', '']
     for (path, engine, scenario), best in verdicts(rows).items():
         if best is None:
@@ -155,6 +196,7 @@ def figure(rows: list[dict], path) -> None:
     import matplotlib.pyplot as plt
 
     from delta_control.law_api import colour
+    rows = _studied(rows)
     fig, axes = plt.subplots(1, len(ENGINES) * len(SCENARIOS), figsize=(14, 3.6), sharey=True)
     for ax, (engine, scenario) in zip(axes, [(e, s) for e in ENGINES for s in SCENARIOS]):
         for leg, style in zip(_paths(rows), ('o-', 's--')):
@@ -174,4 +216,4 @@ def figure(rows: list[dict], path) -> None:
     plt.close(fig)
 
 
-__all__ = ['Case', 'cases', 'run_case', 'verdicts', 'report', 'figure', 'SPEEDS', 'STUDY_PATHS', 'TOLERANCE_MM']
+__all__ = ['Case', 'cases', 'run_case', 'verdicts', 'report', 'figure', 'sweep_cases', 'SPEEDS', 'STUDY_PATHS', 'TOLERANCE_MM']
