@@ -605,6 +605,15 @@ def test_the_lifecycle_drives_the_power_states_and_the_safe_stop_latches(ros_gra
     from test_lifecycle import _call, _change_state, _get_state
     hub, path = start_hub(bus_dir)
     drives = start_drives(path)
+    # what this checks is the lifecycle and the stop: the drives and the hub run unprivileged
+    # beside the rest of the suite here, where a 30 ms gap in a heartbeat happens (the fault
+    # tests check the heartbeat's own limit)
+    import yaml
+    from delta_hardware.hardware_file import reference_path
+    tree = yaml.safe_load(reference_path().read_text())
+    tree['heartbeat_timeout'] = 0.25
+    hardware_file = bus_dir / 'patient_hardware.yaml'
+    hardware_file.write_text(yaml.safe_dump(tree))
     try:
         latest = {}
 
@@ -616,7 +625,8 @@ def test_the_lifecycle_drives_the_power_states_and_the_safe_stop_latches(ros_gra
                                   message=status.message)
         ros_graph.node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, 10)
         ros_graph.start_module('hardware', 'delta_hardware.hardware_node', '--ros-args', '-p', 'autostart:=false',
-                               '-p', 'can_interface:=delta_hub', '-p', f'can_channel:={path}', '-p', 'rt_priority:=0')
+                               '-p', 'can_interface:=delta_hub', '-p', f'can_channel:={path}', '-p', 'rt_priority:=0',
+                               '-p', f'hardware_file:={hardware_file}')
         ros_graph.wait_for_nodes('delta_hardware')
 
         def drives_in(state, lifecycle):
