@@ -170,3 +170,19 @@ def test_fosmc_picks_every_light_object_off_a_moderate_belt_within_a_millimetre(
     assert m['picks_per_minute'] > 0
     # the payload rode with the platform between each pick and its place
     assert [e.result for e in res.events] == [PICKED, PLACED] * 4
+
+
+def test_the_cell_study_runs_a_case_and_names_where_each_law_starts_to_miss():
+    from delta_experiments import cell_study as S
+    row = S.run_cases([S.Case('fosmc', 0.2, 0.05, 'pybullet')], count=3)[0]
+    assert row['objects'] == 3 and row['placed'] + row['missed'] == row['objects']
+    rows = [dict(row, law=law, belt_speed=v, mass=m, objects=S.COUNT, placed=placed, missed=S.COUNT - placed,
+                 failed=S.COUNT - placed)
+            for law in ('a', 'b') for v in S.BELT_SPEEDS for m in S.MASSES
+            for placed in [S.COUNT if (law == 'a' or v < 0.4 or m < 0.5) else S.COUNT - 1]]
+    assert S.first_miss(rows, 'a', 'pybullet') is None
+    miss = S.first_miss(rows, 'b', 'pybullet')
+    assert (miss['mass'], miss['belt_speed']) == (0.5, 0.4)
+    text = S.report(rows, 'scripts/cell_study.py', 'commit x', 'The cell.')
+    assert '**a**: places every object' in text and '**b**: first misses with 0.5 kg objects at 0.4 m/s' in text
+    assert text.count('## pybullet, ') == len(S.MASSES)

@@ -165,14 +165,15 @@ class CellResult:
 
 
 def run_cell(law: str, cell: CellConfig, robot: DeltaRobot | None = None, engine: str = 'pybullet',
-             period: float = 1e-3) -> CellResult:
-    """The cell with ``law`` on ``engine``, offline."""
+             period: float = 1e-3, plan: CellPlan | None = None) -> CellResult:
+    """The cell with ``law`` on ``engine``, offline; ``plan``: the program's plan of this cell
+    (:func:`plan_cell`; it depends on neither the law nor the engine), made here when not given."""
     from delta_description import load_robot
 
     from .offline import run_offline
     robot = robot or load_robot()
     objects = cell.objects()
-    plan = plan_cell(robot, DeltaDynamics(robot), cell, objects, period)
+    plan = plan or plan_cell(robot, DeltaDynamics(robot), cell, objects, period)
     t = np.arange(int(round((plan.schedule.t_end + TAIL_S) / period)) + 1) * period
     ref = dataclasses.replace(to_reference(robot, plan.schedule, t), name='cell')
     gripper, events = Gripper(cell.tolerance, cell.speed_tolerance), []
