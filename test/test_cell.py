@@ -165,7 +165,7 @@ def test_fosmc_picks_every_light_object_off_a_moderate_belt_within_a_millimetre(
     cell = standard_cell(ROBOT, 0.2, count=4, interval=0.45, mass=0.1)
     res = run_cell('fosmc', cell, ROBOT, engine)
     m = res.metrics
-    assert m['placed'] == 4 and m['failed'] == 0 and m['missed'] == 0, m
+    assert m['placed'] == 4 and m['failed'] == 0 and m['dropped'] == 0 and m['missed'] == 0, m
     assert m['max_pick_error_mm'] < 1.0 and not m['saturated'] and m['peak_torque_nm'] < ROBOT.effort_limit
     assert m['picks_per_minute'] > 0
     # the payload rode with the platform between each pick and its place
@@ -177,7 +177,7 @@ def test_the_cell_study_runs_a_case_and_names_where_each_law_starts_to_miss():
     row = S.run_cases([S.Case('fosmc', 0.2, 0.05, 'pybullet')], count=3)[0]
     assert row['objects'] == 3 and row['placed'] + row['missed'] == row['objects']
     rows = [dict(row, law=law, belt_speed=v, mass=m, objects=S.COUNT, placed=placed, missed=S.COUNT - placed,
-                 failed=S.COUNT - placed)
+                 failed=S.COUNT - placed, dropped=0)
             for law in ('a', 'b') for v in S.BELT_SPEEDS for m in S.MASSES
             for placed in [S.COUNT if (law == 'a' or v < 0.4 or m < 0.5) else S.COUNT - 1]]
     assert S.first_miss(rows, 'a', 'pybullet') is None
@@ -186,3 +186,13 @@ def test_the_cell_study_runs_a_case_and_names_where_each_law_starts_to_miss():
     text = S.report(rows, 'scripts/cell_study.py', 'commit x', 'The cell.')
     assert '**a**: places every object' in text and '**b**: first misses with 0.5 kg objects at 0.4 m/s' in text
     assert text.count('## pybullet, ') == len(S.MASSES)
+
+
+def test_the_object_s_mass_rides_with_the_platform_once_it_is_held():
+    """1 kg the laws' models do not know: PD, without an integral or switching term, sags with it
+    on the loaded leg and lets it go outside the place radius; FOSMC places it."""
+    cell = standard_cell(ROBOT, 0.2, count=1, mass=1.0)
+    pd_run, fosmc_run = run_cell('pd', cell, ROBOT), run_cell('fosmc', cell, ROBOT)
+    assert [e.result for e in pd_run.events] == [PICKED, DROPPED] and pd_run.events[1].distance > 0.01
+    assert [e.result for e in fosmc_run.events] == [PICKED, PLACED]
+    assert pd_run.metrics['dropped'] == 1 and pd_run.metrics['missed'] == 1 and fosmc_run.metrics['placed'] == 1

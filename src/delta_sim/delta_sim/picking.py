@@ -28,7 +28,7 @@ from delta_control.timing import EFFORT_FRACTION, STANDARD_ACROSS, STANDARD_DIAM
 from delta_description.dynamics import DeltaDynamics
 from delta_description.robot import DeltaRobot
 
-from .cell import FAILED, PICKED, PLACED, Belt, Camera, CellObject, Gripper, GripperEvent, object_stream
+from .cell import DROPPED, FAILED, PICKED, PLACED, Belt, Camera, CellObject, Gripper, GripperEvent, object_stream
 
 WAIT_STEP = 0.01            # s: how often the program looks again while the camera sees nothing new
 WINDOW_FRACTION = 0.8       # of the belt's chord through the workspace: where picks may land
@@ -200,17 +200,19 @@ def run_cell(law: str, cell: CellConfig, robot: DeltaRobot | None = None, engine
 
 def cell_metrics(cell: CellConfig, objects, plan: CellPlan, events: list[GripperEvent], run) -> dict:
     """picks per minute (objects placed per minute from the first object's entry to the last
-    place), placed, failed (the gripper closed out of tolerance), skipped (the program could not
+    place), placed, failed (the gripper closed out of tolerance), dropped (let go of outside the
+    place radius), skipped (the program could not
     reach them in the window), missed (every object not placed), the error at each pick relative
     to the moving object (position mm, velocity mm/s) and the peak torque (N m)."""
     picked = [e for e in events if e.result == PICKED]
     placed = [e for e in events if e.result == PLACED]
     failed = [e for e in events if e.result == FAILED]
+    dropped = [e for e in events if e.result == DROPPED]
     first = min((o.t_enter for o in objects), default=0.0)
     last = max((e.t for e in placed), default=first)
     span = last - first
     return {'objects': len(objects), 'placed': len(placed), 'picked': len(picked), 'failed': len(failed),
-            'skipped': len(plan.skipped), 'missed': len(objects) - len(placed),
+            'dropped': len(dropped), 'skipped': len(plan.skipped), 'missed': len(objects) - len(placed),
             'picks_per_minute': 60.0 * len(placed) / span if span > 0 else 0.0,
             'pick_errors_mm': [e.distance * 1e3 for e in picked + failed],
             'pick_speed_errors_mm_s': [e.relative_speed * 1e3 for e in picked + failed],
