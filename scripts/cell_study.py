@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The picking-cell study (delta_experiments/cell_study.py): every law in the standard cell at
-belt speeds of 0.1-0.6 m/s and objects of 0.05-1 kg, on pybullet and MuJoCo, offline.
+belt speeds of 0.1-0.6 m/s and objects of 0.05-1 kg, and with more objects than it can take, on
+pybullet and MuJoCo, offline.
 
     scripts/cell_study.py [--out results] [--laws pd,smc,...]
 
@@ -28,7 +29,7 @@ def main(argv=None) -> int:
     def progress(case, row):
         print(f'cell_study: {case.engine} {case.mass:g} kg {case.belt_speed:g} m/s {case.law}: '
               f'{row["placed"]}/{row["objects"]} placed, {row["max_pick_error_mm"]:.3f} mm', file=sys.stderr)
-    rows = S.run_cases(S.cases(laws), progress)
+    rows = S.run_cases(S.cases(laws) + S.capacity_cases(laws), progress)
     from delta_sim.picking import standard_cell
     cell = standard_cell(load_robot())
     text = (f'The standard cell (delta_sim.picking.standard_cell): the belt {-cell.belt.y * 1e3:.0f} mm to one '

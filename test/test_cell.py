@@ -174,9 +174,9 @@ def test_fosmc_picks_every_light_object_off_a_moderate_belt_within_a_millimetre(
 
 def test_the_cell_study_runs_a_case_and_names_where_each_law_starts_to_miss():
     from delta_experiments import cell_study as S
-    row = S.run_cases([S.Case('fosmc', 0.2, 0.05, 'pybullet')], count=3)[0]
+    row = S.run_cases([S.Case('fosmc', 0.2, 0.05, 'pybullet', count=3)])[0]
     assert row['objects'] == 3 and row['placed'] + row['missed'] == row['objects']
-    rows = [dict(row, law=law, belt_speed=v, mass=m, objects=S.COUNT, placed=placed, missed=S.COUNT - placed,
+    rows = [dict(row, law=law, belt_speed=v, mass=m, objects=S.COUNT, count=S.COUNT, interval=S.INTERVAL, placed=placed, missed=S.COUNT - placed,
                  failed=S.COUNT - placed, dropped=0)
             for law in ('a', 'b') for v in S.BELT_SPEEDS for m in S.MASSES
             for placed in [S.COUNT if (law == 'a' or v < 0.4 or m < 0.5) else S.COUNT - 1]]
@@ -185,7 +185,12 @@ def test_the_cell_study_runs_a_case_and_names_where_each_law_starts_to_miss():
     assert (miss['mass'], miss['belt_speed']) == (0.5, 0.4)
     text = S.report(rows, 'scripts/cell_study.py', 'commit x', 'The cell.')
     assert '**a**: places every object' in text and '**b**: first misses with 0.5 kg objects at 0.4 m/s' in text
-    assert text.count('## pybullet, ') == len(S.MASSES)
+    assert text.count('## pybullet, ') == len(S.MASSES) and '## Capacity' not in text
+    full = dict(row, law='a', count=S.CAPACITY_COUNT, interval=S.CAPACITY_INTERVAL, objects=S.CAPACITY_COUNT, placed=12,
+                skipped=8, missed=8, picks_per_minute=150.0)
+    text = S.report(rows + [full], 'scripts/cell_study.py', 'commit x', 'The cell.')
+    assert '## Capacity' in text and '12/20, 8 skipped, 150/min' in text
+    assert S.first_miss(rows + [full], 'a', 'pybullet') is None       # capacity runs are not misses
 
 
 def test_the_object_s_mass_rides_with_the_platform_once_it_is_held():

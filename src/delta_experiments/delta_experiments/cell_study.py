@@ -15,6 +15,8 @@ from delta_description.names import ENGINES
 BELT_SPEEDS = (0.1, 0.2, 0.4, 0.6)        # m/s
 MASSES = (0.05, 0.2, 0.5, 1.0)            # kg (0.5: the paper's payload)
 COUNT, INTERVAL = 10, 0.45                # objects per run, s between them
+# capacity: objects faster than a pick (300 a minute), the lightest mass
+CAPACITY_COUNT, CAPACITY_INTERVAL, CAPACITY_MASS = 20, 0.2, 0.05
 
 
 @dataclasses.dataclass(frozen=True)
@@ -23,21 +25,27 @@ class Case:
     belt_speed: float
     mass: float
     engine: str
+    count: int = COUNT
+    interval: float = INTERVAL
 
 
 def cases(laws=None, speeds=BELT_SPEEDS, masses=MASSES, engines=ENGINES) -> list[Case]:
     return [Case(law, v, m, e) for e in engines for m in masses for v in speeds for law in (laws or law_names())]
 
 
-def run_cases(case_list: list[Case], progress=None, count: int = COUNT) -> list[dict]:
-    """Each case's metrics (``count`` objects); the program's plan of a cell is made once for all
-    laws and engines."""
+def capacity_cases(laws=None, speeds=BELT_SPEEDS, engines=ENGINES) -> list[Case]:
+    return [Case(law, v, CAPACITY_MASS, e, CAPACITY_COUNT, CAPACITY_INTERVAL) for e in engines for v in speeds
+            for law in (laws or law_names())]
+
+
+def run_cases(case_list: list[Case], progress=None) -> list[dict]:
+    """Each case's metrics; the program's plan of a cell is made once for all laws and engines."""
     from delta_sim.picking import plan_cell, run_cell, standard_cell
     robot = load_robot()
     dynamics, plans, rows = DeltaDynamics(robot), {}, []
     for case in case_list:
-        cell = standard_cell(robot, case.belt_speed, count=count, interval=INTERVAL, mass=case.mass)
-        key = (case.belt_speed, case.mass)
+        cell = standard_cell(robot, case.belt_speed, count=case.count, interval=case.interval, mass=case.mass)
+        key = (case.belt_speed, case.mass, case.count, case.interval)
         if key not in plans:
             plans[key] = plan_cell(robot, dynamics, cell, cell.objects())
         m = run_cell(case.law, cell, robot, case.engine, plan=plans[key]).metrics
@@ -52,7 +60,8 @@ def run_cases(case_list: list[Case], progress=None, count: int = COUNT) -> list[
 def first_miss(rows: list[dict], law: str, engine: str):
     """The lightest mass, then the slowest belt, at which ``law`` on ``engine`` missed an object
     (None: it placed every object everywhere)."""
-    missed = [r for r in rows if r['law'] == law and r['engine'] == engine and r['missed'] > 0]
+    missed = [r for r in rows if r['law'] == law and r['engine'] == engine and r['missed'] > 0
+              and (r['count'], r['interval']) == (COUNT, INTERVAL)]
     return min(missed, key=lambda r: (r['mass'], r['belt_speed']), default=None)
 
 
@@ -64,6 +73,8 @@ def _cell(r: dict) -> str:
 
 
 def report(rows: list[dict], command: str, stamp: str, cell_text: str) -> str:
+    capacity = [r for r in rows if r['interval'] == CAPACITY_INTERVAL and r['count'] == CAPACITY_COUNT]
+    rows = [r for r in rows if r not in capacity]
     laws = list(dict.fromkeys(r['law'] for r in rows))
     speeds = sorted({r['belt_speed'] for r in rows})
     masses = sorted({r['mass'] for r in rows})
@@ -86,6 +97,21 @@ def report(rows: list[dict], command: str, stamp: str, cell_text: str) -> str:
                                     (engine, mass, law, v))) for v in speeds]
                 lines.append(f'| {law} | ' + ' | '.join(cells) + ' |')
             lines.append('')
+    if capacity:
+        lines += ['## Capacity', '',
+                  f'{CAPACITY_COUNT} objects of {CAPACITY_MASS:g} kg, one every {CAPACITY_INTERVAL:g} s (±20 %): '
+                  'more than the robot can take; placed of those sent, skipped, picks per minute.', '']
+        for engine in engines:
+            lines += [f'### {engine}', '', '| law | ' + ' | '.join(f'{v:g} m/s' for v in speeds) + ' |',
+                      '|---|' + '---|' * len(speeds)]
+            for law in laws:
+                cells = []
+                for v in speeds:
+                    r = next((r for r in capacity if (r['engine'], r['law'], r['belt_speed']) == (engine, law, v)), None)
+                    cells.append('' if r is None else
+                                 f'{r["placed"]}/{r["objects"]}, {r["skipped"]} skipped, {r["picks_per_minute"]:.0f}/min')
+                lines.append(f'| {law} | ' + ' | '.join(cells) + ' |')
+            lines.append('')
     lines += ['## Where each law starts to miss', '']
     for engine in engines:
         for law in laws:
@@ -104,6 +130,7 @@ def figure(rows: list[dict], path) -> None:
     import matplotlib.pyplot as plt
 
     from delta_control.law_api import colour
+    rows = [r for r in rows if r['interval'] == INTERVAL and r['count'] == COUNT]
     masses = sorted({r['mass'] for r in rows})
     fig, axes = plt.subplots(1, len(masses), figsize=(14, 3.6), sharey=True)
     for ax, mass in zip(np.atleast_1d(axes), masses):
@@ -124,4 +151,4 @@ def figure(rows: list[dict], path) -> None:
     plt.close(fig)
 
 
-__all__ = ['Case', 'cases', 'run_cases', 'first_miss', 'report', 'figure', 'BELT_SPEEDS', 'MASSES']
+__all__ = ['Case', 'cases', 'capacity_cases', 'run_cases', 'first_miss', 'report', 'figure', 'BELT_SPEEDS', 'MASSES']
