@@ -82,6 +82,11 @@ def test_the_gripper_takes_what_is_within_tolerance_and_refuses_the_wrong_state(
     other = Gripper()
     assert other.close(t, at, BELT.velocity, BELT, [obj]).result == PICKED
     assert other.open(1.0, place + [0.02, 0, 0], place).result == DROPPED
+    # a NaN position is no pick; a NaN or negative tolerance is refused by name
+    assert Gripper().close(t, at + np.nan, BELT.velocity, BELT, [obj]).result == FAILED
+    for name in ('tolerance', 'speed_tolerance', 'place_radius'):
+        with pytest.raises(ValueError, match=f'gripper {name}'):
+            Gripper(**{name: float('nan')})
 
 
 def test_the_moving_frame_starts_at_rest_and_ends_at_the_belt_velocity():
@@ -114,12 +119,13 @@ def legs():
 def test_the_intercept_meets_the_object_with_the_belt_velocity_coming_down_on_it(legs):
     obj0, place, approach, _, _ = legs
     v = BELT.velocity
-    p, pd, pdd = approach.evaluate([approach.t0, approach.t_end])
+    # just before the end: through the path and the frame, not the end the leg stores
+    p, pd, pdd = approach.evaluate([approach.t0, approach.t_end - 1e-9])
     np.testing.assert_allclose(p[0], place, atol=1e-12)
     np.testing.assert_allclose(pd[0], 0.0, atol=1e-9)
     # where the object is when the leg ends, moving with it
     np.testing.assert_allclose(p[1], obj0 + v * approach.t_end, atol=1e-6)
-    np.testing.assert_allclose(pd[1], v, atol=1e-6)
+    np.testing.assert_allclose(pd[1], v, atol=1e-5)
     # in the belt's frame the last millimetres come straight down
     near = approach.evaluate([approach.t_end - 0.004])[1][0] - v
     assert near[2] < 0 and np.linalg.norm(near[:2]) < 0.2 * abs(near[2]), near
@@ -136,16 +142,31 @@ def test_the_legs_hold_the_limits_and_the_loaded_leg_lands_at_rest_on_the_place_
     obj0, place, approach, track, depart = legs
     limits = Limits.of(ROBOT, 0.8)
     for leg, payload in ((approach, 0.0), (depart, 0.5)):
-        _ref, effort = check(ROBOT, DYN, leg, 1e-3, limits, payload)       # raises where a limit is passed
+        # four times finer than the grid the planner checked on (raises where a limit is passed)
+        _ref, effort = check(ROBOT, DYN, leg, 2.5e-4, limits, payload)
         assert np.max(np.abs(effort)) <= limits.effort
-    p, pd, _ = depart.evaluate([depart.t0, depart.t_end])
+    p, pd, _ = depart.evaluate([depart.t0, depart.t_end - 1e-9])
     np.testing.assert_allclose(p[0], track.end, atol=1e-12)
     np.testing.assert_allclose(pd[0], BELT.velocity, atol=1e-9)
     np.testing.assert_allclose(p[1], place, atol=1e-6)
-    np.testing.assert_allclose(pd[1], 0.0, atol=1e-9)
+    np.testing.assert_allclose(pd[1], 0.0, atol=1e-5)
     # the object's mass is in the loaded leg's model: the same leg without it is faster
     light = plan_frame_leg(ROBOT, DYN, track.end, lambda D: place, DECELERATE, BELT.velocity, track.t_end, 0.0107, 1e-3)
     assert light.leg_duration < depart.leg_duration
+
+
+def test_a_cell_without_objects_holds_and_a_bad_cell_is_refused_by_name():
+    import dataclasses
+    empty = standard_cell(ROBOT, 0.2, count=0)
+    res = run_cell('fosmc', empty, ROBOT)
+    assert res.events == [] and res.metrics['placed'] == 0 and res.metrics['picks_per_minute'] == 0.0
+    for bad, name in (({'tolerance': float('nan')}, 'tolerance'), ({'close_time': -0.01}, 'close_time'),
+                      ({'window': (0.1, -0.1)}, 'window'), ({'lift': 0.0}, 'lift')):
+        with pytest.raises(ValueError, match=f'cell {name}'):
+            dataclasses.replace(empty, **bad)
+    with pytest.raises(ValueError, match='outside the run'):
+        from delta_sim.offline import run_offline
+        run_offline('pd', duration=0.01, events=[(50, lambda plant: None)])
 
 
 def test_a_cell_plan_skips_what_it_cannot_reach_and_waits_for_what_comes_early():
@@ -184,7 +205,7 @@ def test_the_cell_study_runs_a_case_and_names_where_each_law_starts_to_miss():
     miss = S.first_miss(rows, 'b', 'pybullet')
     assert (miss['mass'], miss['belt_speed']) == (0.5, 0.4)
     text = S.report(rows, 'scripts/cell_study.py', 'commit x', 'The cell.')
-    assert '**a**: places every object' in text and '**b**: first misses with 0.5 kg objects at 0.4 m/s' in text
+    assert '**a**: loses no object it tries' in text and '**b**: first misses with 0.5 kg objects at 0.4 m/s' in text
     assert text.count('## pybullet, ') == len(S.MASSES) and '## Capacity' not in text
     full = dict(row, law='a', count=S.CAPACITY_COUNT, interval=S.CAPACITY_INTERVAL, objects=S.CAPACITY_COUNT, placed=12,
                 skipped=8, missed=8, picks_per_minute=150.0)

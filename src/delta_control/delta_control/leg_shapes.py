@@ -3,7 +3,7 @@ r"""The shape of a smooth pick-and-place leg (no ROS; geometry only, timed in de
 The blended leg (:func:`delta_control.timing.blended_path`) is the polyline up, across, down with
 its two corners rounded; its tight corners make the platform slow down twice. A smooth leg is one
 curve in the vertical plane of the pick point :math:`a` and the place point :math:`b`: the quintic
-Bézier, symmetric about the midpoint, with control points
+Bézier, symmetric about the midpoint when both ends are at the same height, with control points
 
 .. math::  P_0 = a,\; P_1 = a + k h_1 e_z,\; P_2 = a + w\,d + k e_z,\;
            P_3 = b - w\,d + k e_z,\; P_4 = b + k h_1 e_z,\; P_5 = b
@@ -15,8 +15,10 @@ lift above the higher end: the same ends and the same height as the blended leg.
 the shape: ``ratio`` :math:`= h_1` (how steeply it leaves: large, a tall start; small, a flat arc)
 and ``inner`` :math:`= w` (where the inner control points stand along the way, 0 to 0.5).
 
-What a smooth leg gives up: it reaches the full lift only at mid-way, where the blended leg is at
-the lift from one blend length after the pick point. :meth:`LegShape.height_at` gives its height
+What a smooth leg gives up: it reaches the full lift only away from its ends (mid-way for the
+flatter shapes; a steep one, ``ratio`` above about 2, has two humps near a quarter and three
+quarters of the way), where the blended leg is at the lift from one blend length after the pick
+point. :meth:`LegShape.height_at` gives its height
 along the way, for a cell to check its clearance over what stands near the pick and place points.
 """
 from __future__ import annotations

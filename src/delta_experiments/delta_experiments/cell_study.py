@@ -58,9 +58,9 @@ def run_cases(case_list: list[Case], progress=None) -> list[dict]:
 
 
 def first_miss(rows: list[dict], law: str, engine: str):
-    """The lightest mass, then the slowest belt, at which ``law`` on ``engine`` missed an object
-    (None: it placed every object everywhere)."""
-    missed = [r for r in rows if r['law'] == law and r['engine'] == engine and r['missed'] > 0
+    """The lightest mass, then the slowest belt, at which ``law`` on ``engine`` lost an object the
+    program tried (failed or dropped: a skip is the program's, the same for every law; None: none)."""
+    missed = [r for r in rows if r['law'] == law and r['engine'] == engine and r['failed'] + r['dropped'] > 0
               and (r['count'], r['interval']) == (COUNT, INTERVAL)]
     return min(missed, key=lambda r: (r['mass'], r['belt_speed']), default=None)
 
@@ -116,7 +116,7 @@ def report(rows: list[dict], command: str, stamp: str, cell_text: str) -> str:
     for engine in engines:
         for law in laws:
             r = first_miss(rows, law, engine)
-            why = 'places every object at every speed and mass studied' if r is None else (
+            why = 'loses no object it tries at any speed and mass studied' if r is None else (
                 f'first misses with {r["mass"]:g} kg objects at {r["belt_speed"]:g} m/s '
                 f'({r["failed"]} failed, {r["dropped"]} dropped, {r["skipped"]} skipped of {r["objects"]})')
             lines.append(f'- {engine}, **{law}**: {why}')

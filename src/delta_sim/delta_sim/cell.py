@@ -159,6 +159,12 @@ class Gripper:
     holding: CellObject | None = None
     taken: set = dataclasses.field(default_factory=set)
 
+    def __post_init__(self):
+        for name in ('tolerance', 'speed_tolerance', 'place_radius'):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f'gripper {name} = {value!r}: must be a finite number > 0')
+
     def close(self, t: float, p, pd, belt: Belt, objects) -> GripperEvent:
         """Close at ``t`` with the platform at ``p`` moving at ``pd`` (m, m/s)."""
         if self.holding is not None:
@@ -171,7 +177,7 @@ class Gripper:
         k = int(np.argmin(distance))
         obj, d = free[k], distance[k]
         speed = float(np.linalg.norm(pd - belt.velocity))
-        if d > self.tolerance or speed > self.speed_tolerance:
+        if not (d <= self.tolerance and speed <= self.speed_tolerance):       # NaN: not within
             return GripperEvent(t, FAILED, obj.id, d, speed,
                                 f'object {obj.id} is {d * 1e3:.2f} mm away, {speed * 1e3:.0f} mm/s relative '
                                 f'(tolerance {self.tolerance * 1e3:g} mm, {self.speed_tolerance * 1e3:g} mm/s)')
@@ -185,7 +191,7 @@ class Gripper:
             return GripperEvent(t, REFUSED, reason='holding nothing')
         obj, self.holding = self.holding, None
         d = float(np.linalg.norm(np.asarray(p, dtype=float) - np.asarray(place, dtype=float)))
-        if d > self.place_radius:
+        if not d <= self.place_radius:
             return GripperEvent(t, DROPPED, obj.id, d, reason=f'{d * 1e3:.1f} mm from the place point '
                                                                f'(radius {self.place_radius * 1e3:g} mm)')
         return GripperEvent(t, PLACED, obj.id, d)

@@ -70,6 +70,9 @@ def run_offline(controller_type: str = DEFAULT_LAW, trajectory: str = 'spiral1',
     sensor = Sensor(sensor_cfg, period)
     core = ControllerCore(robot, period, controller_type, gains=gains, model=model)
     n = len(ref) - 1                      # states 0..N-1 are answered; the last grid point ends the run
+    for k, _fn in events:
+        if not (isinstance(k, (int, np.integer)) and 0 <= k < n):
+            raise ValueError(f'an event at period {k!r} is outside the run (periods 0..{n - 1})')
     record = np.zeros((offline_kernel.ROWS, n, 3))
     try:
         plant.reset(ref.q[0])

@@ -59,6 +59,22 @@ class CellConfig:
     release_time: float = 0.03             # s at rest at the place point while it opens
     effort_fraction: float = EFFORT_FRACTION
 
+    def __post_init__(self):
+        def bad(name, rule):
+            raise ValueError(f'cell {name} = {getattr(self, name)!r}: {rule}')
+        for name in ('tolerance', 'speed_tolerance', 'lift'):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                bad(name, 'must be a finite number > 0')
+        for name in ('close_time', 'release_time'):
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) >= 0):
+                bad(name, 'must be a finite time >= 0 s')
+        if not (0 < self.effort_fraction <= 1):
+            bad('effort_fraction', 'must be in (0, 1]')
+        if not all(math.isfinite(v) for v in (*self.place, *self.window)) or len(self.place) != 3:
+            raise ValueError(f'cell place {self.place!r} and window {self.window!r} must be finite (m)')
+        if not self.window[0] < self.window[1]:
+            bad('window', 'must be (x_min, x_max) with x_min < x_max (m)')
+
     def objects(self) -> list[CellObject]:
         return object_stream(self.count, self.interval, self.mass, self.height, self.jitter, self.lateral, self.seed)
 
@@ -121,17 +137,25 @@ def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, obje
             continue
         report = max(reports, key=lambda d: d.predict(belt, t)[0])      # the most downstream
         handled.add(report.id)
-        try:
-            start = t
-            for _ in range(5):      # too early: wait until the pick lands in the window
-                leg = plan_frame_leg(robot, dynamics, p, lambda D, t0=start, seen=report: seen.predict(belt, t0 + D), ACCELERATE,
-                                     v, start, cell.lift, period, cell.effort_fraction)
-                early = cell.window[0] - leg.end[0]
-                if early <= 0 or belt.speed == 0:
-                    break
-                start += (early + WINDOW_SLACK) / belt.speed
-        except MotionRefused as exc:
-            skipped[report.id] = f'no approach: {exc}'
+        leg, start, refused = None, t, None
+        for _ in range(5):      # too early: wait until the pick lands in the window
+            try:
+                leg = plan_frame_leg(robot, dynamics, p, lambda D, t0=start, seen=report: seen.predict(belt, t0 + D),
+                                     ACCELERATE, v, start, cell.lift, period, cell.effort_fraction)
+            except MotionRefused as exc:
+                # aimed where it is still upstream of the window, out of reach: wait until it is there
+                upstream = cell.window[0] - float(report.predict(belt, start)[0])
+                if belt.speed > 0 and upstream > 0:
+                    leg, refused, start = None, exc, start + (upstream + WINDOW_SLACK) / belt.speed
+                    continue
+                leg, refused = None, exc
+                break
+            early = cell.window[0] - leg.end[0]
+            if early <= 0 or belt.speed == 0:
+                break
+            start += (early + WINDOW_SLACK) / belt.speed
+        if leg is None:
+            skipped[report.id] = f'no approach: {refused}'
             continue
         if not cell.window[0] - WINDOW_SLACK <= leg.end[0] <= cell.window[1]:
             skipped[report.id] = (f'the pick would land at x = {leg.end[0] * 1e3:.1f} mm, outside the window '
@@ -151,6 +175,8 @@ def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, obje
         t = depart.t_end
         p = place
         hold(t + cell.release_time)
+    if not schedule.segments:           # nothing came: at rest over the place point
+        hold(WAIT_STEP)
     return CellPlan(schedule, picks, skipped)
 
 
@@ -202,8 +228,11 @@ def cell_metrics(cell: CellConfig, objects, plan: CellPlan, events: list[Gripper
     """picks per minute (objects placed per minute from the first object's entry to the last
     place), placed, failed (the gripper closed out of tolerance), dropped (let go of outside the
     place radius), skipped (the program could not
-    reach them in the window), missed (every object not placed), the error at each pick relative
+    reach them in the window), missed (every object not placed: also those that left the belt
+    before they were handled), the error at each pick the gripper judged, in time order, relative
     to the moving object (position mm, velocity mm/s) and the peak torque (N m)."""
+    events = sorted(events, key=lambda e: e.t)
+    judged = [e for e in events if e.result in (PICKED, FAILED) and math.isfinite(e.distance)]
     picked = [e for e in events if e.result == PICKED]
     placed = [e for e in events if e.result == PLACED]
     failed = [e for e in events if e.result == FAILED]
@@ -214,9 +243,9 @@ def cell_metrics(cell: CellConfig, objects, plan: CellPlan, events: list[Gripper
     return {'objects': len(objects), 'placed': len(placed), 'picked': len(picked), 'failed': len(failed),
             'dropped': len(dropped), 'skipped': len(plan.skipped), 'missed': len(objects) - len(placed),
             'picks_per_minute': 60.0 * len(placed) / span if span > 0 else 0.0,
-            'pick_errors_mm': [e.distance * 1e3 for e in picked + failed],
-            'pick_speed_errors_mm_s': [e.relative_speed * 1e3 for e in picked + failed],
-            'max_pick_error_mm': max((e.distance * 1e3 for e in picked + failed), default=math.nan),
+            'pick_errors_mm': [e.distance * 1e3 for e in judged],
+            'pick_speed_errors_mm_s': [e.relative_speed * 1e3 for e in judged],
+            'max_pick_error_mm': max((e.distance * 1e3 for e in judged), default=math.nan),
             'peak_torque_nm': float(np.max(np.abs(run.tau))) if len(run.tau) else 0.0,
             'saturated': bool(run.saturated.any()), 'belt_speed_m_s': cell.belt.speed, 'mass_kg': cell.mass,
             'failures': [e.reason for e in failed], 'skips': list(plan.skipped.values())}
