@@ -222,3 +222,33 @@ def test_the_object_s_mass_rides_with_the_platform_once_it_is_held():
     assert [e.result for e in pd_run.events] == [PICKED, DROPPED] and pd_run.events[1].distance > 0.01
     assert [e.result for e in fosmc_run.events] == [PICKED, PLACED]
     assert pd_run.metrics['dropped'] == 1 and pd_run.metrics['missed'] == 1 and fosmc_run.metrics['placed'] == 1
+
+
+def test_bad_camera_reports_are_refused_by_name_and_the_rest_picked():
+    """A pose that is not finite, off the belt, or a report that is stale or from the future is
+    refused with its reason, once per object and kind; the other objects are picked."""
+    import dataclasses
+
+    from delta_sim.cell import Detection
+    cell = standard_cell(ROBOT, 0.2, count=4, interval=0.45, noise=0.0)
+    objects, camera = cell.objects(), cell.camera()
+
+    def damaged(t):
+        out = []
+        for d in camera.detect(cell.belt, objects, t):
+            if d.id == 1:
+                d = dataclasses.replace(d, position=(float('nan'), *d.position[1:]))
+            elif d.id == 2:
+                d = dataclasses.replace(d, position=(d.position[0], d.position[1] + 0.1, d.position[2]))
+            out.append(d)
+        return out + [Detection(9, t + 1.0, cell.place, t)]         # an object stamped in the future
+    plan = plan_cell(ROBOT, DYN, cell, objects, detect=damaged)
+    assert [p.object_id for p in plan.picks] == [0, 3]
+    reasons = {oid: why for _t, oid, why in plan.refused}
+    assert set(reasons) == {1, 2, 9} and len(plan.refused) == 3
+    assert 'not finite' in reasons[1] and 'off the belt' in reasons[2] and 'in the future' in reasons[9]
+    # a camera later than the program accepts: every report is stale, nothing is tried
+    late = dataclasses.replace(cell, latency=0.3)
+    stale = plan_cell(ROBOT, DYN, late, late.objects())
+    assert stale.picks == [] and len(stale.refused) == 4
+    assert all('0.300 s old (at most 0.2 s)' in why for _t, _id, why in stale.refused)

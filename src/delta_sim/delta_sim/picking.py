@@ -55,6 +55,7 @@ class CellConfig:
     noise: float = 1e-4                    # m, camera (standard deviation per axis)
     tolerance: float = 0.002               # m, gripper
     speed_tolerance: float = 0.05          # m/s, gripper
+    max_report_age: float = 0.2            # s: an older camera report is stale, refused
     close_time: float = 0.03               # s the platform tracks the object while the gripper closes
     release_time: float = 0.03             # s at rest at the place point while it opens
     effort_fraction: float = EFFORT_FRACTION
@@ -62,7 +63,7 @@ class CellConfig:
     def __post_init__(self):
         def bad(name, rule):
             raise ValueError(f'cell {name} = {getattr(self, name)!r}: {rule}')
-        for name in ('tolerance', 'speed_tolerance', 'lift'):
+        for name in ('tolerance', 'speed_tolerance', 'lift', 'max_report_age'):
             if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
                 bad(name, 'must be a finite number > 0')
         for name in ('close_time', 'release_time'):
@@ -112,11 +113,48 @@ class CellPlan:
     schedule: Schedule
     picks: list[PlannedPick]
     skipped: dict[int, str]          # object id -> why the program did not try it
+    # (t, object id, why) of the reports refused, once per object and kind of refusal
+    refused: list[tuple[float, int, str]] = dataclasses.field(default_factory=list)
 
 
-def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, objects, period: float = 1e-3) -> CellPlan:
-    """The program's plan from the camera's reports (module docstring)."""
-    belt, v, camera = cell.belt, cell.belt.velocity, cell.camera()
+REPORT_MARGIN = 0.02        # m: a report this far off the belt (beyond the lateral spread) is not of an object on it
+
+
+NOT_FINITE, FUTURE, STALE, OFF_BELT = 'not finite', 'from the future', 'stale', 'off the belt'
+
+
+def judge_report(report, cell: CellConfig, t: float) -> tuple[str, str] | None:
+    """(kind, one line) of why the program refuses a camera report at ``t`` (None: it takes it): a
+    pose or stamp that is not finite, a report from the future or older than ``max_report_age``, a
+    pose off the belt."""
+    belt, p = cell.belt, np.asarray(report.position, dtype=float)
+    if not (np.all(np.isfinite(p)) and math.isfinite(report.stamp)):
+        return NOT_FINITE, f'object {report.id}: its pose {tuple(p.tolist())} or stamp {report.stamp!r} is not finite'
+    age = t - report.stamp
+    if age < 0:
+        return FUTURE, f'object {report.id}: its report is stamped {-age:.3f} s in the future'
+    if age > cell.max_report_age:
+        return STALE, f'object {report.id}: its report is {age:.3f} s old (at most {cell.max_report_age:g} s)'
+    off = max(abs(p[1] - belt.y) - cell.lateral, abs(p[2] - (belt.z + cell.height)), belt.x_enter - p[0],
+              p[0] - belt.x_exit)
+    if off > REPORT_MARGIN:
+        return OFF_BELT, (f'object {report.id} at ({", ".join(f"{v * 1e3:.1f}" for v in p)}) mm is off the belt '
+                          f'({off * 1e3:.0f} mm out)')
+    return None
+
+
+def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, objects, period: float = 1e-3,
+              detect=None) -> CellPlan:
+    """The program's plan from the camera's reports (module docstring); ``detect(t)``: the reports
+    available at t (default: the cell's camera). A report :func:`judge_report` refuses is counted
+    with its reason and not acted on."""
+    belt, v = cell.belt, cell.belt.velocity
+    if detect is None:
+        camera = cell.camera()
+
+        def detect(t):
+            return camera.detect(belt, objects, t)
+    refused, refused_kinds = [], set()
     place = np.asarray(cell.place, dtype=float)
     schedule, picks, skipped, handled = Schedule(), [], {}, set()
     mass = {o.id: o.mass for o in objects}
@@ -131,13 +169,22 @@ def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, obje
             schedule.append(Hold(p, t, until))
             t = until
     while t <= horizon and len(handled) < len(objects):
-        reports = [d for d in camera.detect(belt, objects, t) if d.id not in handled]
+        reports = []
+        for d in detect(t):
+            if d.id in handled:
+                continue
+            verdict = judge_report(d, cell, t)
+            if verdict is None:
+                reports.append(d)
+            elif (d.id, verdict[0]) not in refused_kinds:      # once per object and kind, not per look
+                refused_kinds.add((d.id, verdict[0]))
+                refused.append((t, d.id, verdict[1]))
         if not reports:
             hold(t + WAIT_STEP)
             continue
         report = max(reports, key=lambda d: d.predict(belt, t)[0])      # the most downstream
         handled.add(report.id)
-        leg, start, refused = None, t, None
+        leg, start, refusal = None, t, None
         for _ in range(5):      # too early: wait until the pick lands in the window
             try:
                 leg = plan_frame_leg(robot, dynamics, p, lambda D, t0=start, seen=report: seen.predict(belt, t0 + D),
@@ -146,16 +193,16 @@ def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, obje
                 # aimed where it is still upstream of the window, out of reach: wait until it is there
                 upstream = cell.window[0] - float(report.predict(belt, start)[0])
                 if belt.speed > 0 and upstream > 0:
-                    leg, refused, start = None, exc, start + (upstream + WINDOW_SLACK) / belt.speed
+                    leg, refusal, start = None, exc, start + (upstream + WINDOW_SLACK) / belt.speed
                     continue
-                leg, refused = None, exc
+                leg, refusal = None, exc
                 break
             early = cell.window[0] - leg.end[0]
             if early <= 0 or belt.speed == 0:
                 break
             start += (early + WINDOW_SLACK) / belt.speed
         if leg is None:
-            skipped[report.id] = f'no approach: {refused}'
+            skipped[report.id] = f'no approach: {refusal}'
             continue
         if not cell.window[0] - WINDOW_SLACK <= leg.end[0] <= cell.window[1]:
             skipped[report.id] = (f'the pick would land at x = {leg.end[0] * 1e3:.1f} mm, outside the window '
@@ -177,7 +224,7 @@ def plan_cell(robot: DeltaRobot, dynamics: DeltaDynamics, cell: CellConfig, obje
         hold(t + cell.release_time)
     if not schedule.segments:           # nothing came: at rest over the place point
         hold(WAIT_STEP)
-    return CellPlan(schedule, picks, skipped)
+    return CellPlan(schedule, picks, skipped, refused)
 
 
 @dataclasses.dataclass
@@ -248,7 +295,8 @@ def cell_metrics(cell: CellConfig, objects, plan: CellPlan, events: list[Gripper
             'max_pick_error_mm': max((e.distance * 1e3 for e in judged), default=math.nan),
             'peak_torque_nm': float(np.max(np.abs(run.tau))) if len(run.tau) else 0.0,
             'saturated': bool(run.saturated.any()), 'belt_speed_m_s': cell.belt.speed, 'mass_kg': cell.mass,
-            'failures': [e.reason for e in failed], 'skips': list(plan.skipped.values())}
+            'failures': [e.reason for e in failed], 'skips': list(plan.skipped.values()),
+            'refused_reports': len(plan.refused), 'refusals': sorted({why for _t, _id, why in plan.refused})[:10]}
 
 
 __all__ = ['CellConfig', 'standard_cell', 'plan_cell', 'run_cell', 'cell_metrics', 'CellPlan', 'CellResult',
