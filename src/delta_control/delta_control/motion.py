@@ -26,13 +26,16 @@ velocity and acceleration limits, and the effort the dynamic model says the moti
 from __future__ import annotations
 
 import dataclasses
+from typing import TYPE_CHECKING
 
 import numpy as np
-from scipy.interpolate import CubicHermiteSpline, CubicSpline, PPoly
 
 from delta_description.dynamics import DeltaDynamics
 from delta_description.kinematics import SingularityError, WorkspaceError, fkine, ikine, jacob, jacob_dot
 from delta_description.robot import DeltaRobot
+
+if TYPE_CHECKING:
+    from scipy.interpolate import PPoly
 from delta_description.trajectories import Reference
 
 JOINT, TASK = 'joint', 'task'
@@ -105,6 +108,7 @@ def waypoints(times, positions, velocities=None, accelerations=None, space: str 
 
 def _quintic(t, p, v, a) -> PPoly:
     """The quintic Hermite through (p, v, a) at knots t: PPoly, coefficients (6, m, 3)."""
+    from scipy.interpolate import PPoly     # here: scipy.interpolate is 0.4 s of a node's start
     h = np.diff(t)[:, None]
     p0, p1, v0, v1, a0, a1 = p[:-1], p[1:], v[:-1], v[1:], a[:-1], a[1:]
     c0, c1, c2 = p0, v0, a0 / 2
@@ -164,6 +168,7 @@ def interpolate(points: Waypoints, t0: float, start) -> Motion:
         return Motion.at_rest(x0, t0, points.space)
     knots = t0 + np.concatenate([[0.0], t])
     pos = np.vstack([x0, p])
+    from scipy.interpolate import CubicHermiteSpline, CubicSpline     # only where motions come (0.4 s to import)
     if v is not None and a is not None:
         poly = _quintic(knots, pos, np.vstack([xd0, v]), np.vstack([xdd0, a]))
     elif v is not None:

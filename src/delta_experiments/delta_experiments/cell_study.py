@@ -21,6 +21,8 @@ CAPACITY_COUNT, CAPACITY_INTERVAL, CAPACITY_MASS = 20, 0.2, 0.05
 
 @dataclasses.dataclass(frozen=True)
 class Case:
+    """One run of the study: the law, the belt speed (m/s), the objects' mass (kg), the engine, how
+    many objects and how often (s)."""
     law: str
     belt_speed: float
     mass: float

@@ -101,6 +101,7 @@ def standard_cell(robot: DeltaRobot, belt_speed: float = 0.2, **options) -> Cell
 
 @dataclasses.dataclass
 class PlannedPick:
+    """One pick the program planned: the object and when (s) it is met, held and let go of."""
     object_id: int
     t_contact: float        # s: the platform meets the object, the gripper is switched on
     t_grip: float           # s: it has closed: the pick is judged, the mass rides from here
@@ -110,6 +111,8 @@ class PlannedPick:
 
 @dataclasses.dataclass
 class CellPlan:
+    """The program's plan: the motions (one task-space schedule), the picks, the objects it did
+    not try (id: why) and the camera reports it refused."""
     schedule: Schedule
     picks: list[PlannedPick]
     skipped: dict[int, str]          # object id -> why the program did not try it
