@@ -22,8 +22,7 @@
   another address; test_network.py checks the sockets and attacks from a second
   host in a network namespace.
 
-  The reliable-protocol timers and the periodic announcement are those of
-  fastdds_network.xml (see there why).
+  The reliable-protocol timers are those of fastdds_network.xml (see there why).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <transport_descriptors>
@@ -41,9 +40,6 @@
   <participant profile_name="delta_loopback_participant" is_default_profile="true">
     <rtps>
       <builtin>
-        <discovery_config>
-          <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
-        </discovery_config>
         <metatrafficUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </metatrafficUnicastLocatorList>

@@ -19,26 +19,8 @@
   against 2,087 steps/s. Cost: a sample lost on the wire is
   repaired up to 100 ms later instead of ~5 ms (on this host's shared-memory
   transport samples are not lost; across a network, lower these).
-
-  Discovery: each participant announces itself every 0.5 s (Fast DDS: every 3 s,
-  after five start-up announcements 100 ms apart). A participant whose start-up
-  announcements went out before its peers listened is found at its next periodic
-  one: with 3 s, half the nodes of a bringup were found 3 s after their start.
-  Measured by benchmarks/discovery.py (5 runs per profile, alternated): a 1.5 s
-  lockstep bringup from start to exit 5.08 s (4.37-5.52) against 6.69 s
-  (6.33-7.39). The start-up announcements stay Fast DDS's: ten of them made a
-  realtime test stall while participants joined (docs/performance.md).
 -->
 <profiles xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
-  <participant profile_name="delta_network_participant" is_default_profile="true">
-    <rtps>
-      <builtin>
-        <discovery_config>
-          <leaseAnnouncement><sec>0</sec><nanosec>500000000</nanosec></leaseAnnouncement>
-        </discovery_config>
-      </builtin>
-    </rtps>
-  </participant>
   <data_writer profile_name="delta_default_writer" is_default_profile="true">
     <times>
       <nackSupressionDuration><sec>0</sec><nanosec>100000000</nanosec></nackSupressionDuration>
