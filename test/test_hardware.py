@@ -398,7 +398,12 @@ def test_boot_enable_quick_stop_and_no_frame_lost(rig_factory):
         asked = rig.master.cycles
         rig.targets = [QUICK_STOP] * 3
     rig.wait_states(QUICK_STOP)
-    first = next(c for c, states in rig.feedback_cycles if c > asked and all(s == QUICK_STOP for s in states))
+
+    def quick_stopped():        # the first complete feedback that shows it (its TPDOs may still be in flight)
+        return next((c for c, states in rig.feedback_cycles if c > asked and all(s == QUICK_STOP for s in states)),
+                    None)
+    rig.wait(lambda: quick_stopped() is not None, 'a complete feedback in quick stop')
+    first = quick_stopped()
     assert first - asked <= 2          # the SYNC after the change (one more if a cycle was in flight)
     # braked: the arms hold still
     held = rig.master.joint_state()[0]
