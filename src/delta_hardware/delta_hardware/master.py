@@ -210,7 +210,7 @@ class Cia402Master:
     def cycle(self, targets, torques_nm=(0.0, 0.0, 0.0)) -> None:
         """One period: faults checked, the RPDOs (each drive's controlword one transition toward its
         target power state; its target torque, zero unless the target is OPERATION ENABLED: a drive
-        applies it once enabled), then the SYNC. While any drive has a fault every drive is steered to
+        applies it once enabled), the master's heartbeat when due, then the SYNC. While any drive has a fault every drive is steered to
         QUICK STOP with zero torque, whatever was asked: a fault stops all three in this cycle."""
         self.check()
         if any(link.fault for link in self.links):
@@ -227,10 +227,11 @@ class Cia402Master:
             link.cw.raw = link.controlword
             link.target.raw = link.target_units
             link.node.rpdo[1].transmit()
-        self._sync_sent = time.monotonic()
-        self.network.sync.transmit()
+        # the heartbeat before the SYNC: a drive that answered this SYNC has had every frame of the cycle
         if self.monitoring and self.cycles % self._heartbeat_every == 0:
             self.network.send_message(0x700 + MASTER_NODE_ID, bytes([0x05]))     # 0x05: operational
+        self._sync_sent = time.monotonic()
+        self.network.sync.transmit()
 
     def check(self) -> None:
         """Incomplete TPDOs of the last cycle are counted; silent drives and the bus's failure become
