@@ -380,6 +380,7 @@ def rig_factory(bus_dir):
     for rig in rigs:
         if rig.loop._thread.is_alive() or rig.drives.poll() is None:
             rig.close()
+        stop(rig.hub)       # also where a test stopped the drives itself and then failed
 
 
 def test_boot_enable_quick_stop_and_no_frame_lost(rig_factory):
