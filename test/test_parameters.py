@@ -128,3 +128,10 @@ def test_every_exit_code_is_distinct_and_documented():
     readme = (REPO / 'docs' / 'ros-interface.md').read_text()
     for code, meaning in exit_codes.MEANINGS.items():
         assert f'| {code} | {meaning} |' in readme, (code, meaning)
+
+
+def test_the_watchdog_holds_the_command_then_zero_torque_then_the_brakes():
+    from delta_node_common.loop_params import watchdog_output
+    assert [watchdog_output(k, 3, 20) for k in (0, 2, 3, 19, 20, 500)] == \
+        ['command', 'command', 'zero', 'zero', 'brakes', 'brakes']
+    assert watchdog_output(5, 10, 4) == 'command' and watchdog_output(10, 10, 4) == 'brakes'   # never before the watchdog

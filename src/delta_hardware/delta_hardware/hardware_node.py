@@ -56,7 +56,8 @@ from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, G
                                      SAFE_STOP_RELEASED, STOP_BUTTON, STOP_SERVICE)
 from delta_description.urdf import urdf
 from delta_msgs.msg import ControllerState, PlantGroundTruthChunk
-from delta_node_common.loop_params import BRAKE_PERIODS, MISS_WARN, RT_PRIORITY, STATS_FILE, WATCHDOG_PERIODS
+from delta_node_common.loop_params import (BRAKE_PERIODS, MISS_WARN, RT_PRIORITY, STATS_FILE, WATCHDOG_PERIODS,
+                                           watchdog_output)
 from delta_node_common.main import run_node
 from delta_node_common.managed import ERROR, OK, WARN, Diagnostics, ManagedNode, StackPublisher, worst
 from delta_node_common.parameters import Param, declare
@@ -323,17 +324,13 @@ class HardwareNode(ManagedNode):
                 self._ticks += 1
                 since = self.ticks_since_command
                 self.ticks_since_command += 1
-                if self._fresh_needed:
-                    output = 'brakes'
-                elif since < self.get_parameter('watchdog_periods').value:
-                    output = 'command'
-                else:
-                    brake = since >= self.get_parameter('brake_periods').value
-                    output = 'brakes' if brake else 'zero'
+                output = 'brakes' if self._fresh_needed else watchdog_output(
+                    since, self.get_parameter('watchdog_periods').value, self.get_parameter('brake_periods').value)
+                if output != 'command' and not self._fresh_needed:
                     if self.output == 'command':
                         self.watchdog_trips += 1
                     self._say.warn('watchdog', f'no valid command for {since} periods: '
-                                               f'{"quick stop" if brake else "zero torque"}')
+                                               f'{"quick stop" if output == "brakes" else "zero torque"}')
                 self.output = output
                 if output == 'brakes':
                     targets = [self._braked(link) for link in links]

@@ -16,3 +16,11 @@ BRAKE_PERIODS = Param('brake_periods', 20, 'realtime: brakes on after this many 
 MISS_WARN = Param('diagnostics.miss_warn', 0.25, 'realtime: WARN when more than this fraction of the last '
                   'second\'s periods went unanswered', settable=True, low=0.0, high=1.0)
 LOOP_PARAMETERS = (STATS_FILE, RT_PRIORITY, WATCHDOG_PERIODS, BRAKE_PERIODS, MISS_WARN)
+
+
+def watchdog_output(since: int, watchdog_periods: int, brake_periods: int) -> str:
+    """What the loop applies after ``since`` periods without a valid command: ``command`` (the
+    last one), ``zero`` torque from ``watchdog_periods`` on, ``brakes`` from ``brake_periods`` on."""
+    if since < watchdog_periods:
+        return 'command'
+    return 'brakes' if since >= brake_periods else 'zero'

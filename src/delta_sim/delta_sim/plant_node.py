@@ -74,7 +74,8 @@ from delta_description.names import (CLOCK, CONTROLLER_STATE, EFFORT_COMMANDS, E
 from delta_description.kinematics import ikine
 from delta_description.urdf import urdf
 from delta_node_common.qos import header_stamp_ns, stack_qos
-from delta_node_common.loop_params import BRAKE_PERIODS, MISS_WARN, RT_PRIORITY, STATS_FILE, WATCHDOG_PERIODS
+from delta_node_common.loop_params import (BRAKE_PERIODS, MISS_WARN, RT_PRIORITY, STATS_FILE, WATCHDOG_PERIODS,
+                                           watchdog_output)
 from delta_node_common.period_trace import COMMAND_TAKEN, STATE_SENT, TICK, PeriodTrace
 from delta_node_common.throttle import ThrottledLogger
 from delta_description.trajectories import TRAJECTORY_CHOICES, resolve_name, sample
@@ -459,18 +460,14 @@ class PlantNode(ManagedNode):
         # controller is not to blame for the periods that did not happen
         since = self.ticks_since_command
         self.ticks_since_command += 1
-        if self.stop_latched:
-            output = 'brakes'
-        elif since < self.get_parameter('watchdog_periods').value:
-            output = 'command'
-        else:
-            brake = since >= self.get_parameter('brake_periods').value
-            output = 'brakes' if brake else 'zero'
+        output = 'brakes' if self.stop_latched else watchdog_output(
+            since, self.get_parameter('watchdog_periods').value, self.get_parameter('brake_periods').value)
+        if output != 'command' and not self.stop_latched:
             if self.output == 'command':
                 self.watchdog_trips += 1
                 self._window.add('trips')
             self._say.warn('watchdog', f'no valid command for {since} periods: '
-                                       f'{"brakes on" if brake else "zero torque"}')
+                                       f'{"brakes on" if output == "brakes" else "zero torque"}')
         self._advance(output)
 
     def _on_answer_seen(self, data: bytes) -> None:
